@@ -1,0 +1,150 @@
+"""The `pichs` command. Each subcommand parses its arguments and calls one library function.
+
+Exit status: 0 success; 2 bad input (scenario file, arguments) with one line on stderr; 3 a valid
+request the method cannot satisfy; 1 an internal error (one line; PICHS_DEBUG=1 shows the traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from pathlib import Path
+
+from pichs_drake.errors import InputError, PichsError
+
+DEFAULT_SCENE = "models/scenarios/nominal.yaml"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises InputError (one line, exit 2) instead of printing usage and exiting."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _default_scene() -> str:
+    from pichs_drake.config import SCENARIOS_DIR
+
+    local = Path(DEFAULT_SCENE)
+    return str(local if local.is_file() else SCENARIOS_DIR / "nominal.yaml")
+
+
+def cmd_validate(args) -> int:
+    from pichs_drake.scene import load_scene
+
+    for f in args.files:
+        s = load_scene(f)
+        n_mov = sum(o.movable for o in s.obstacles)
+        print(f"{f}: ok ({s.name}: {len(s.obstacles)} obstacles, {n_mov} movable, {len(s.robots)} robots, "
+              f"W = {s.vehicle.width:g} m)")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from pichs_drake.scene import load_scene
+    from pichs_drake.viz.scene_plot import save_scene_png
+
+    scene = load_scene(args.file)
+    out = save_scene_png(scene, args.output)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_generate(args) -> int:
+    from pichs_drake.generate import generate
+    from pichs_drake.scene import save_scene
+
+    if args.seed < 0:
+        raise InputError(f"--seed must not be negative, got {args.seed}")
+    scene = generate(args.suite, args.seed, args.obstacles)
+    save_scene(scene, args.output)
+    print(f"wrote {args.output} ({scene.name}: {len(scene.obstacles)} obstacles, W = {scene.vehicle.width:g} m)")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from tqdm import tqdm
+
+    from pichs_drake.demo import run_demo
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene or _default_scene())
+    with tqdm(total=100, desc="simulating", unit="%", disable=args.quiet or not sys.stderr.isatty(),
+              bar_format="{l_bar}{bar}| {elapsed}") as bar:
+        def progress(frac: float) -> None:
+            bar.update(int(round(100 * frac)) - bar.n)
+
+        res = run_demo(scene, args.out, html=not args.no_html, progress=progress)
+    p = res.push
+    print(f"{scene.name}: {p.robot} pushed {p.obstacle} {res.displacement_m:.3f} m "
+          f"(turned {res.rotation_deg:+.1f} deg) in {res.sim_time_s:.1f} s simulated, "
+          f"{res.wall_time_s:.1f} s wall")
+    if res.html:
+        print(f"wrote {res.html}")
+    print(f"wrote {res.png}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    v = sub.add_parser("validate", help="check scenario files (exit 0 if valid, 2 with one line if not)")
+    v.add_argument("files", nargs="+", metavar="FILE")
+    v.set_defaults(func=cmd_validate)
+
+    s = sub.add_parser("show", help="draw a scene top-down to a PNG")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("-o", "--output", default="scene.png", help="PNG file (default scene.png)")
+    s.set_defaults(func=cmd_show)
+
+    g = sub.add_parser("generate", help="write a seeded random scene of a benchmark suite")
+    g.add_argument("--suite", required=True, help="nominal | dense30 | density8x8 | hardware")
+    g.add_argument("--seed", type=int, required=True)
+    g.add_argument("--obstacles", type=int, default=None, help="number of obstacles (default: the suite's)")
+    g.add_argument("-o", "--output", required=True, metavar="FILE")
+    g.set_defaults(func=cmd_generate)
+
+    d = sub.add_parser("demo", help="one robot pushes one obstacle in Drake; writes out/demo.html and out/demo.png")
+    d.add_argument("scene", nargs="?", default=None, help=f"scenario file (default {DEFAULT_SCENE})")
+    d.add_argument("--out", default="out", help="output directory (default out/)")
+    d.add_argument("--no-html", action="store_true", help="skip the Meshcat recording")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(func=cmd_demo)
+
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return int(args.func(args) or 0)
+    except PichsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as e:  # a bug, not bad input: still one line unless debugging
+        if os.environ.get("PICHS_DEBUG"):
+            traceback.print_exc()
+        else:
+            print(f"internal error: {type(e).__name__}: {e} (set PICHS_DEBUG=1 for the traceback)",
+                  file=sys.stderr)
+        return 1
+
+
+def print_json(obj) -> None:
+    print(json.dumps(obj, indent=None, separators=(", ", ": ")))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

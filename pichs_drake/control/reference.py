@@ -1,0 +1,76 @@
+"""Tracking of timed reference paths: the simplest robot controller, used by the demo and tests.
+
+A reference is a piecewise-linear path per robot, timed by knots (t_k, x_k, y_k, theta_k). The
+command is feed-forward velocity plus proportional correction, so the system is stateless (the
+time lives in the Context).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    """Knots of one robot's reference: times t_s (k), poses (k x 3) [m, m, rad]."""
+
+    t_s: np.ndarray
+    poses: np.ndarray
+
+    @staticmethod
+    def through(waypoints: list[tuple[float, float, float]], speed_mps: float, t0_s: float = 0.0) -> "TimedPath":
+        """Visit `waypoints` in order at constant `speed_mps` (rotations at 1 rad/s where needed)."""
+        w = np.asarray(waypoints, float)
+        seg = np.maximum(np.linalg.norm(np.diff(w[:, :2], axis=0), axis=1) / speed_mps,
+                         np.abs(np.diff(w[:, 2])) / 1.0)
+        return TimedPath(t0_s + np.concatenate([[0.0], np.cumsum(seg)]), w)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference pose and velocity at time t (holds the end pose afterwards)."""
+        ts, P = self.t_s, self.poses
+        if t <= ts[0]:
+            return P[0].copy(), np.zeros(3)
+        if t >= ts[-1]:
+            return P[-1].copy(), np.zeros(3)
+        k = int(np.searchsorted(ts, t, side="right")) - 1
+        dt = ts[k + 1] - ts[k]
+        a = (t - ts[k]) / dt
+        return P[k] + a * (P[k + 1] - P[k]), (P[k + 1] - P[k]) / dt
+
+    @property
+    def end_time_s(self) -> float:
+        return float(self.t_s[-1])
+
+
+class PathTracker(LeafSystem):
+    """Velocity commands that make each robot follow its TimedPath.
+
+    .. pydrake_system::
+
+        name: PathTracker
+        input_ports:
+        - robot_poses_W  (3 per robot)
+        output_ports:
+        - robot_cmd_W    (3 per robot: vx, vy, wz)
+    """
+
+    def __init__(self, paths: list[TimedPath], kp_per_s: float = 3.0):
+        super().__init__()
+        self._paths = list(paths)
+        self._kp = kp_per_s
+        n = len(paths)
+        self._poses = self.DeclareVectorInputPort("robot_poses_W", 3 * n)
+        self.DeclareVectorOutputPort("robot_cmd_W", 3 * n, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        t = context.get_time()
+        q = self._poses.Eval(context).reshape(-1, 3)
+        cmd = np.zeros_like(q)
+        for i, path in enumerate(self._paths):
+            p_ref, v_ref = path.sample(t)
+            e = p_ref - q[i]
+            e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
+            cmd[i] = v_ref + self._kp * e
+        output.SetFromVector(cmd.ravel())

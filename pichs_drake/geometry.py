@@ -1,0 +1,192 @@
+"""Planar footprints and exact distances between them; nothing about search or simulation.
+
+Every footprint is a convex *core* (a polygon, or a single point for a cylinder) swept by a radius
+`rho`: a box or polygon has rho = 0, a cylinder is its centre swept by its radius. Distances between
+such shapes are exact (vertex-edge distances of the cores minus the radii), which is what the
+clearance graph and the validation need; shapely polygons are offered for drawing and for
+independent cross-checks.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+import shapely
+from shapely import STRtree  # noqa: F401  (re-exported: spatial index used by the scene checks)
+from shapely.geometry import Point, Polygon
+
+from pichs_drake.scene import Obstacle
+
+# Number of segments per quarter circle when a disk is drawn or rasterised by shapely.
+QUAD_SEGS = 16
+
+
+@dataclass(frozen=True)
+class Shape2d:
+    """A convex core (k x 2 world-frame vertices, CCW; k = 1 for a point) swept by `rho` [m]."""
+
+    core_W: np.ndarray
+    rho: float
+
+    @property
+    def centroid_W(self) -> np.ndarray:
+        return self.core_W.mean(axis=0)
+
+
+def rot2(theta: float) -> np.ndarray:
+    """The 2-D rotation matrix R(theta)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def transform_points(X_WB: Sequence[float], p_B: np.ndarray) -> np.ndarray:
+    """Map body-frame points (n x 2) to the world by the planar pose X_WB = (x, y, theta)."""
+    x, y, th = X_WB
+    return np.asarray(p_B, dtype=float) @ rot2(th).T + np.array([x, y])
+
+
+def core_vertices_B(o: Obstacle) -> np.ndarray:
+    """The body-frame core of an obstacle (CCW vertices; the centre for a cylinder)."""
+    if o.shape == "box":
+        hx, hy = 0.5 * o.size[0], 0.5 * o.size[1]  # type: ignore[index]
+        return np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    if o.shape == "polygon":
+        return np.array(o.vertices, dtype=float)
+    return np.zeros((1, 2))
+
+
+def shape2d(o: Obstacle, pose: Sequence[float] | None = None) -> Shape2d:
+    """The exact planar shape of an obstacle at its pose (or at `pose` if given)."""
+    rho = float(o.radius) if o.shape == "cylinder" else 0.0
+    return Shape2d(transform_points(o.pose if pose is None else pose, core_vertices_B(o)), rho)
+
+
+def disk(center: Sequence[float], radius: float) -> Shape2d:
+    return Shape2d(np.array([[float(center[0]), float(center[1])]]), float(radius))
+
+
+def to_shapely(s: Shape2d, quad_segs: int = QUAD_SEGS) -> Polygon:
+    if len(s.core_W) == 1:
+        return Point(s.core_W[0]).buffer(s.rho, quad_segs=quad_segs)
+    poly = Polygon(s.core_W)
+    return poly.buffer(s.rho, quad_segs=quad_segs) if s.rho > 0 else poly
+
+
+def footprint(o: Obstacle, pose: Sequence[float] | None = None, quad_segs: int = QUAD_SEGS) -> Polygon:
+    """The obstacle's footprint as a shapely polygon (disks approximated by 4*quad_segs sides)."""
+    return to_shapely(shape2d(o, pose), quad_segs)
+
+
+def _segments(core: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edge start points and edge vectors of a closed polygon (a point has one zero-length edge)."""
+    return core, np.roll(core, -1, axis=0) - core
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (n x m) from points p (n) to segments a + t d (m), and the closest points (n x m x 2)."""
+    dd = np.einsum("ij,ij->i", d, d)
+    ap = p[:, None, :] - a[None, :, :]
+    t = np.where(dd > 0, np.einsum("nmj,mj->nm", ap, d) / np.where(dd > 0, dd, 1.0), 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    q = a[None, :, :] + t[..., None] * d[None, :, :]
+    return np.linalg.norm(p[:, None, :] - q, axis=2), q
+
+
+def cores_intersect(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two convex cores (CCW polygons or points) share a point (touching counts)."""
+    return sat_penetration(a, b) >= 0.0
+
+
+def sat_penetration(a: np.ndarray, b: np.ndarray) -> float:
+    """Overlap of two convex cores along their best separating axis: < 0 means separated (by at
+    least that much along some axis), >= 0 is the penetration depth of intersecting cores."""
+    axes = []
+    for c in (a, b):
+        if len(c) >= 3:
+            e = np.roll(c, -1, axis=0) - c
+            n = np.stack([e[:, 1], -e[:, 0]], axis=1)
+            axes.append(n / np.linalg.norm(n, axis=1, keepdims=True))
+    if len(a) == 1 and len(b) == 1:
+        d = b[0] - a[0]
+        nd = float(np.linalg.norm(d))
+        return 0.0 if nd == 0.0 else -nd
+    if len(a) == 1 or len(b) == 1:
+        # Point against polygon: the axis through the closest point is the missing separating axis.
+        p, poly = (a, b) if len(a) == 1 else (b, a)
+        dist, q = _point_segment(p, *_segments(poly))
+        j = int(np.argmin(dist[0]))
+        if dist[0, j] > 0:
+            axes.append(((q[0, j] - p[0]) / dist[0, j])[None, :])
+    ax = np.concatenate(axes, axis=0)
+    pa, pb = a @ ax.T, b @ ax.T
+    overlap = np.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
+    return float(overlap.min())
+
+
+def closest_points(a: Shape2d, b: Shape2d) -> tuple[float, np.ndarray, np.ndarray]:
+    """Signed clearance between two shapes and their closest points (p_a on a, p_b on b).
+
+    Exact for disjoint cores; for intersecting cores the clearance is minus the SAT penetration
+    depth (minus the radii) and the points are the core centroids.
+    """
+    A, B = a.core_W, b.core_W
+    pen = sat_penetration(A, B)
+    if pen >= 0.0:
+        return -pen - a.rho - b.rho, A.mean(0), B.mean(0)
+    d1, q1 = _point_segment(A, *_segments(B))  # A vertices to B edges
+    d2, q2 = _point_segment(B, *_segments(A))  # B vertices to A edges
+    i1 = np.unravel_index(np.argmin(d1), d1.shape)
+    i2 = np.unravel_index(np.argmin(d2), d2.shape)
+    if d1[i1] <= d2[i2]:
+        dist, pa, pb = float(d1[i1]), A[i1[0]], q1[i1]
+    else:
+        dist, pa, pb = float(d2[i2]), q2[i2], B[i2[0]]
+    u = (pb - pa) / dist
+    return dist - a.rho - b.rho, pa + a.rho * u, pb - b.rho * u
+
+
+def distance(a: Shape2d, b: Shape2d) -> float:
+    """Signed clearance between two shapes: > 0 apart, 0 touching, < 0 overlapping."""
+    return closest_points(a, b)[0]
+
+
+def overlap_depth(a: Shape2d, b: Shape2d) -> float:
+    """How far two shapes overlap (> 0) or how far apart they are (< 0)."""
+    return -distance(a, b)
+
+
+def point_distance(s: Shape2d, p: Sequence[float]) -> float:
+    """Signed distance from a point to a shape: negative inside."""
+    return distance(s, disk(p, 0.0))
+
+
+def wall_distances(s: Shape2d, size: Sequence[float]) -> np.ndarray:
+    """Clearances from a shape to the four sides of the room [0, X] x [0, Y]: left, bottom, right, top."""
+    c = s.core_W
+    X, Y = size
+    return np.array([c[:, 0].min(), c[:, 1].min(), X - c[:, 0].max(), Y - c[:, 1].max()]) - s.rho
+
+
+def wall_closest_points(s: Shape2d, size: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each side (left, bottom, right, top): the closest point on the shape and its foot on the side."""
+    c = s.core_W
+    X, Y = size
+    out = []
+    for axis, outward in ((0, -1), (1, -1), (0, 1), (1, 1)):
+        i = int(np.argmin(c[:, axis])) if outward < 0 else int(np.argmax(c[:, axis]))
+        p = c[i].copy()
+        p[axis] += outward * s.rho
+        q = p.copy()
+        q[axis] = 0.0 if outward < 0 else (X, Y)[axis]
+        out.append((p, q))
+    return out
+
+
+def room_polygon(size: Sequence[float]) -> Polygon:
+    return shapely.box(0.0, 0.0, float(size[0]), float(size[1]))
+
+
+def union_footprints(obstacles: Iterable[Obstacle]):
+    return shapely.union_all([footprint(o) for o in obstacles])

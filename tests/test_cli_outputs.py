@@ -1,0 +1,35 @@
+"""`pichs show` and `pichs demo` write real files from real work."""
+import json
+import re
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from conftest import SCENARIOS
+from pichs_drake.cli import main
+
+
+def test_show_writes_a_picture(tmp_path, capsys):
+    out = tmp_path / "scene.png"
+    assert main(["show", str(SCENARIOS / "nominal.yaml"), "-o", str(out)]) == 0
+    img = imread(out)
+    assert img.shape[0] > 300 and img.shape[1] > 500
+    # the picture is not blank: movable obstacles are drawn in their tan colour
+    tan = np.array([0xD1, 0x9A, 0x5B]) / 255
+    assert (np.abs(img[..., :3] - tan).max(axis=2) < 0.03).sum() > 5000
+
+
+def test_show_bad_file_is_one_line(tmp_path, capsys):
+    assert main(["show", str(tmp_path / "missing.yaml"), "-o", str(tmp_path / "x.png")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_demo_pushes_an_obstacle_in_drake(tmp_path, capsys):
+    assert main(["demo", str(SCENARIOS / "nominal.yaml"), "--out", str(tmp_path), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    m = re.search(r"pushed (\w+) ([0-9.]+) m", text)
+    assert m and float(m.group(2)) > 0.3  # the obstacle really moved in the simulation
+    html = (tmp_path / "demo.html").read_text()
+    assert len(html) > 100_000 and "<html" in html.lower()
+    assert imread(tmp_path / "demo.png").shape[1] > 500

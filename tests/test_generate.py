@@ -1,0 +1,70 @@
+"""The scene generator: deterministic, valid, and blocked (checked against the raster reference)."""
+import pytest
+
+import raster_ref
+from pichs_drake.cli import main
+from pichs_drake.errors import InputError
+from pichs_drake.generate import SUITES, generate
+from pichs_drake.scene import dump_scene, load_scene, parse_scene, scene_to_dict
+
+# The raster is accurate to about one cell; checking a slightly narrower vehicle keeps the answer
+# certain for W itself (blocked for W - 2 cm implies blocked for W).
+RASTER_SLACK_M = 0.02
+
+
+def test_raster_reference_on_known_cases():
+    from conftest import base_scene_dict
+
+    d = base_scene_dict()
+    d["obstacles"] = []
+    empty = parse_scene(d)
+    assert raster_ref.connected(empty, 1.0)
+    assert not raster_ref.connected(empty, 3.9)  # wider than the 4 m room allows between walls (Y - W)
+    # A wall of boxes across x = 3 with one slot of width g at y in [2, 2 + g].
+    for g, expect in ((0.9, False), (1.1, True)):
+        obs = [{"name": "lo", "shape": "box", "size": [0.4, 2.0], "pose": [3.0, 1.0, 0.0]},
+               {"name": "hi", "shape": "box", "size": [0.4, 2.0 - g], "pose": [3.0, 2.0 + g + (2.0 - g) / 2, 0.0]}]
+        d["obstacles"] = obs
+        assert raster_ref.connected(parse_scene(d), 1.0) is expect
+
+
+@pytest.mark.parametrize("suite", sorted(SUITES))
+def test_suite_seeds_0_to_99_valid_and_blocked(suite):
+    spec = SUITES[suite]
+    for seed in range(100):
+        s = generate(suite, seed)
+        assert len(s.obstacles) in spec.obstacles
+        assert s.workspace.size == spec.room and len(s.robots) == spec.robots
+        parse_scene(scene_to_dict(s), f"{suite}-{seed}")  # valid by the scenario rules
+        W = s.vehicle.width
+        assert not raster_ref.connected(s, W - RASTER_SLACK_M), f"{suite} seed {seed} is not blocked"
+        if suite == "density8x8":
+            assert all(20.0 <= o.mass <= 30.0 for o in s.obstacles)
+        if suite == "nominal":
+            assert all(o.shape == "box" and o.movable for o in s.obstacles)
+
+
+def test_start_and_goal_on_opposite_short_sides():
+    for suite in SUITES:
+        s = generate(suite, 7)
+        X, Y = s.workspace.size
+        ax = 0 if X >= Y else 1
+        L = s.workspace.size[ax]
+        assert s.vehicle.start[ax] < 0.2 * L and s.vehicle.goal[ax] > 0.8 * L
+
+
+def test_deterministic_and_obstacle_count(tmp_path):
+    a, b = generate("nominal", 5), generate("nominal", 5)
+    assert dump_scene(a) == dump_scene(b)
+    assert dump_scene(generate("nominal", 6)) != dump_scene(a)
+    assert len(generate("density8x8", 2, obstacles=45).obstacles) == 45
+    out = tmp_path / "s.yaml"
+    assert main(["generate", "--suite", "dense30", "--seed", "4", "-o", str(out)]) == 0
+    assert dump_scene(load_scene(out)) == dump_scene(generate("dense30", 4))
+
+
+def test_bad_suite_and_count():
+    with pytest.raises(InputError):
+        generate("moon", 0)
+    with pytest.raises(InputError):
+        generate("nominal", 0, obstacles=0)

@@ -1,0 +1,70 @@
+"""Exact planar distances, checked against shapely on finely discretised shapes and by hand."""
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, Polygon
+
+from pichs_drake import geometry as geo
+from pichs_drake.scene import Obstacle
+
+
+def box(name, pose, size=(0.8, 0.5)):
+    return Obstacle(name=name, shape="box", pose=pose, size=size)
+
+
+def test_known_distances():
+    a = geo.shape2d(box("a", (0.0, 0.0, 0.0)))
+    b = geo.shape2d(box("b", (2.0, 0.0, 0.0)))
+    d, pa, pb = geo.closest_points(a, b)
+    assert d == pytest.approx(1.2)
+    assert pa[0] == pytest.approx(0.4) and pb[0] == pytest.approx(1.6)
+    c = geo.disk((0.0, 2.0), 0.5)
+    assert geo.distance(a, c) == pytest.approx(2.0 - 0.25 - 0.5)
+    # corner to corner: the box rotated 45 degrees points a corner at the other
+    r = geo.shape2d(box("r", (3.0, 0.0, math.pi / 4), size=(1.0, 1.0)))
+    assert geo.distance(a, r) == pytest.approx(3.0 - math.sqrt(0.5) - 0.4)
+    # overlap is negative, touching is zero
+    assert geo.distance(a, geo.shape2d(box("t", (0.8, 0.0, 0.0)))) == pytest.approx(0.0, abs=1e-12)
+    assert geo.distance(a, geo.shape2d(box("o", (0.7, 0.0, 0.0)))) == pytest.approx(-0.1)
+    assert geo.point_distance(a, (0.0, 0.0)) == pytest.approx(-0.25)
+
+
+def test_against_shapely_random():
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        shapes = []
+        for _k in range(2):
+            kind = rng.integers(3)
+            pose = (rng.uniform(0, 3), rng.uniform(0, 3), rng.uniform(-3, 3))
+            if kind == 0:
+                o = box("b", pose, (rng.uniform(0.2, 1), rng.uniform(0.2, 1)))
+            elif kind == 1:
+                o = Obstacle(name="c", shape="cylinder", pose=pose, radius=rng.uniform(0.1, 0.5))
+            else:
+                ang = np.sort(rng.uniform(0, 2 * np.pi, 5))
+                o = Obstacle(name="p", shape="polygon", pose=pose,
+                             vertices=tuple((0.4 * math.cos(t), 0.4 * math.sin(t)) for t in ang))
+                if not Polygon(o.vertices).convex_hull.equals(Polygon(o.vertices)):
+                    continue
+            shapes.append(geo.shape2d(o))
+        if len(shapes) < 2:
+            continue
+        a, b = shapes
+        fine = [geo.to_shapely(s, quad_segs=256) for s in (a, b)]
+        d, pa, pb = geo.closest_points(a, b)
+        ref = fine[0].distance(fine[1])
+        if ref > 0:
+            assert d == pytest.approx(ref, abs=2e-4)
+            assert np.linalg.norm(pb - pa) == pytest.approx(d, abs=1e-9)
+            assert fine[0].distance(Point(pa)) < 2e-4 and fine[1].distance(Point(pb)) < 2e-4
+        else:
+            assert d <= 1e-4
+
+
+def test_wall_distances():
+    s = geo.shape2d(box("a", (1.0, 2.0, 0.0)))
+    np.testing.assert_allclose(geo.wall_distances(s, (8.0, 5.0)), [0.6, 1.75, 6.6, 2.75])
+    pts = geo.wall_closest_points(s, (8.0, 5.0))
+    assert pts[0][1][0] == 0.0 and pts[3][1][1] == 5.0
+    assert np.linalg.norm(pts[2][1] - pts[2][0]) == pytest.approx(6.6)
