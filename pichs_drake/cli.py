@@ -87,6 +87,36 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_wccg(args) -> int:
+    from pichs_drake.scene import load_scene
+    from pichs_drake.wccg import WCCG
+
+    scene = load_scene(args.scene)
+    if args.width is not None and not args.width > 0:
+        raise InputError(f"--width must be positive, got {args.width}")
+    w = WCCG(scene, args.width)
+    q = w.query(corridor=True, robots=not args.json or args.robots)
+    if args.png:
+        from pichs_drake.viz.wccg_plot import save_wccg_png
+
+        save_wccg_png(w, q, args.png)
+    if args.json:
+        print_json(q.to_json())
+        return 0
+    print(f"{scene.name}: W = {w.width:g} m, {'connected' if q.connected else 'blocked'} "
+          f"({q.n_faces} faces, build {q.build_ms:.2f} ms, query {q.query_ms:.2f} ms)")
+    if q.corridor:
+        length = sum(((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5 for a, b in zip(q.corridor, q.corridor[1:]))
+        print(f"  corridor: {len(q.corridor)} points, {length:.2f} m")
+    for k, g in enumerate(q.frontier_gaps):
+        print(f"  g{k}: {g.between[0]} | {g.between[1]}  width {g.width:.3f} m  movable: "
+              f"{', '.join(g.movable) or '-'}  beyond: {'plugged' if g.beyond_face is None else f'face {g.beyond_face}'}  robots reach: "
+              f"start side {', '.join(g.robots_start_side) or '-'}; far side {', '.join(g.robots_beyond_side) or '-'}")
+    if args.png:
+        print(f"wrote {args.png}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -114,6 +144,13 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_demo)
 
+    w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
+    w.add_argument("scene", metavar="SCENE")
+    w.add_argument("--width", type=float, default=None, help="W [m] (default: the scene's vehicle width)")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
+    w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
+    w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
+    w.set_defaults(func=cmd_wccg)
     return p
 
 

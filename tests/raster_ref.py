@@ -74,3 +74,57 @@ def connected(scene, width: float, cell: float = CELL_M) -> bool:
 
     a, b = label_at(sx, sy), label_at(tx, ty)
     return bool(a and a == b)
+
+
+def labels_at(scene, width: float, d=None, cell: float = CELL_M):
+    """Connected components of the free cells, and the labels at the start and goal."""
+    if d is None:
+        d, _, _ = clearance(scene, cell)
+    labels, _ = ndimage.label(d > width / 2)
+
+    def label_at(x, y):
+        i, j = int(y / cell), int(x / cell)
+        return labels[min(i, labels.shape[0] - 1), min(j, labels.shape[1] - 1)]
+
+    return labels, label_at(*scene.vehicle.start), label_at(*scene.vehicle.goal)
+
+
+def connected_at(scene, width: float, d, cell: float = CELL_M) -> bool:
+    _, a, b = labels_at(scene, width, d, cell)
+    return bool(a and a == b)
+
+
+def start_area(scene, width: float, cell: float = CELL_M) -> float:
+    """Area [m^2] of the free region the vehicle's centre can reach from its start."""
+    labels, a, _ = labels_at(scene, width, None, cell)
+    return float((labels == a).sum() * cell * cell) if a else 0.0
+
+
+def geodesic_length(scene, width: float, cell: float = 0.02) -> float:
+    """Shortest start-goal path length [m] for the vehicle's centre on an 8-connected raster
+    (over-estimates the true length by at most about 8 %); inf when not connected."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    d, xs, ys = clearance(scene, cell)
+    free = d > width / 2
+    ny, nx = free.shape
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, w = [], [], []
+    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        i0, i1 = max(0, -di), ny - max(0, di)
+        j0, j1 = max(0, -dj), nx - max(0, dj)
+        ia = idx[i0:i1, j0:j1]
+        ib = idx[i0 + di:i1 + di, j0 + dj:j1 + dj]
+        ok = free[i0:i1, j0:j1] & free[i0 + di:i1 + di, j0 + dj:j1 + dj]
+        rows.append(ia[ok])
+        cols.append(ib[ok])
+        w.append(np.full(ok.sum(), cell * math.hypot(di, dj)))
+    n = ny * nx
+    G = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+
+    def node(p):
+        return idx[min(int(p[1] / cell), ny - 1), min(int(p[0] / cell), nx - 1)]
+
+    dist = dijkstra(G, directed=False, indices=node(scene.vehicle.start))
+    return float(dist[node(scene.vehicle.goal)])

@@ -1,0 +1,554 @@
+"""The W-clearance connectivity graph (WCCG): is there a W-clear corridor, and if not, which
+reachable bottleneck gaps block it (section II-A of the paper).
+
+How it decides, exactly and without a raster. Grow every obstacle and the room's wall by r = W/2:
+the vehicle's centre is free outside that blocked set C. Two obstacles (or an obstacle and a wall
+side) closer than W overlap once grown: a *blocking pair*. Draw each blocking pair as a polyline
+inside C (centroid -> closest point -> closest point -> centroid). By the nerve theorem the cycles
+of that drawing generate the cycles of C, and two free points lie in the same face of the free
+space iff every such cycle winds equally around both (Alexander duality). So each free point gets
+an integer *signature*: the winding numbers of a cycle basis (one cycle per non-tree blocking
+pair) about it, relative to the vehicle's start. Equal signatures, same face.
+
+Faces are labelled at the goal (the connectivity query) and at *probes*: free points just outside
+each blocking pair's lens, one on each side of the passage. A blocking pair with one side in the
+start's face and the other side in another face is a frontier gap: opening it merges the two.
+All of this is numpy over arrays (geometry_batch); the networkx view is built on demand.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from pichs_drake import geometry_batch as gb
+from pichs_drake.errors import InputError
+from pichs_drake.scene import Scene
+
+WALL = "wall"
+SIDES = ("left", "bottom", "right", "top")
+TOUCH_M = 1e-4  # [m] closer than this, two obstacles touch: one component
+PROBE_EPS_M = 1e-3  # [m] how far outside a lens a probe sits
+NEIGHBOUR_MARGIN_M = 1.0  # [m] pairs closer than W + this are bridges (local passages) in the graph view
+
+
+@dataclass(frozen=True)
+class Bridge:
+    """A local passage between two components (obstacle level: the two closest obstacles)."""
+
+    between: tuple[str, str]  # component names ("wall" for the room's boundary)
+    obstacles: tuple[str, str]  # the two obstacles whose closest points define it ("wall:left" etc.)
+    width: float  # [m] distance between the closest points
+    points: tuple[tuple[float, float], tuple[float, float]]  # closest points, on obstacles[0], obstacles[1]
+    movable: tuple[str, ...]  # movable obstacles among `obstacles`
+    faces: tuple[int | None, int | None] = (None, None)  # face ids on its two sides (None: plugged)
+    probes: tuple[tuple[float, float], tuple[float, float]] | None = None  # free points on the two sides
+
+    @property
+    def blocked(self) -> bool:
+        return self.faces != (None, None) or self.probes is not None
+
+
+@dataclass(frozen=True)
+class FrontierGap:
+    """A passage narrower than W on the start face's boundary whose other side is not the start face:
+    another free face (`beyond_face`) or space plugged by further obstacles (`beyond_face` None)."""
+
+    bridge: Bridge
+    start_side: tuple[float, float]  # a free point on the start's side
+    beyond_side: tuple[float, float]  # a free point on the other side
+    beyond_face: int | None  # the face it would merge with the start's face (None: plugged by others)
+    beyond_area: float | None = None  # [m^2] of that face, when computed
+    robots_start_side: tuple[str, ...] = ()
+    robots_beyond_side: tuple[str, ...] = ()
+
+    @property
+    def between(self) -> tuple[str, str]:
+        return self.bridge.between
+
+    @property
+    def width(self) -> float:
+        return self.bridge.width
+
+    @property
+    def movable(self) -> tuple[str, ...]:
+        return self.bridge.movable
+
+    def to_json(self) -> dict:
+        b = self.bridge
+        return {"between": list(b.between), "obstacles": list(b.obstacles), "width": round(b.width, 6),
+                "points": [list(map(float, p)) for p in b.points], "movable": list(b.movable),
+                "beyond_face": self.beyond_face, "start_side": list(self.start_side),
+                "beyond_side": list(self.beyond_side),
+                "robots_start_side": list(self.robots_start_side),
+                "robots_beyond_side": list(self.robots_beyond_side)}
+
+
+@dataclass
+class QueryResult:
+    connected: bool
+    width: float
+    frontier_gaps: list[FrontierGap]
+    corridor: list[tuple[float, float]] | None = None
+    build_ms: float = 0.0
+    query_ms: float = 0.0
+    n_faces: int = 1
+    _loop_src: tuple | None = None
+
+    @property
+    def loop(self) -> list[Bridge]:
+        """The frontier loop: blocking passages on the start face's boundary, ordered around the start."""
+        if self._loop_src is None:
+            return []
+        w, P, rows, probes, faces = self._loop_src
+        names = w.component_names()
+        out = [w._bridge(P, int(e), names, pr, (int(f[0]), int(f[1]))) for e, pr, f in zip(rows, probes, faces)]
+        start = np.asarray(w.scene.vehicle.start)
+        out.sort(key=lambda br: float(np.arctan2(*(np.mean(br.points, axis=0) - start)[::-1])))
+        return out
+
+    def to_json(self) -> dict:
+        return {"connected": self.connected, "width": self.width,
+                "corridor": None if self.corridor is None else [list(map(float, p)) for p in self.corridor],
+                "frontier_gaps": [g.to_json() for g in self.frontier_gaps],
+                "build_ms": round(self.build_ms, 4), "query_ms": round(self.query_ms, 4)}
+
+
+@dataclass
+class _Pairs:
+    """Blocking-graph edges: node indices (obstacles 0..n-1, wall sides n..n+3), clearance, points."""
+
+    a: np.ndarray
+    b: np.ndarray
+    d: np.ndarray
+    pa: np.ndarray
+    pb: np.ndarray
+
+
+class WCCG:
+    """The clearance graph of one scene at width W; `update` after obstacles move, `query` to ask."""
+
+    def __init__(self, scene: Scene, width: float | None = None):
+        W = scene.vehicle.width if width is None else float(width)
+        if not (W > 0 and np.isfinite(W)):
+            raise InputError(f"width must be a positive number, got {width}")
+        self.scene = scene
+        self.width = W
+        self.r = 0.5 * W
+        self.names = [o.name for o in scene.obstacles]
+        self.index = {nm: i for i, nm in enumerate(self.names)}
+        self.movable = np.array([o.movable for o in scene.obstacles], dtype=bool)
+        self.size = np.array(scene.workspace.size, float)
+        self.extra_m = 0.0  # pairs up to W + extra_m apart get exact distances (the graph view widens it)
+        t0 = time.perf_counter()
+        self.shapes = gb.ShapeArrays.from_scene(scene)
+        self._build_all()
+        self.build_ms = 1e3 * (time.perf_counter() - t0)
+        self._graph = None
+
+    # ---------------------------------------------------------------------------------- building
+
+    def _build_all(self) -> None:
+        n = len(self.names)
+        self._c = self.shapes.centroids
+        self._R = self.shapes.bounding_radius()
+        I, J = np.triu_indices(n, 1)
+        self._D = np.full((n, n), np.inf)  # obstacle-obstacle clearance (only pairs near enough)
+        self._PA = np.zeros((n, n, 2))
+        self._DW = np.zeros((n, 4))  # obstacle-wall side clearance (left, bottom, right, top)
+        self._PW = np.zeros((n, 4, 2))  # closest point on the obstacle
+        self._QW = np.zeros((n, 4, 2))  # its foot on the wall side
+        self._compute_pairs(I, J)
+        self._compute_walls(np.arange(n))
+
+    def _compute_pairs(self, I: np.ndarray, J: np.ndarray) -> None:
+        """Exact clearances for pairs whose bounding circles come within W + NEIGHBOUR_MARGIN."""
+        near = np.linalg.norm(self._c[I] - self._c[J], axis=1) - self._R[I] - self._R[J] \
+            < self.width + self.extra_m
+        self._D[I, J] = self._D[J, I] = np.inf
+        I, J = I[near], J[near]
+        if len(I):
+            d, pa, pb = gb.pair_distances(self.shapes, I, J)
+            self._D[I, J] = self._D[J, I] = d
+            self._PA[I, J] = pa
+            self._PA[J, I] = pb
+
+    def _compute_walls(self, idx: np.ndarray) -> None:
+        V, rho = self.shapes.V[idx], self.shapes.rho[idx]
+        X, Y = self.size
+        ar = np.arange(len(idx))
+        for k, (axis, lo) in enumerate(((0, True), (1, True), (0, False), (1, False))):
+            coord = V[:, :, axis]
+            j = coord.argmin(1) if lo else coord.argmax(1)
+            p = V[ar, j].copy()
+            sign = -1.0 if lo else 1.0
+            p[:, axis] += sign * rho
+            q = p.copy()
+            q[:, axis] = 0.0 if lo else (X, Y)[axis]
+            self._DW[idx, k] = np.abs(p[:, axis] - q[:, axis]) * np.where(
+                (p[:, axis] >= 0) & (p[:, axis] <= (X, Y)[axis]), 1.0, -1.0)
+            self._PW[idx, k] = p
+            self._QW[idx, k] = q
+
+    def update(self, poses: dict[str, tuple[float, float, float]]) -> "WCCG":
+        """Move the named obstacles; only their pairs are recomputed. Equals a rebuild."""
+        t0 = time.perf_counter()
+        idx = []
+        for name, pose in poses.items():
+            if name not in self.index:
+                continue  # robots and unknown names do not affect the graph
+            idx.append(self.index[name])
+        if not idx:
+            return self
+        idx = np.array(sorted(set(idx)))
+        self.shapes.set_poses(idx, np.array([poses[self.names[i]] for i in idx]))
+        self.scene = self.scene.with_poses({self.names[i]: poses[self.names[i]] for i in idx})
+        self._c[idx] = self.shapes.centroids[idx]
+        n = len(self.names)
+        others = np.arange(n)
+        I = np.repeat(idx, n)
+        J = np.tile(others, len(idx))
+        keep = I != J
+        self._compute_pairs(I[keep], J[keep])
+        self._compute_walls(idx)
+        self._graph = None
+        self.build_ms = 1e3 * (time.perf_counter() - t0)
+        return self
+
+    # ---------------------------------------------------------------------------------- pairs
+
+    def blocking_pairs(self) -> _Pairs:
+        """Obstacle-obstacle and obstacle-wall pairs closer than W, plus the 4 wall corners."""
+        n = len(self.names)
+        I, J = np.nonzero(np.triu(self._D < self.width, 1))
+        oi, ok = np.nonzero(self._DW < self.width)
+        a = np.concatenate([I, oi, n + np.array([0, 1, 2, 3])])
+        b = np.concatenate([J, n + ok, n + np.array([1, 2, 3, 0])])
+        d = np.concatenate([self._D[I, J], self._DW[oi, ok], np.zeros(4)])
+        pa = np.concatenate([self._PA[I, J], self._PW[oi, ok], np.zeros((4, 2))])
+        pb = np.concatenate([self._PA[J, I], self._QW[oi, ok], np.zeros((4, 2))])
+        return _Pairs(a, b, d, pa, pb)
+
+    def components(self) -> list[list[int]]:
+        """Obstacles that touch form one component; those touching the wall join the wall (index -1)."""
+        n = len(self.names)
+        parent = list(range(n + 1))  # n = the wall
+
+        def find(x):
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        I, J = np.nonzero(np.triu(self._D <= TOUCH_M, 1))
+        for i, j in zip(I.tolist(), J.tolist()):
+            parent[find(i)] = find(j)
+        for i in np.nonzero((self._DW <= TOUCH_M).any(1))[0].tolist():
+            parent[find(i)] = find(n)
+        groups: dict[int, list[int]] = {}
+        for i in range(n):
+            groups.setdefault(find(i), []).append(i)
+        wall_root = find(n)
+        comps = [[-1] + groups.pop(wall_root, [])]
+        comps += sorted(groups.values())
+        return comps
+
+    def component_names(self) -> dict[int, str]:
+        """Obstacle index (and -1 for the wall) -> its component's name."""
+        out = {-1: WALL}
+        for comp in self.components():
+            if comp[0] == -1:
+                for i in comp[1:]:
+                    out[i] = WALL
+            else:
+                name = "+".join(self.names[i] for i in comp)
+                for i in comp:
+                    out[i] = name
+        return out
+
+    # ---------------------------------------------------------------------------------- faces
+
+    def _drawing(self, P: _Pairs) -> tuple[np.ndarray, np.ndarray]:
+        """Node positions and the 3-segment polyline of every blocking pair (m, 4, 2), a -> b."""
+        n = len(self.names)
+        X, Y = self.size
+        nodes = np.vstack([self._c, [[-1.0, 0.5 * Y], [0.5 * X, -1.0], [X + 1.0, 0.5 * Y], [0.5 * X, Y + 1.0]]])
+        corners = np.array([[-1.0, -1.0], [X + 1.0, -1.0], [X + 1.0, Y + 1.0], [-1.0, Y + 1.0]])
+        poly = np.stack([nodes[P.a], P.pa, P.pb, nodes[P.b]], axis=1)
+        wall_corner = P.a >= n
+        poly[wall_corner, 1] = corners[P.a[wall_corner] - n]
+        poly[wall_corner, 2] = corners[P.a[wall_corner] - n]
+        return nodes, poly
+
+    def _signatures(self, P: _Pairs, pts: np.ndarray) -> np.ndarray:
+        """Winding numbers (p, k) of a cycle basis of the blocking graph about points `pts`.
+
+        hit[p, seg] says whether the rightward ray from p crosses a drawn segment (half-open in y,
+        so exact for closed cycles); sig = hit @ Z with Z[seg, k] the signed use of that segment by
+        fundamental cycle k (spanning forest by depth-first search, one cycle per non-tree pair)."""
+        nodes, poly = self._drawing(P)
+        A, B = poly[:, :-1, :].reshape(-1, 2), poly[:, 1:, :].reshape(-1, 2)  # (3m, 2) segments
+        ylo, yhi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])
+        dy = B[:, 1] - A[:, 1]
+        slope = np.where(dy != 0, (B[:, 0] - A[:, 0]) / np.where(dy != 0, dy, 1.0), 0.0)
+        c = A[:, 0] - A[:, 1] * slope  # x of the segment's line at y = 0
+        f32 = np.float32
+        py, px = pts[:, 1:2].astype(f32), pts[:, 0:1].astype(f32)
+        hit = (ylo.astype(f32) <= py) & (py < yhi.astype(f32)) & (py * slope.astype(f32) + c.astype(f32) > px)
+        Z = self._cycle_matrix(P) * np.where(dy > 0, 1.0, -1.0)[:, None]
+        return (hit.astype(f32) @ Z.astype(f32)).astype(np.int64)
+
+    def _cycle_matrix(self, P: _Pairs) -> np.ndarray:
+        """(3m, k) signed incidence of pairs (each drawn as 3 segments) in the fundamental cycles."""
+        n_nodes = len(self.names) + 4
+        m = len(P.a)
+        adj: list[list[tuple[int, int, int]]] = [[] for _ in range(n_nodes)]
+        for e, (a, b) in enumerate(zip(P.a.tolist(), P.b.tolist())):
+            adj[a].append((b, e, 1))
+            adj[b].append((a, e, -1))
+        parent_edge = [(-1, 0)] * n_nodes  # (edge, sign) from the parent
+        parent = [-1] * n_nodes
+        seen = [False] * n_nodes
+        tree = [False] * m
+        order: list[int] = []  # non-root nodes, parents first
+        for root in range(n_nodes):
+            if seen[root] or not adj[root]:
+                continue
+            seen[root] = True
+            stack = [root]
+            while stack:
+                u = stack.pop()
+                for v, e, s in adj[u]:
+                    if not seen[v]:
+                        seen[v] = True
+                        tree[e] = True
+                        parent[v], parent_edge[v] = u, (e, s)
+                        order.append(v)
+                        stack.append(v)
+        T = np.zeros((m, n_nodes))  # T[:, v]: signed pairs on the tree path root -> v
+        for v in order:
+            e, sg = parent_edge[v]
+            T[:, v] = T[:, parent[v]]
+            T[e, v] += sg
+        nt = np.array([e for e in range(m) if not tree[e]], dtype=int)
+        C = T[:, P.a[nt]] - T[:, P.b[nt]]
+        C[nt, np.arange(len(nt))] += 1.0
+        return np.repeat(C, 3, axis=0)
+
+    def _probes(self, P: _Pairs, sel: np.ndarray) -> np.ndarray:
+        """Two free points (m, 2, 2) per selected blocking pair, just outside the corners of its lens
+        (where the two grown boundaries meet), one on each side of the passage.
+
+        Wall pairs: walk along the wall at height W/2 out of the grown obstacle (exact corners).
+        Obstacle pairs: leave the lens along the passage, then Newton onto the corner."""
+        n = len(self.names)
+        a, b, pa, pb, d = P.a[sel], P.b[sel], P.pa[sel], P.pb[sel], P.d[sel]
+        m = len(a)
+        wall = b >= n
+        nrm = (pb - pa) / np.maximum(d, 1e-12)[:, None]
+        t = np.stack([-nrm[:, 1], nrm[:, 0]], axis=1)
+        base = np.where(wall[:, None], pb - self.r * nrm, 0.5 * (pa + pb))
+        bb = np.where(wall, a, b)
+        V, rho = self.shapes.V, self.shapes.rho
+        shape_idx = np.concatenate([a, a, bb, bb])
+        dirs = np.concatenate([t, -t, t, -t])
+        s = gb.ray_exit(V[shape_idx], rho[shape_idx] + self.r, np.tile(base, (4, 1)), dirs).reshape(4, m)
+        s = np.where(wall, s[:2], np.minimum(s[:2], s[2:]))  # (2, m): leave the lens along +t, -t
+        out = np.empty((m, 2, 2))
+        out[:, 0] = base + s[0][:, None] * t
+        out[:, 1] = base - s[1][:, None] * t
+        pairs = np.nonzero(~wall)[0]
+        if len(pairs):
+            x0 = out[pairs].reshape(-1, 2)
+            I, J = np.repeat(a[pairs], 2), np.repeat(b[pairs], 2)
+            tips = gb.lens_tips(self.shapes, I, J, x0, self.r)
+            _, qu = gb.closest_on(self.shapes, tips, I)
+            _, qv = gb.closest_on(self.shapes, tips, J)
+            g = _unit(tips - qu) + _unit(tips - qv)  # increases both clearances
+            out[pairs] = (tips + PROBE_EPS_M * _unit(g)).reshape(-1, 2, 2)
+        if wall.any():
+            w = np.nonzero(wall)[0]
+            out[w, 0] += PROBE_EPS_M * (t[w] - nrm[w])
+            out[w, 1] += PROBE_EPS_M * (-t[w] - nrm[w])
+        return out
+
+    def _occluded(self, P: _Pairs, sel: np.ndarray) -> np.ndarray:
+        """Pairs whose closest-point segment runs through a third obstacle: not a local passage."""
+        n = len(self.names)
+        a, b = P.a[sel], np.where(P.b[sel] < n, P.b[sel], -1)
+        fr = np.array([0.25, 0.5, 0.75])
+        pts = (P.pa[sel][:, None, :] + fr[None, :, None] * (P.pb[sel] - P.pa[sel])[:, None, :]).reshape(-1, 2)
+        own = np.repeat(np.stack([a, b], axis=1), len(fr), axis=0)
+        inside = gb.min_clearance_below(self.shapes, pts, 0.0, self._c, self._R, own)
+        return inside.reshape(-1, len(fr)).any(1)
+
+    def free(self, pts: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+        """Whether the vehicle's centre may be at each point (clear of obstacles and wall by W/2).
+
+        `skip` (p, s): obstacles known to be clear of each point (-1 for none)."""
+        pts = np.atleast_2d(pts)
+        in_room = np.all((pts >= self.r) & (pts <= self.size - self.r), axis=1)
+        if not len(self.names):
+            return in_room
+        return in_room & ~gb.min_clearance_below(self.shapes, pts, self.r, self._c, self._R, skip)
+
+    def same_face_as_start(self, pts: np.ndarray) -> np.ndarray:
+        return self.face_ids(pts) == 0
+
+    def face_ids(self, pts: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
+        """Face labels of points (0 = the face of `ref`, default the vehicle's start; -1 = not free)."""
+        ref = np.asarray(self.scene.vehicle.start if ref is None else ref, float)
+        P = self.cycle_pairs()
+        pts = np.atleast_2d(np.asarray(pts, float))
+        ids = _face_labels(self._signatures(P, np.vstack([ref[None], pts])))[1:]
+        return np.where(self.free(pts), ids, -1)
+
+    # ---------------------------------------------------------------------------------- query
+
+    def cycle_pairs(self) -> _Pairs:
+        """The blocking pairs that can lie on a cycle (the 2-core of the blocking graph)."""
+        P = self.blocking_pairs()
+        n_nodes = len(self.names) + 4
+        alive = np.ones(len(P.a), bool)
+        while True:
+            deg = np.bincount(P.a[alive], minlength=n_nodes) + np.bincount(P.b[alive], minlength=n_nodes)
+            keep = alive & (deg[P.a] > 1) & (deg[P.b] > 1)
+            if keep.sum() == alive.sum():
+                break
+            alive = keep
+        return _Pairs(P.a[alive], P.b[alive], P.d[alive], P.pa[alive], P.pb[alive])
+
+    def query(self, corridor: bool = True, robots: bool = False) -> QueryResult:
+        """Connectivity of start and goal at W; the corridor if connected, else the frontier gaps."""
+        t0 = time.perf_counter()
+        n = len(self.names)
+        P = self.cycle_pairs()
+        sel = np.nonzero((P.d > TOUCH_M) & (P.a < n))[0]  # passages worth probing
+        probes = self._probes(P, sel)
+        v = self.scene.vehicle
+        pts = np.vstack([np.asarray(v.start)[None], np.asarray(v.goal)[None], probes.reshape(-1, 2)])
+        face = _face_labels(self._signatures(P, pts))
+        own = np.stack([P.a[sel], np.where(P.b[sel] < n, P.b[sel], -1)], axis=1)  # clear by construction
+        face_probe = np.where(self.free(pts[2:], np.repeat(own, 2, axis=0)), face[2:], -1).reshape(-1, 2)
+        connected = bool(face[1] == 0)
+        on_loop = (face_probe == 0).any(1)
+        # On the loop and separating: one side in the start face, the other in another face or plugged.
+        frontier = np.nonzero((face_probe[:, 0] == 0) != (face_probe[:, 1] == 0))[0]
+        if len(frontier):
+            frontier = frontier[~self._occluded(P, sel[frontier])]
+        gaps = []
+        if len(frontier) and not connected:
+            names = self.component_names()
+            for row in frontier.tolist():
+                f = face_probe[row]
+                br = self._bridge(P, int(sel[row]), names, probes[row], (int(f[0]), int(f[1])))
+                k = 0 if f[0] == 0 else 1
+                gaps.append(FrontierGap(bridge=br, start_side=tuple(map(float, probes[row, k])),
+                                        beyond_side=tuple(map(float, probes[row, 1 - k])),
+                                        beyond_face=int(f[1 - k]) if f[1 - k] >= 0 else None))
+            gaps = _merge_by_components(gaps)
+        res = QueryResult(connected=connected, width=self.width, frontier_gaps=gaps,
+                          build_ms=self.build_ms, n_faces=int(len(np.unique(face))))
+        res._loop_src = (self, P, sel[on_loop], probes[on_loop], face_probe[on_loop])
+        if connected and corridor:
+            from pichs_drake.corridor import corridor_polyline
+            res.corridor = corridor_polyline(self.scene, self.width)
+        if robots and gaps:
+            res.frontier_gaps = self.robot_access(gaps)
+        res.query_ms = 1e3 * (time.perf_counter() - t0)
+        return res
+
+    def _bridge(self, P: _Pairs, e: int, names: dict[int, str], probes=None, faces=(None, None)) -> Bridge:
+        n = len(self.names)
+        a, b = int(P.a[e]), int(P.b[e])
+        oa = self.names[a]
+        ob = f"{WALL}:{SIDES[b - n]}" if b >= n else self.names[b]
+        mov = tuple(nm for i, nm in ((a, oa), (b, ob)) if i < n and self.movable[i])
+        return Bridge(between=(names[a], names[b] if b < n else WALL), obstacles=(oa, ob), width=float(P.d[e]),
+                      points=(tuple(map(float, P.pa[e])), tuple(map(float, P.pb[e]))), movable=mov,
+                      faces=faces, probes=None if probes is None else tuple(tuple(map(float, p)) for p in probes))
+
+    def robot_access(self, gaps: list[FrontierGap]) -> list[FrontierGap]:
+        """Which robots can reach each side of each gap (robot-size clearance graph, 2 cm margin)."""
+        out = []
+        by_width: dict[float, WCCG] = {}
+        for g in gaps:
+            starts, beyond = [], []
+            for r in self.scene.robots:
+                w = round(2 * r.radius + 0.02, 6)
+                if w not in by_width:
+                    by_width[w] = WCCG(self.scene, w)
+                gr = by_width[w]
+                f = gr.face_ids(np.array([g.start_side, g.beyond_side]), ref=np.array(r.pose[:2]))
+                if f[0] == 0:
+                    starts.append(r.name)
+                if f[1] == 0:
+                    beyond.append(r.name)
+            out.append(replace(g, robots_start_side=tuple(starts), robots_beyond_side=tuple(beyond)))
+        return out
+
+    # ---------------------------------------------------------------------------------- graph view
+
+    @property
+    def graph(self):
+        """The networkx view: centroid and bridge nodes, centroid-bridge and bridge-bridge edges."""
+        if self._graph is None:
+            from pichs_drake.wccg_graph import build_graph
+            self._graph = build_graph(self)
+        return self._graph
+
+    def bridges(self) -> list[Bridge]:
+        """Every local passage: component pairs closer than W + NEIGHBOUR_MARGIN_M (narrowest pair each)."""
+        n = len(self.names)
+        if self.extra_m < NEIGHBOUR_MARGIN_M:  # widen the exact pairs to the neighbourhood once
+            self.extra_m = NEIGHBOUR_MARGIN_M
+            self._compute_pairs(*np.triu_indices(n, 1))
+        names = self.component_names()
+        I, J = np.nonzero(np.triu(self._D < self.width + NEIGHBOUR_MARGIN_M, 1) & np.triu(self._D > TOUCH_M, 1))
+        oi, ok = np.nonzero((self._DW < self.width + NEIGHBOUR_MARGIN_M) & (self._DW > TOUCH_M))
+        P = _Pairs(np.concatenate([I, oi]), np.concatenate([J, n + ok]),
+                   np.concatenate([self._D[I, J], self._DW[oi, ok]]),
+                   np.concatenate([self._PA[I, J], self._PW[oi, ok]]),
+                   np.concatenate([self._PA[J, I], self._QW[oi, ok]]))
+        best: dict[tuple[str, str], int] = {}
+        for e in range(len(P.a)):
+            a, b = int(P.a[e]), int(P.b[e])
+            key = tuple(sorted((names[a], names[b] if b < n else WALL)))
+            if key[0] == key[1]:
+                continue
+            if key not in best or P.d[e] < P.d[best[key]]:
+                best[key] = e
+        return [self._bridge(P, e, names) for e in best.values()]
+
+
+_HASH = np.random.default_rng(12345).integers(1, 2 ** 61, size=4096, dtype=np.int64) | 1
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+
+
+def _face_labels(sig: np.ndarray) -> np.ndarray:
+    """Face label per signature row: 0 for rows equal to row 0 (exact), others grouped by hash."""
+    if sig.shape[1] == 0:
+        return np.zeros(len(sig), dtype=np.int64)
+    same = np.all(sig == sig[0], axis=1)
+    keys = (sig - sig[0]) @ _HASH[:sig.shape[1]]  # wraps modulo 2^64: a random linear hash
+    _, inv = np.unique(keys, return_inverse=True)
+    return np.where(same, 0, inv.ravel() + 1)
+
+
+def _merge_by_components(gaps: list[FrontierGap]) -> list[FrontierGap]:
+    """One gap per pair of components (the narrowest of their frontier passages)."""
+    best: dict[tuple, FrontierGap] = {}
+    for g in gaps:
+        key = tuple(sorted(g.bridge.between)) + (-1 if g.beyond_face is None else g.beyond_face,)
+        if key not in best or g.width < best[key].width:
+            best[key] = g
+    return sorted(best.values(), key=lambda g: g.width)
+
+
+def build_and_query(scene: Scene, width: float | None = None, corridor: bool = True) -> QueryResult:
+    return WCCG(scene, width).query(corridor=corridor)
+
