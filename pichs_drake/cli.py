@@ -105,6 +105,9 @@ def cmd_wccg(args) -> int:
         return 0
     print(f"{scene.name}: W = {w.width:g} m, {'connected' if q.connected else 'blocked'} "
           f"({q.n_faces} faces, build {q.build_ms:.2f} ms, query {q.query_ms:.2f} ms)")
+    for key, ok in (("start", q.start_free), ("goal", q.goal_free)):
+        if not ok:
+            print(f"  the vehicle's {key} disk (W = {w.width:g} m) overlaps an obstacle or the wall")
     if q.corridor:
         length = sum(((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5 for a, b in zip(q.corridor, q.corridor[1:]))
         print(f"  corridor: {len(q.corridor)} points, {length:.2f} m")

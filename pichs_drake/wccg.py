@@ -13,7 +13,7 @@ pair) about it, relative to the vehicle's start. Equal signatures, same face.
 Faces are labelled at the goal (the connectivity query) and at *probes*: free points just outside
 each blocking pair's lens, one on each side of the passage. A blocking pair with one side in the
 start's face and the other side in another face is a frontier gap: opening it merges the two.
-All of this is numpy over arrays (geometry_batch); the networkx view is built on demand.
+The inner loops are compiled (wccg_kernels); the networkx view is built on demand.
 """
 from __future__ import annotations
 
@@ -23,11 +23,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pichs_drake import geometry_batch as gb
+from pichs_drake import wccg_kernels as kn
 from pichs_drake.errors import InputError
 from pichs_drake.scene import Scene
 
 WALL = "wall"
 SIDES = ("left", "bottom", "right", "top")
+PLUGGED = np.iinfo(np.int64).min  # face key of a probe covered by a third obstacle
 TOUCH_M = 1e-4  # [m] closer than this, two obstacles touch: one component
 PROBE_EPS_M = 1e-3  # [m] how far outside a lens a probe sits
 NEIGHBOUR_MARGIN_M = 1.0  # [m] pairs closer than W + this are bridges (local passages) in the graph view
@@ -42,7 +44,7 @@ class Bridge:
     width: float  # [m] distance between the closest points
     points: tuple[tuple[float, float], tuple[float, float]]  # closest points, on obstacles[0], obstacles[1]
     movable: tuple[str, ...]  # movable obstacles among `obstacles`
-    faces: tuple[int | None, int | None] = (None, None)  # face ids on its two sides (None: plugged)
+    faces: tuple[int | None, int | None] = (None, None)  # faces on its two sides (0 = start's; None: plugged)
     probes: tuple[tuple[float, float], tuple[float, float]] | None = None  # free points on the two sides
 
     @property
@@ -93,8 +95,15 @@ class QueryResult:
     corridor: list[tuple[float, float]] | None = None
     build_ms: float = 0.0
     query_ms: float = 0.0
-    n_faces: int = 1
+    start_free: bool = True  # False when the vehicle's start disk at this width hits something
+    goal_free: bool = True
     _loop_src: tuple | None = None
+    _face_keys: np.ndarray | None = None
+
+    @property
+    def n_faces(self) -> int:
+        """How many distinct faces the start, goal and probes fall in."""
+        return 1 if self._face_keys is None else int(len(np.unique(self._face_keys)))
 
     @property
     def loop(self) -> list[Bridge]:
@@ -103,7 +112,9 @@ class QueryResult:
             return []
         w, P, rows, probes, faces = self._loop_src
         names = w.component_names()
-        out = [w._bridge(P, int(e), names, pr, (int(f[0]), int(f[1]))) for e, pr, f in zip(rows, probes, faces)]
+        small: dict[int, int] = {0: 0}
+        out = [w._bridge(P, int(e), names, pr, tuple(None if x == PLUGGED else small.setdefault(int(x), len(small))
+                                                     for x in f)) for e, pr, f in zip(rows, probes, faces)]
         start = np.asarray(w.scene.vehicle.start)
         out.sort(key=lambda br: float(np.arctan2(*(np.mean(br.points, axis=0) - start)[::-1])))
         return out
@@ -112,7 +123,8 @@ class QueryResult:
         return {"connected": self.connected, "width": self.width,
                 "corridor": None if self.corridor is None else [list(map(float, p)) for p in self.corridor],
                 "frontier_gaps": [g.to_json() for g in self.frontier_gaps],
-                "build_ms": round(self.build_ms, 4), "query_ms": round(self.query_ms, 4)}
+                "build_ms": round(self.build_ms, 4), "query_ms": round(self.query_ms, 4),
+                "start_free": self.start_free, "goal_free": self.goal_free}
 
 
 @dataclass
@@ -151,9 +163,10 @@ class WCCG:
 
     def _build_all(self) -> None:
         n = len(self.names)
-        self._c = self.shapes.centroids
-        self._R = self.shapes.bounding_radius()
-        I, J = np.triu_indices(n, 1)
+        self._c = np.zeros((n, 2))
+        self._R = np.zeros(n)
+        kn.centres(self.shapes.V, self.shapes.k, self.shapes.rho, np.arange(n), self._c, self._R)
+        self._iu = I, J = np.triu_indices(n, 1)
         self._D = np.full((n, n), np.inf)  # obstacle-obstacle clearance (only pairs near enough)
         self._PA = np.zeros((n, n, 2))
         self._DW = np.zeros((n, 4))  # obstacle-wall side clearance (left, bottom, right, top)
@@ -164,32 +177,20 @@ class WCCG:
 
     def _compute_pairs(self, I: np.ndarray, J: np.ndarray) -> None:
         """Exact clearances for pairs whose bounding circles come within W + NEIGHBOUR_MARGIN."""
-        near = np.linalg.norm(self._c[I] - self._c[J], axis=1) - self._R[I] - self._R[J] \
-            < self.width + self.extra_m
         self._D[I, J] = self._D[J, I] = np.inf
+        near = kn.near_pairs(self._c, self._R, I, J, self.width + self.extra_m)
         I, J = I[near], J[near]
         if len(I):
-            d, pa, pb = gb.pair_distances(self.shapes, I, J)
+            sa = self.shapes
+            d, pa, pb = kn.pair_clearance(sa.V, sa.E, sa.rho, sa.k, I, J)
             self._D[I, J] = self._D[J, I] = d
             self._PA[I, J] = pa
             self._PA[J, I] = pb
 
     def _compute_walls(self, idx: np.ndarray) -> None:
-        V, rho = self.shapes.V[idx], self.shapes.rho[idx]
-        X, Y = self.size
-        ar = np.arange(len(idx))
-        for k, (axis, lo) in enumerate(((0, True), (1, True), (0, False), (1, False))):
-            coord = V[:, :, axis]
-            j = coord.argmin(1) if lo else coord.argmax(1)
-            p = V[ar, j].copy()
-            sign = -1.0 if lo else 1.0
-            p[:, axis] += sign * rho
-            q = p.copy()
-            q[:, axis] = 0.0 if lo else (X, Y)[axis]
-            self._DW[idx, k] = np.abs(p[:, axis] - q[:, axis]) * np.where(
-                (p[:, axis] >= 0) & (p[:, axis] <= (X, Y)[axis]), 1.0, -1.0)
-            self._PW[idx, k] = p
-            self._QW[idx, k] = q
+        """Clearance of obstacles `idx` to the four wall sides, their closest points and feet."""
+        kn.walls(self.shapes.V, self.shapes.rho, self.shapes.k, np.asarray(idx, np.int64), float(self.size[0]),
+                 float(self.size[1]), self._DW, self._PW, self._QW)
 
     def update(self, poses: dict[str, tuple[float, float, float]]) -> "WCCG":
         """Move the named obstacles; only their pairs are recomputed. Equals a rebuild."""
@@ -204,7 +205,7 @@ class WCCG:
         idx = np.array(sorted(set(idx)))
         self.shapes.set_poses(idx, np.array([poses[self.names[i]] for i in idx]))
         self.scene = self.scene.with_poses({self.names[i]: poses[self.names[i]] for i in idx})
-        self._c[idx] = self.shapes.centroids[idx]
+        kn.centres(self.shapes.V, self.shapes.k, self.shapes.rho, idx, self._c, self._R)
         n = len(self.names)
         others = np.arange(n)
         I = np.repeat(idx, n)
@@ -221,7 +222,9 @@ class WCCG:
     def blocking_pairs(self) -> _Pairs:
         """Obstacle-obstacle and obstacle-wall pairs closer than W, plus the 4 wall corners."""
         n = len(self.names)
-        I, J = np.nonzero(np.triu(self._D < self.width, 1))
+        I, J = self._iu
+        m = self._D[I, J] < self.width
+        I, J = I[m], J[m]
         oi, ok = np.nonzero(self._DW < self.width)
         a = np.concatenate([I, oi, n + np.array([0, 1, 2, 3])])
         b = np.concatenate([J, n + ok, n + np.array([1, 2, 3, 0])])
@@ -256,6 +259,10 @@ class WCCG:
 
     def component_names(self) -> dict[int, str]:
         """Obstacle index (and -1 for the wall) -> its component's name."""
+        if not ((self._D <= TOUCH_M).any() or (self._DW <= TOUCH_M).any()):  # nothing touches
+            out = dict(enumerate(self.names))
+            out[-1] = WALL
+            return out
         out = {-1: WALL}
         for comp in self.components():
             if comp[0] == -1:
@@ -282,106 +289,25 @@ class WCCG:
         return nodes, poly
 
     def _signatures(self, P: _Pairs, pts: np.ndarray) -> np.ndarray:
-        """Winding numbers (p, k) of a cycle basis of the blocking graph about points `pts`.
-
-        hit[p, seg] says whether the rightward ray from p crosses a drawn segment (half-open in y,
-        so exact for closed cycles); sig = hit @ Z with Z[seg, k] the signed use of that segment by
-        fundamental cycle k (spanning forest by depth-first search, one cycle per non-tree pair)."""
-        nodes, poly = self._drawing(P)
-        A, B = poly[:, :-1, :].reshape(-1, 2), poly[:, 1:, :].reshape(-1, 2)  # (3m, 2) segments
-        ylo, yhi = np.minimum(A[:, 1], B[:, 1]), np.maximum(A[:, 1], B[:, 1])
-        dy = B[:, 1] - A[:, 1]
-        slope = np.where(dy != 0, (B[:, 0] - A[:, 0]) / np.where(dy != 0, dy, 1.0), 0.0)
-        c = A[:, 0] - A[:, 1] * slope  # x of the segment's line at y = 0
-        f32 = np.float32
-        py, px = pts[:, 1:2].astype(f32), pts[:, 0:1].astype(f32)
-        hit = (ylo.astype(f32) <= py) & (py < yhi.astype(f32)) & (py * slope.astype(f32) + c.astype(f32) > px)
-        Z = self._cycle_matrix(P) * np.where(dy > 0, 1.0, -1.0)[:, None]
-        return (hit.astype(f32) @ Z.astype(f32)).astype(np.int64)
-
-    def _cycle_matrix(self, P: _Pairs) -> np.ndarray:
-        """(3m, k) signed incidence of pairs (each drawn as 3 segments) in the fundamental cycles."""
-        n_nodes = len(self.names) + 4
-        m = len(P.a)
-        adj: list[list[tuple[int, int, int]]] = [[] for _ in range(n_nodes)]
-        for e, (a, b) in enumerate(zip(P.a.tolist(), P.b.tolist())):
-            adj[a].append((b, e, 1))
-            adj[b].append((a, e, -1))
-        parent_edge = [(-1, 0)] * n_nodes  # (edge, sign) from the parent
-        parent = [-1] * n_nodes
-        seen = [False] * n_nodes
-        tree = [False] * m
-        order: list[int] = []  # non-root nodes, parents first
-        for root in range(n_nodes):
-            if seen[root] or not adj[root]:
-                continue
-            seen[root] = True
-            stack = [root]
-            while stack:
-                u = stack.pop()
-                for v, e, s in adj[u]:
-                    if not seen[v]:
-                        seen[v] = True
-                        tree[e] = True
-                        parent[v], parent_edge[v] = u, (e, s)
-                        order.append(v)
-                        stack.append(v)
-        T = np.zeros((m, n_nodes))  # T[:, v]: signed pairs on the tree path root -> v
-        for v in order:
-            e, sg = parent_edge[v]
-            T[:, v] = T[:, parent[v]]
-            T[e, v] += sg
-        nt = np.array([e for e in range(m) if not tree[e]], dtype=int)
-        C = T[:, P.a[nt]] - T[:, P.b[nt]]
-        C[nt, np.arange(len(nt))] += 1.0
-        return np.repeat(C, 3, axis=0)
+        """Winding numbers (p, k) of a cycle basis of the blocking graph about points `pts`
+        (kernels.signatures: ray crossings, DFS potentials, one cycle per non-tree pair)."""
+        _, poly = self._drawing(P)
+        return kn.signatures(poly, P.a.astype(np.int64), P.b.astype(np.int64), len(self.names) + 4,
+                             np.ascontiguousarray(pts, float))
 
     def _probes(self, P: _Pairs, sel: np.ndarray) -> np.ndarray:
         """Two free points (m, 2, 2) per selected blocking pair, just outside the corners of its lens
-        (where the two grown boundaries meet), one on each side of the passage.
-
-        Wall pairs: walk along the wall at height W/2 out of the grown obstacle (exact corners).
-        Obstacle pairs: leave the lens along the passage, then Newton onto the corner."""
-        n = len(self.names)
-        a, b, pa, pb, d = P.a[sel], P.b[sel], P.pa[sel], P.pb[sel], P.d[sel]
-        m = len(a)
-        wall = b >= n
-        nrm = (pb - pa) / np.maximum(d, 1e-12)[:, None]
-        t = np.stack([-nrm[:, 1], nrm[:, 0]], axis=1)
-        base = np.where(wall[:, None], pb - self.r * nrm, 0.5 * (pa + pb))
-        bb = np.where(wall, a, b)
-        V, rho = self.shapes.V, self.shapes.rho
-        shape_idx = np.concatenate([a, a, bb, bb])
-        dirs = np.concatenate([t, -t, t, -t])
-        s = gb.ray_exit(V[shape_idx], rho[shape_idx] + self.r, np.tile(base, (4, 1)), dirs).reshape(4, m)
-        s = np.where(wall, s[:2], np.minimum(s[:2], s[2:]))  # (2, m): leave the lens along +t, -t
-        out = np.empty((m, 2, 2))
-        out[:, 0] = base + s[0][:, None] * t
-        out[:, 1] = base - s[1][:, None] * t
-        pairs = np.nonzero(~wall)[0]
-        if len(pairs):
-            x0 = out[pairs].reshape(-1, 2)
-            I, J = np.repeat(a[pairs], 2), np.repeat(b[pairs], 2)
-            tips = gb.lens_tips(self.shapes, I, J, x0, self.r)
-            _, qu = gb.closest_on(self.shapes, tips, I)
-            _, qv = gb.closest_on(self.shapes, tips, J)
-            g = _unit(tips - qu) + _unit(tips - qv)  # increases both clearances
-            out[pairs] = (tips + PROBE_EPS_M * _unit(g)).reshape(-1, 2, 2)
-        if wall.any():
-            w = np.nonzero(wall)[0]
-            out[w, 0] += PROBE_EPS_M * (t[w] - nrm[w])
-            out[w, 1] += PROBE_EPS_M * (-t[w] - nrm[w])
-        return out
+        (where the two grown boundaries meet), one on each side of the passage (kernels.probes)."""
+        sa = self.shapes
+        return kn.probes(sa.V, sa.E, sa.rho, sa.k, P.a[sel], P.b[sel], P.pa[sel], P.pb[sel], P.d[sel],
+                         len(self.names), self.r, PROBE_EPS_M)
 
     def _occluded(self, P: _Pairs, sel: np.ndarray) -> np.ndarray:
         """Pairs whose closest-point segment runs through a third obstacle: not a local passage."""
+        sa = self.shapes
         n = len(self.names)
-        a, b = P.a[sel], np.where(P.b[sel] < n, P.b[sel], -1)
-        fr = np.array([0.25, 0.5, 0.75])
-        pts = (P.pa[sel][:, None, :] + fr[None, :, None] * (P.pb[sel] - P.pa[sel])[:, None, :]).reshape(-1, 2)
-        own = np.repeat(np.stack([a, b], axis=1), len(fr), axis=0)
-        inside = gb.min_clearance_below(self.shapes, pts, 0.0, self._c, self._R, own)
-        return inside.reshape(-1, len(fr)).any(1)
+        return kn.occluded(sa.V, sa.E, sa.rho, sa.k, self._c, self._R, P.a[sel],
+                           np.where(P.b[sel] < n, P.b[sel], -1), P.pa[sel], P.pb[sel])
 
     def free(self, pts: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
         """Whether the vehicle's centre may be at each point (clear of obstacles and wall by W/2).
@@ -391,7 +317,10 @@ class WCCG:
         in_room = np.all((pts >= self.r) & (pts <= self.size - self.r), axis=1)
         if not len(self.names):
             return in_room
-        return in_room & ~gb.min_clearance_below(self.shapes, pts, self.r, self._c, self._R, skip)
+        sa = self.shapes
+        skip = np.full((len(pts), 1), -1, dtype=np.int64) if skip is None else np.asarray(skip, dtype=np.int64)
+        return in_room & ~kn.covered(sa.V, sa.E, sa.rho, sa.k, self._c, self._R, np.ascontiguousarray(pts, float),
+                                     skip, self.r)
 
     def same_face_as_start(self, pts: np.ndarray) -> np.ndarray:
         return self.face_ids(pts) == 0
@@ -401,7 +330,10 @@ class WCCG:
         ref = np.asarray(self.scene.vehicle.start if ref is None else ref, float)
         P = self.cycle_pairs()
         pts = np.atleast_2d(np.asarray(pts, float))
-        ids = _face_labels(self._signatures(P, np.vstack([ref[None], pts])))[1:]
+        keys = _face_labels(self._signatures(P, np.vstack([ref[None], pts])))
+        _, inv = np.unique(keys, return_inverse=True)
+        inv = inv.ravel()
+        ids = np.where(inv == inv[0], 0, inv + 1)[1:]  # 0 = the face of ref, then 1, 2, ...
         return np.where(self.free(pts), ids, -1)
 
     # ---------------------------------------------------------------------------------- query
@@ -409,14 +341,7 @@ class WCCG:
     def cycle_pairs(self) -> _Pairs:
         """The blocking pairs that can lie on a cycle (the 2-core of the blocking graph)."""
         P = self.blocking_pairs()
-        n_nodes = len(self.names) + 4
-        alive = np.ones(len(P.a), bool)
-        while True:
-            deg = np.bincount(P.a[alive], minlength=n_nodes) + np.bincount(P.b[alive], minlength=n_nodes)
-            keep = alive & (deg[P.a] > 1) & (deg[P.b] > 1)
-            if keep.sum() == alive.sum():
-                break
-            alive = keep
+        alive = kn.two_core(P.a, P.b, len(self.names) + 4)
         return _Pairs(P.a[alive], P.b[alive], P.d[alive], P.pa[alive], P.pb[alive])
 
     def query(self, corridor: bool = True, robots: bool = False) -> QueryResult:
@@ -430,8 +355,9 @@ class WCCG:
         pts = np.vstack([np.asarray(v.start)[None], np.asarray(v.goal)[None], probes.reshape(-1, 2)])
         face = _face_labels(self._signatures(P, pts))
         own = np.stack([P.a[sel], np.where(P.b[sel] < n, P.b[sel], -1)], axis=1)  # clear by construction
-        face_probe = np.where(self.free(pts[2:], np.repeat(own, 2, axis=0)), face[2:], -1).reshape(-1, 2)
-        connected = bool(face[1] == 0)
+        face_probe = np.where(self.free(pts[2:], np.repeat(own, 2, axis=0)), face[2:], PLUGGED).reshape(-1, 2)
+        ends_free = self.free(pts[:2])
+        connected = bool(face[1] == 0 and ends_free.all())
         on_loop = (face_probe == 0).any(1)
         # On the loop and separating: one side in the start face, the other in another face or plugged.
         frontier = np.nonzero((face_probe[:, 0] == 0) != (face_probe[:, 1] == 0))[0]
@@ -440,16 +366,17 @@ class WCCG:
         gaps = []
         if len(frontier) and not connected:
             names = self.component_names()
+            small: dict[int, int] = {0: 0}  # face keys -> 0, 1, 2, ... in order of appearance
             for row in frontier.tolist():
-                f = face_probe[row]
-                br = self._bridge(P, int(sel[row]), names, probes[row], (int(f[0]), int(f[1])))
+                f = [None if x == PLUGGED else small.setdefault(int(x), len(small)) for x in face_probe[row]]
+                br = self._bridge(P, int(sel[row]), names, probes[row], (f[0], f[1]))
                 k = 0 if f[0] == 0 else 1
-                gaps.append(FrontierGap(bridge=br, start_side=tuple(map(float, probes[row, k])),
-                                        beyond_side=tuple(map(float, probes[row, 1 - k])),
-                                        beyond_face=int(f[1 - k]) if f[1 - k] >= 0 else None))
+                gaps.append(FrontierGap(bridge=br, start_side=tuple(probes[row, k].tolist()),
+                                        beyond_side=tuple(probes[row, 1 - k].tolist()), beyond_face=f[1 - k]))
             gaps = _merge_by_components(gaps)
-        res = QueryResult(connected=connected, width=self.width, frontier_gaps=gaps,
-                          build_ms=self.build_ms, n_faces=int(len(np.unique(face))))
+        res = QueryResult(connected=connected, width=self.width, frontier_gaps=gaps, build_ms=self.build_ms,
+                          start_free=bool(ends_free[0]), goal_free=bool(ends_free[1]))
+        res._face_keys = face
         res._loop_src = (self, P, sel[on_loop], probes[on_loop], face_probe[on_loop])
         if connected and corridor:
             from pichs_drake.corridor import corridor_polyline
@@ -466,8 +393,8 @@ class WCCG:
         ob = f"{WALL}:{SIDES[b - n]}" if b >= n else self.names[b]
         mov = tuple(nm for i, nm in ((a, oa), (b, ob)) if i < n and self.movable[i])
         return Bridge(between=(names[a], names[b] if b < n else WALL), obstacles=(oa, ob), width=float(P.d[e]),
-                      points=(tuple(map(float, P.pa[e])), tuple(map(float, P.pb[e]))), movable=mov,
-                      faces=faces, probes=None if probes is None else tuple(tuple(map(float, p)) for p in probes))
+                      points=(tuple(P.pa[e].tolist()), tuple(P.pb[e].tolist())), movable=mov, faces=faces,
+                      probes=None if probes is None else tuple(map(tuple, probes.tolist())))
 
     def robot_access(self, gaps: list[FrontierGap]) -> list[FrontierGap]:
         """Which robots can reach each side of each gap (robot-size clearance graph, 2 cm margin)."""
@@ -522,7 +449,7 @@ class WCCG:
         return [self._bridge(P, e, names) for e in best.values()]
 
 
-_HASH = np.random.default_rng(12345).integers(1, 2 ** 61, size=4096, dtype=np.int64) | 1
+_HASH = np.random.default_rng(12345).integers(1, 2 ** 61, size=1 << 14, dtype=np.int64) | 1
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -530,13 +457,10 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _face_labels(sig: np.ndarray) -> np.ndarray:
-    """Face label per signature row: 0 for rows equal to row 0 (exact), others grouped by hash."""
-    if sig.shape[1] == 0:
-        return np.zeros(len(sig), dtype=np.int64)
-    same = np.all(sig == sig[0], axis=1)
-    keys = (sig - sig[0]) @ _HASH[:sig.shape[1]]  # wraps modulo 2^64: a random linear hash
-    _, inv = np.unique(keys, return_inverse=True)
-    return np.where(same, 0, inv.ravel() + 1)
+    """Face key per signature row: 0 for rows equal to row 0 (exact), else a random linear hash."""
+    if sig.shape[1] > len(_HASH):
+        raise ValueError(f"too many independent cycles ({sig.shape[1]})")
+    return kn.face_keys(sig, _HASH)
 
 
 def _merge_by_components(gaps: list[FrontierGap]) -> list[FrontierGap]:

@@ -38,7 +38,7 @@ def build_graph(w) -> nx.Graph:
             name = "+".join(w.names[i] for i in comp)
             G.add_node(("c", name), kind="centroid", name=name, members=[w.names[i] for i in comp],
                        movable=bool(all(w.movable[i] for i in comp)),
-                       xy=tuple(map(float, w.shapes.centroids[comp].mean(0))))
+                       xy=tuple(map(float, w._c[comp].mean(0))))
     bridges = w.bridges()
     sides = [_side_points(w, br) for br in bridges]
     faces = w.face_ids(np.vstack(sides)).reshape(-1, 2) if bridges else np.zeros((0, 2), int)

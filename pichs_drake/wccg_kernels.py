@@ -1,0 +1,442 @@
+"""Compiled (numba) inner loops of the clearance graph: exact planar distances between convex cores,
+ray exits from grown cores, lens corners, coverage and ray-crossing tests.
+
+Shapes come as ShapeArrays fields: V (n, K, 2) padded CCW core vertices, E (n, K, 2) edge vectors,
+rho (n,) sweep radii, k (n,) vertex counts (1 = a point core). Only the first k[j] vertices and
+edges of obstacle j are read. Compiled once and cached next to this file (first import ~10 s).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_NOPY = dict(cache=True, nogil=True, fastmath=False)
+
+
+@njit(inline="always", **_NOPY)
+def _pt_seg(px, py, ax, ay, dx, dy):
+    dd = dx * dx + dy * dy
+    t = 0.0
+    if dd > 0.0:
+        t = ((px - ax) * dx + (py - ay) * dy) / dd
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    qx = ax + t * dx
+    qy = ay + t * dy
+    return math.sqrt((px - qx) ** 2 + (py - qy) ** 2), qx, qy
+
+
+@njit(**_NOPY)
+def _core_closest(V, E, k, j, px, py):
+    """Distance from (px, py) to the core of obstacle j (0 inside a polygon) and the closest point."""
+    best, bx, by = np.inf, 0.0, 0.0
+    for e in range(k[j]):
+        d, qx, qy = _pt_seg(px, py, V[j, e, 0], V[j, e, 1], E[j, e, 0], E[j, e, 1])
+        if d < best:
+            best, bx, by = d, qx, qy
+    return best, bx, by
+
+
+@njit(**_NOPY)
+def _inside_core(V, E, k, j, px, py):
+    """Strictly inside the polygon core of obstacle j (never for point cores)."""
+    if k[j] < 3:
+        return False
+    for e in range(k[j]):
+        if E[j, e, 0] * (py - V[j, e, 1]) - E[j, e, 1] * (px - V[j, e, 0]) <= 0.0:
+            return False
+    return True
+
+
+@njit(**_NOPY)
+def pair_clearance(V, E, rho, k, I, J):
+    """Clearances (m,) and closest points (m, 2) x 2 of obstacle pairs (I, J); negative if they overlap."""
+    m = len(I)
+    out = np.empty(m)
+    PA = np.empty((m, 2))
+    PB = np.empty((m, 2))
+    for q in range(m):
+        i, j = I[q], J[q]
+        best, ax, ay, bx, by = np.inf, 0.0, 0.0, 0.0, 0.0
+        for v in range(k[i]):
+            d, qx, qy = _core_closest(V, E, k, j, V[i, v, 0], V[i, v, 1])
+            if d < best:
+                best, ax, ay, bx, by = d, V[i, v, 0], V[i, v, 1], qx, qy
+        for v in range(k[j]):
+            d, qx, qy = _core_closest(V, E, k, i, V[j, v, 0], V[j, v, 1])
+            if d < best:
+                best, ax, ay, bx, by = d, qx, qy, V[j, v, 0], V[j, v, 1]
+        ux, uy = 0.0, 0.0
+        if best > 0.0:
+            ux, uy = (bx - ax) / best, (by - ay) / best
+        c = best - rho[i] - rho[j]
+        if c < 0.05:  # interpenetration is only possible this close
+            inside = False
+            for v in range(k[i]):
+                inside = inside or _inside_core(V, E, k, j, V[i, v, 0], V[i, v, 1])
+            for v in range(k[j]):
+                inside = inside or _inside_core(V, E, k, i, V[j, v, 0], V[j, v, 1])
+            if inside:
+                c = -abs(c) - 1e-9
+        out[q] = c
+        PA[q, 0], PA[q, 1] = ax + rho[i] * ux, ay + rho[i] * uy
+        PB[q, 0], PB[q, 1] = bx - rho[j] * ux, by - rho[j] * uy
+    return out, PA, PB
+
+
+@njit(**_NOPY)
+def _ray_exit(V, E, k, j, R, bx, by, ux, uy):
+    """Largest s with (bx, by) + s u inside core j grown by R (union of vertex disks and edge
+    rectangles; the ray starts inside)."""
+    best = -np.inf
+    for e in range(k[j]):
+        rx, ry = bx - V[j, e, 0], by - V[j, e, 1]
+        b = rx * ux + ry * uy
+        disc = b * b - (rx * rx + ry * ry - R * R)
+        if disc >= 0.0:
+            s = -b + math.sqrt(disc)
+            if s > best:
+                best = s
+        ex, ey = E[j, e, 0], E[j, e, 1]
+        L = math.sqrt(ex * ex + ey * ey)
+        if L <= 1e-12:
+            continue
+        ex, ey = ex / L, ey / L
+        lo, hi = -np.inf, np.inf
+        for axis in range(2):
+            if axis == 0:
+                alpha, beta, a_lo, a_hi = ey * rx - ex * ry, ey * ux - ex * uy, -R, R
+            else:
+                alpha, beta, a_lo, a_hi = ex * rx + ey * ry, ex * ux + ey * uy, 0.0, L
+            if abs(beta) < 1e-12:
+                if alpha < a_lo or alpha > a_hi:
+                    lo, hi = np.inf, -np.inf
+            else:
+                t1, t2 = (a_lo - alpha) / beta, (a_hi - alpha) / beta
+                if t1 > t2:
+                    t1, t2 = t2, t1
+                lo, hi = max(lo, t1), min(hi, t2)
+        if lo <= hi and hi > best:
+            best = hi
+    return best
+
+
+@njit(**_NOPY)
+def _unit(x, y):
+    n = math.sqrt(x * x + y * y)
+    if n < 1e-12:
+        return 0.0, 0.0
+    return x / n, y / n
+
+
+@njit(**_NOPY)
+def probes(V, E, rho, k, a, b, pa, pb, d, n, r, eps):
+    """Two free points (m, 2, 2) per blocking pair just outside the corners of its lens.
+
+    b >= n means wall side b - n: walk along the wall at height r out of the grown obstacle.
+    Otherwise leave the lens along the passage, then 4 Newton steps onto the corner where both
+    clearances equal r, and step eps out along the sum of both clearance gradients."""
+    m = len(a)
+    out = np.empty((m, 2, 2))
+    for q in range(m):
+        nx, ny = _unit(pb[q, 0] - pa[q, 0], pb[q, 1] - pa[q, 1])
+        tx, ty = -ny, nx
+        i = a[q]
+        wall = b[q] >= n
+        if wall:
+            bx, by = pb[q, 0] - r * nx, pb[q, 1] - r * ny
+        else:
+            bx, by = 0.5 * (pa[q, 0] + pb[q, 0]), 0.5 * (pa[q, 1] + pb[q, 1])
+        for side in range(2):
+            sg = 1.0 if side == 0 else -1.0
+            ux, uy = sg * tx, sg * ty
+            s = _ray_exit(V, E, k, i, r + rho[i], bx, by, ux, uy)
+            if wall:
+                out[q, side, 0] = bx + s * ux + eps * (ux - nx)
+                out[q, side, 1] = by + s * uy + eps * (uy - ny)
+                continue
+            j = b[q]
+            s = min(s, _ray_exit(V, E, k, j, r + rho[j], bx, by, ux, uy))
+            x, y = bx + s * ux, by + s * uy
+            for _ in range(4):
+                du, qux, quy = _core_closest(V, E, k, i, x, y)
+                dv, qvx, qvy = _core_closest(V, E, k, j, x, y)
+                gux, guy = _unit(x - qux, y - quy)
+                gvx, gvy = _unit(x - qvx, y - qvy)
+                fu, fv = du - rho[i] - r, dv - rho[j] - r
+                det = gux * gvy - guy * gvx
+                if abs(det) <= 1e-6:
+                    break
+                dx = -(gvy * fu - guy * fv) / det
+                dy = -(-gvx * fu + gux * fv) / det
+                step = math.sqrt(dx * dx + dy * dy)
+                if step > 0.25:
+                    dx, dy = dx * 0.25 / step, dy * 0.25 / step
+                x, y = x + dx, y + dy
+            du, qux, quy = _core_closest(V, E, k, i, x, y)
+            dv, qvx, qvy = _core_closest(V, E, k, j, x, y)
+            g1x, g1y = _unit(x - qux, y - quy)
+            g2x, g2y = _unit(x - qvx, y - qvy)
+            gx, gy = _unit(g1x + g2x, g1y + g2y)
+            out[q, side, 0] = x + eps * gx
+            out[q, side, 1] = y + eps * gy
+    return out
+
+
+@njit(**_NOPY)
+def covered(V, E, rho, k, cen, bound, P, skip, r):
+    """Whether each point (p, 2) is closer than r to an obstacle (or inside one), ignoring the
+    obstacles listed in skip (p, s) (-1 = none)."""
+    p = len(P)
+    out = np.zeros(p, dtype=np.bool_)
+    for q in range(p):
+        px, py = P[q, 0], P[q, 1]
+        for j in range(len(rho)):
+            sk = False
+            for c in range(skip.shape[1]):
+                if skip[q, c] == j:
+                    sk = True
+            if sk:
+                continue
+            lim = bound[j] + r
+            if (px - cen[j, 0]) ** 2 + (py - cen[j, 1]) ** 2 >= lim * lim:
+                continue
+            if _inside_core(V, E, k, j, px, py):
+                out[q] = True
+                break
+            d, _, _ = _core_closest(V, E, k, j, px, py)
+            if d - rho[j] < r:
+                out[q] = True
+                break
+    return out
+
+
+@njit(**_NOPY)
+def two_core(a, b, n_nodes):
+    """Mask of the edges in the 2-core of the graph (repeatedly drop edges at degree-1 nodes)."""
+    m = len(a)
+    alive = np.ones(m, dtype=np.bool_)
+    deg = np.zeros(n_nodes, dtype=np.int64)
+    for e in range(m):
+        deg[a[e]] += 1
+        deg[b[e]] += 1
+    changed = True
+    while changed:
+        changed = False
+        for e in range(m):
+            if alive[e] and (deg[a[e]] < 2 or deg[b[e]] < 2):
+                alive[e] = False
+                deg[a[e]] -= 1
+                deg[b[e]] -= 1
+                changed = True
+    return alive
+
+
+@njit(**_NOPY)
+def face_keys(sig, H):
+    """Per point: 0 if its signature equals point 0's (exact), else a random linear hash of it
+    (wrapping int64; equal signatures give equal keys, distinct ones collide with odds ~2^-61)."""
+    p, c = sig.shape
+    out = np.zeros(p, dtype=np.int64)
+    for q in range(p):
+        same = True
+        h = np.int64(0)
+        for j in range(c):
+            dlt = sig[q, j] - sig[0, j]
+            if dlt != 0:
+                same = False
+                h += dlt * H[j]
+        if not same:
+            out[q] = h if h != 0 else 1
+    return out
+
+
+@njit(**_NOPY)
+def signatures(poly, a, b, n_nodes, P):
+    """Winding numbers (p, c) about points P of the fundamental cycles of the blocking graph.
+
+    poly (m, 4, 2): each edge a -> b drawn as 3 segments. X[p, e]: signed crossings of the
+    rightward ray from P[p] with edge e (half-open in y, exact for closed cycles). A DFS spanning
+    forest gives potentials pot[p, v] (crossings along the tree path root -> v); non-tree edge e
+    closes the cycle pot[a] + X[e] - pot[b]."""
+    m = len(a)
+    p = len(P)
+    X = np.zeros((m, p), dtype=np.int64)  # edge-major: the inner loops run over points
+    for e in range(m):
+        for g in range(3):
+            ax, ay, bx, by = poly[e, g, 0], poly[e, g, 1], poly[e, g + 1, 0], poly[e, g + 1, 1]
+            if ay == by:
+                continue
+            lo, hi = min(ay, by), max(ay, by)
+            sg = 1 if by > ay else -1
+            slope = (bx - ax) / (by - ay)
+            for q in range(p):
+                py = P[q, 1]
+                if lo <= py < hi and ax + (py - ay) * slope > P[q, 0]:
+                    X[e, q] += sg
+    # adjacency (CSR) and DFS forest
+    deg = np.zeros(n_nodes + 1, dtype=np.int64)
+    for e in range(m):
+        deg[a[e] + 1] += 1
+        deg[b[e] + 1] += 1
+    start = np.cumsum(deg)
+    fill = start[:-1].copy()
+    nbr = np.empty(2 * m, dtype=np.int64)
+    eid = np.empty(2 * m, dtype=np.int64)
+    sgn = np.empty(2 * m, dtype=np.int64)
+    for e in range(m):
+        nbr[fill[a[e]]], eid[fill[a[e]]], sgn[fill[a[e]]] = b[e], e, 1
+        fill[a[e]] += 1
+        nbr[fill[b[e]]], eid[fill[b[e]]], sgn[fill[b[e]]] = a[e], e, -1
+        fill[b[e]] += 1
+    parent = -np.ones(n_nodes, dtype=np.int64)
+    pedge = -np.ones(n_nodes, dtype=np.int64)
+    psign = np.zeros(n_nodes, dtype=np.int64)
+    seen = np.zeros(n_nodes, dtype=np.bool_)
+    tree = np.zeros(m, dtype=np.bool_)
+    order = np.empty(n_nodes, dtype=np.int64)
+    n_order = 0
+    stack = np.empty(n_nodes, dtype=np.int64)
+    for root in range(n_nodes):
+        if seen[root] or start[root + 1] == start[root]:
+            continue
+        seen[root] = True
+        stack[0] = root
+        top = 1
+        while top > 0:
+            top -= 1
+            u = stack[top]
+            for c in range(start[u], start[u + 1]):
+                v = nbr[c]
+                if not seen[v]:
+                    seen[v] = True
+                    tree[eid[c]] = True
+                    parent[v], pedge[v], psign[v] = u, eid[c], sgn[c]
+                    order[n_order] = v
+                    n_order += 1
+                    stack[top] = v
+                    top += 1
+    pot = np.zeros((n_nodes, p), dtype=np.int64)
+    for t in range(n_order):
+        v = order[t]
+        for q in range(p):
+            pot[v, q] = pot[parent[v], q] + psign[v] * X[pedge[v], q]
+    n_nt = m - tree.sum()
+    sig = np.zeros((n_nt, p), dtype=np.int64)
+    col = 0
+    for e in range(m):
+        if tree[e]:
+            continue
+        for q in range(p):
+            sig[col, q] = pot[a[e], q] + X[e, q] - pot[b[e], q]
+        col += 1
+    return sig.T.copy()
+
+
+@njit(**_NOPY)
+def occluded(V, E, rho, k, cen, bound, a, b, pa, pb):
+    """Whether the closest-point segment of each pair runs through a third obstacle's footprint."""
+    m = len(a)
+    out = np.zeros(m, dtype=np.bool_)
+    for q in range(m):
+        for f in (0.25, 0.5, 0.75):
+            px = pa[q, 0] + f * (pb[q, 0] - pa[q, 0])
+            py = pa[q, 1] + f * (pb[q, 1] - pa[q, 1])
+            for j in range(len(rho)):
+                if j == a[q] or j == b[q]:
+                    continue
+                if (px - cen[j, 0]) ** 2 + (py - cen[j, 1]) ** 2 >= bound[j] ** 2:
+                    continue
+                if _inside_core(V, E, k, j, px, py):
+                    out[q] = True
+                elif rho[j] > 0.0:
+                    d, _, _ = _core_closest(V, E, k, j, px, py)
+                    out[q] = out[q] or d < rho[j]
+            if out[q]:
+                break
+    return out
+
+
+@njit(**_NOPY)
+def pose_cores(body, k, poses, idx, V, E):
+    """V[j] = R(theta_j) body[j] + (x_j, y_j) and its edge vectors E[j], for j in idx (in place)."""
+    K = body.shape[1]
+    for q in range(len(idx)):
+        j = idx[q]
+        c, s = math.cos(poses[q, 2]), math.sin(poses[q, 2])
+        for v in range(K):
+            V[j, v, 0] = c * body[j, v, 0] - s * body[j, v, 1] + poses[q, 0]
+            V[j, v, 1] = s * body[j, v, 0] + c * body[j, v, 1] + poses[q, 1]
+        for v in range(K):
+            w = (v + 1) % k[j] if v < k[j] else v
+            E[j, v, 0] = V[j, w, 0] - V[j, v, 0]
+            E[j, v, 1] = V[j, w, 1] - V[j, v, 1]
+
+
+@njit(**_NOPY)
+def centres(V, k, rho, idx, cen, bound):
+    """Vertex mean of each core and the bounding radius about it (sweep included), for j in idx."""
+    for q in range(len(idx)):
+        j = idx[q]
+        cx, cy = 0.0, 0.0
+        for v in range(k[j]):
+            cx += V[j, v, 0]
+            cy += V[j, v, 1]
+        cx /= k[j]
+        cy /= k[j]
+        r = 0.0
+        for v in range(k[j]):
+            r = max(r, math.sqrt((V[j, v, 0] - cx) ** 2 + (V[j, v, 1] - cy) ** 2))
+        cen[j, 0], cen[j, 1], bound[j] = cx, cy, r + rho[j]
+
+
+@njit(**_NOPY)
+def walls(V, rho, k, idx, X, Y, DW, PW, QW):
+    """Clearance to the sides (left, bottom, right, top), closest points and feet, for j in idx
+    (negative when the obstacle crosses the wall)."""
+    for q in range(len(idx)):
+        j = idx[q]
+        lo = np.array([np.inf, np.inf])
+        hi = np.array([-np.inf, -np.inf])
+        ilo = np.zeros(2, dtype=np.int64)
+        ihi = np.zeros(2, dtype=np.int64)
+        for v in range(k[j]):
+            for ax in range(2):
+                if V[j, v, ax] < lo[ax]:
+                    lo[ax], ilo[ax] = V[j, v, ax], v
+                if V[j, v, ax] > hi[ax]:
+                    hi[ax], ihi[ax] = V[j, v, ax], v
+        for side in range(4):
+            ax = side % 2
+            v = ilo[ax] if side < 2 else ihi[ax]
+            px, py = V[j, v, 0], V[j, v, 1]
+            lim = 0.0 if side < 2 else (X if ax == 0 else Y)
+            sg = -1.0 if side < 2 else 1.0
+            if ax == 0:
+                px += sg * rho[j]
+                PW[j, side, 0], PW[j, side, 1] = px, py
+                QW[j, side, 0], QW[j, side, 1] = lim, py
+                DW[j, side] = (lim - px) * sg
+            else:
+                py += sg * rho[j]
+                PW[j, side, 0], PW[j, side, 1] = px, py
+                QW[j, side, 0], QW[j, side, 1] = px, lim
+                DW[j, side] = (lim - py) * sg
+
+
+@njit(**_NOPY)
+def near_pairs(cen, bound, I, J, limit):
+    """Indices q of the pairs (I[q], J[q]) whose bounding circles come closer than `limit`."""
+    out = np.empty(len(I), dtype=np.int64)
+    m = 0
+    for q in range(len(I)):
+        i, j = I[q], J[q]
+        dc = math.sqrt((cen[i, 0] - cen[j, 0]) ** 2 + (cen[i, 1] - cen[j, 1]) ** 2)
+        if dc - bound[i] - bound[j] < limit:
+            out[m] = q
+            m += 1
+    return out[:m]
