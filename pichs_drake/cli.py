@@ -120,6 +120,45 @@ def cmd_wccg(args) -> int:
     return 0
 
 
+def cmd_modes(args) -> int:
+    import numpy as np
+
+    from pichs_drake.errors import UnknownObstacleError
+    from pichs_drake.mode_report import mode_report
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene)
+    if args.obstacle not in scene.obstacle_names:
+        raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
+                                   f"(obstacles: {', '.join(scene.obstacle_names)})")
+    twist = np.array(args.twist, float)
+    if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
+        raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
+    if not scene.obstacle(args.obstacle).movable:
+        raise InputError(f"{args.obstacle} is fixed: it has no pushing modes")
+    result, drawing = mode_report(scene, args.obstacle, twist)
+    if args.png:
+        from pichs_drake.viz.modes_plot import save_mode_png
+
+        save_mode_png(scene, scene.obstacle(args.obstacle), *drawing, result, args.png,
+                      max(r.radius for r in scene.robots))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{args.obstacle}: twist (world) {np.round(twist, 4).tolist()}  J_F = {result['J_F']:.4g}  "
+          f"J_MF = {result['J_MF']:.4g}  ({result['solve_ms']:.1f} ms)")
+    fw = result["friction_wrench"]
+    print(f"  floor friction on it: fx {fw[0]:.2f} N, fy {fw[1]:.2f} N, tau {fw[2]:.2f} N m")
+    for c in result["contacts"]:
+        print(f"  {c['robot']} at ({c['point'][0]:.3f}, {c['point'][1]:.3f}) pushes "
+              f"({c['force'][0]:.2f}, {c['force'][1]:.2f}) N")
+    if result["J_F"] > 1e-6 * max(1.0, abs(fw[0]) + abs(fw[1])):
+        print("  the team cannot fully balance the friction for this motion (J_F > 0)")
+    if args.png:
+        print(f"wrote {args.png}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -154,6 +193,14 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
     w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
     w.set_defaults(func=cmd_wccg)
+    m = sub.add_parser("modes", help="the best pushing mode for an obstacle and a twist")
+    m.add_argument("scene", metavar="SCENE")
+    m.add_argument("--obstacle", required=True, metavar="NAME")
+    m.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
+                   help="desired twist of the obstacle, world frame [m/s, m/s, rad/s]")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.add_argument("--png", default=None, metavar="FILE", help="draw the mode")
+    m.set_defaults(func=cmd_modes)
     return p
 
 

@@ -9,24 +9,14 @@ from shapely.geometry import LineString, Point
 
 import raster_ref
 from conftest import SCENARIOS, base_scene_dict
+from tests_helpers import footprint
 from pichs_drake.cli import main
 from pichs_drake.generate import generate
 from pichs_drake.scene import load_scene, parse_scene
 from pichs_drake.wccg import WALL, WCCG
 
 
-def fine_footprint(o):
-    """shapely footprint written here from the dataclass (disks to 256 sides), not the package's."""
-    x, y, th = o.pose
-    if o.shape == "cylinder":
-        return Point(x, y).buffer(o.radius, quad_segs=64)
-    if o.shape == "box":
-        a, b = o.size[0] / 2, o.size[1] / 2
-        pts = [(-a, -b), (a, -b), (a, b), (-a, b)]
-    else:
-        pts = o.vertices
-    c, s = np.cos(th), np.sin(th)
-    return shapely.Polygon([(x + c * u - s * v, y + s * u + c * v) for u, v in pts])
+fine_footprint = footprint
 
 
 def component_geometry(scene, name):

@@ -1,0 +1,117 @@
+"""Contact candidates on an obstacle's boundary: where a robot may push, and which of those it can
+reach and use for an intended motion."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from pichs_drake import geometry as geo
+from pichs_drake.scene import Obstacle, Scene
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Boundary points p_B (N, 2) with inward unit normals n_B (N, 2), body frame, in a fixed order
+    (the same shape always gives the same list, so indices can be stored in a ModeTable)."""
+
+    p_B: np.ndarray
+    n_B: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.p_B)
+
+
+def boundary_candidates(o: Obstacle, spacing_m: float = 0.1, max_count: int = 100) -> Candidates:
+    """Cached by geometry: see _boundary_candidates."""
+    return _candidates_cached(o.shape, o.size, o.vertices, o.radius, float(spacing_m), int(max_count))
+
+
+@lru_cache(maxsize=1024)
+def _candidates_cached(shape, size, vertices, radius, spacing_m, max_count) -> Candidates:
+    o = Obstacle(name="_", shape=shape, pose=(0.0, 0.0, 0.0), size=size, vertices=vertices, radius=radius)
+    return _boundary_candidates(o, spacing_m, max_count)
+
+
+def _boundary_candidates(o: Obstacle, spacing_m: float, max_count: int) -> Candidates:
+    """Points about `spacing_m` apart along the boundary: the midpoints of an odd number of equal
+    sub-segments of each edge (so each edge's midpoint is one), or evenly around a cylinder."""
+    if o.shape == "cylinder":
+        R = float(o.radius)  # type: ignore[arg-type]
+        m = max(8, int(round(2 * math.pi * R / spacing_m)))
+        a = 2 * math.pi * (np.arange(m) + 0.5) / m
+        u = np.column_stack([np.cos(a), np.sin(a)])
+        p, n = R * u, -u
+    else:
+        core = geo.core_vertices_B(o)
+        ps, ns = [], []
+        for i in range(len(core)):
+            a, b = core[i], core[(i + 1) % len(core)]
+            L = float(np.linalg.norm(b - a))
+            m = max(1, int(round(L / spacing_m)))
+            m += 1 - m % 2  # odd, so every edge's midpoint is a candidate (centred pushes)
+            t = (np.arange(m) + 0.5) / m
+            ps.append(a + t[:, None] * (b - a))
+            e = (b - a) / L
+            ns.append(np.tile([-e[1], e[0]], (m, 1)))  # CCW: the interior is on the left
+        p, n = np.vstack(ps), np.vstack(ns)
+    if len(p) > max_count:
+        keep = np.linspace(0, len(p) - 1, max_count).round().astype(int)
+        p, n = p[keep], n[keep]
+    return Candidates(p, n)
+
+
+def precontact_centres_W(o: Obstacle, cand: Candidates, robot_radius: float, standoff_m: float) -> np.ndarray:
+    """Robot centres (N, 2, world) just behind each contact: p - n (r + standoff)."""
+    c_B = cand.p_B - cand.n_B * (robot_radius + standoff_m)
+    return geo.transform_points(o.pose, c_B)
+
+
+def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: float, standoff_m: float,
+                   margin_m: float = 0.01) -> np.ndarray:
+    """Candidates where a robot disk at the pre-contact pose fits: inside the room and clear (by
+    `margin_m`) of every other obstacle (the pushed one is touched only at the contact). Whether
+    the robot can travel there is the transit planner's question (Part 4)."""
+    from pichs_drake import wccg_kernels as kn
+
+    c_W = precontact_centres_W(o, cand, robot_radius, standoff_m)
+    X, Y = scene.workspace.size
+    r = robot_radius + margin_m
+    ok = (c_W[:, 0] >= r) & (c_W[:, 1] >= r) & (c_W[:, 0] <= X - r) & (c_W[:, 1] <= Y - r)
+    if len(scene.obstacles) > 1 and ok.any():
+        sa, cen, bound = _scene_arrays(scene)
+        me = scene.obstacle_names.index(o.name) if o.name in scene.obstacle_names else -1
+        skip = np.full((len(c_W), 1), me, dtype=np.int64)
+        ok &= ~kn.covered(sa.V, sa.E, sa.rho, sa.k, cen, bound, np.ascontiguousarray(c_W), skip, r)
+    return ok
+
+
+@lru_cache(maxsize=16)
+def _scene_arrays(scene: Scene):
+    """Obstacle arrays of a scene with centres and bounding radii (cached: scenes are immutable)."""
+    from pichs_drake import geometry_batch as gb
+    from pichs_drake import wccg_kernels as kn
+
+    sa = gb.ShapeArrays.from_scene(scene)
+    n = len(scene.obstacles)
+    cen, bound = np.zeros((n, 2)), np.zeros(n)
+    kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
+    return sa, cen, bound
+
+
+def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Contacts that can push for twist v_B: the contact point moves into the normal,
+    n . (v + w x p) > 0."""
+    vx, vy, w = v_B
+    ux = vx - w * cand.p_B[:, 1]
+    uy = vy + w * cand.p_B[:, 0]
+    return cand.n_B[:, 0] * ux + cand.n_B[:, 1] * uy > tol * max(1.0, math.hypot(vx, vy) + abs(w))
+
+
+def overlapping_pairs(c_W: np.ndarray, robot_radius: float) -> list[tuple[int, int]]:
+    """Index pairs of pre-contact poses whose robot disks overlap (two robots cannot stand there)."""
+    d = np.linalg.norm(c_W[:, None, :] - c_W[None, :, :], axis=2)
+    I, J = np.nonzero(np.triu(d < 2 * robot_radius, 1))
+    return list(zip(I.tolist(), J.tolist()))
