@@ -2,9 +2,10 @@
 
     python benchmarks/bench_modes.py [--cases 200]
 
-Fresh: candidates, reachability, screening and exact selection (solve_mode). Hit: a ModeTable
-lookup with its repair LP, for an intent 3 degrees from a stored one. Obstacles of the nominal
-suite (seeds 0-9), random intent directions with rotation rates in +-0.3 rad/s.
+Fresh: candidates, reachability, screening and exact selection (solve_mode); each result goes into
+a ModeTable. Hit: then, scene by scene, a lookup with its repair LP for an intent 3 degrees from
+each stored one. Obstacles of the nominal suite (seeds 0-9), random intent directions with rotation
+rates in +-0.3 rad/s.
 """
 from __future__ import annotations
 
@@ -26,10 +27,11 @@ def main() -> None:
     rng = np.random.default_rng(0)
     scenes = [generate("nominal", s) for s in range(10)]
     solve_mode(scenes[0], scenes[0].obstacles[0], np.array([0.3, 0.0, 0.0]))  # warm up kernels and solvers
-    fresh, hit, nodes = [], [], []
+    fresh, hit = [], []
     table = ModeTable()
     misses = 0
-    for k in range(a.cases):
+    cases = []
+    for k in range(a.cases):  # phase 1: fresh solves fill the table
         s = scenes[k % len(scenes)]
         o = s.obstacles[int(rng.integers(len(s.obstacles)))]
         ang, w = rng.uniform(-math.pi, math.pi), rng.uniform(-0.3, 0.3)
@@ -41,7 +43,9 @@ def main() -> None:
             continue
         fresh.append(time.perf_counter() - t0)
         table.insert(s, o, m)
-        v2 = np.array([0.3 * math.cos(ang + 0.05), 0.3 * math.sin(ang + 0.05), w])
+        cases.append((s, o, np.array([0.3 * math.cos(ang + 0.05), 0.3 * math.sin(ang + 0.05), w])))
+    cases.sort(key=lambda c: id(c[0]))  # phase 2: lookups, scene by scene as a search would ask
+    for s, o, v2 in cases:
         t0 = time.perf_counter()
         got = table.lookup(s, o, v2)
         if got is None:

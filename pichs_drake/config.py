@@ -1,8 +1,17 @@
-"""Loading dataclass configs (controllers/*.yaml) with typed errors instead of tracebacks."""
+"""Loading dataclass configs (controllers/*.yaml) with typed errors instead of tracebacks.
+
+Every field of a config dataclass has a default; a YAML file overrides some of them. Unknown keys
+and values of the wrong type are refused with one line naming the file and the key. (Drake's
+yaml_load_typed does not resolve postponed annotations such as `list[float]`, hence this loader.)
+"""
 from __future__ import annotations
 
+import dataclasses
+import math
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
+
+import yaml
 
 from pichs_drake.errors import InputError
 
@@ -14,16 +23,47 @@ CONTROLLERS_DIR = REPO_ROOT / "controllers"
 SCENARIOS_DIR = MODELS_DIR / "scenarios"
 
 
+def _coerce(value: Any, default: Any, where: str) -> Any:
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise InputError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"{where}: expected a finite number, got {value!r}")
+        if isinstance(default, int) and not isinstance(default, bool):
+            if float(value) != int(value):
+                raise InputError(f"{where}: expected an integer, got {value!r}")
+            return int(value)
+        return float(value)
+    if isinstance(default, (list, tuple)):
+        if not isinstance(value, list) or len(value) != len(default):
+            raise InputError(f"{where}: expected a list of {len(default)} values, got {value!r}")
+        return type(default)(_coerce(v, d, f"{where}[{i}]") for i, (v, d) in enumerate(zip(value, default)))
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise InputError(f"{where}: expected a string, got {value!r}")
+        return value
+    return value
+
+
 def load_config(schema: type[T], path: str | Path | None) -> T:
     """Load `path` into the dataclass `schema` (defaults for missing fields); None gives the defaults."""
+    base = schema()
     if path is None:
-        return schema()
-    from pydrake.common.yaml import yaml_load_typed
-
+        return base
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{path}: no such config file")
     try:
-        return yaml_load_typed(schema=schema, filename=str(p), defaults=schema())
-    except RuntimeError as e:
-        raise InputError(f"{path}: {e}") from None
+        data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping of settings")
+    fields = {f.name for f in dataclasses.fields(base)}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        raise InputError(f"{path}: {unknown[0]}: unknown setting (known: {', '.join(sorted(fields))})")
+    values = {k: _coerce(v, getattr(base, k), f"{path}: {k}") for k, v in data.items()}
+    return dataclasses.replace(base, **values)  # type: ignore[type-var]

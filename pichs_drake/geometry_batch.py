@@ -52,7 +52,7 @@ class ShapeArrays:
 
     def set_poses(self, idx: np.ndarray, poses: np.ndarray) -> None:
         """Move obstacles `idx` to `poses` (m x 3); updates V, E (compiled kernel)."""
-        from pichs_drake.wccg_kernels import pose_cores
+        from pichs_drake.kernels import pose_cores
 
         if self.E is None:
             self.E = np.zeros_like(self.V)

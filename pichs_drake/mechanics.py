@@ -28,6 +28,10 @@ class FrictionPatch:
     mu: float
     gravity: float = 9.81
 
+    def __post_init__(self):
+        object.__setattr__(self, "px", np.ascontiguousarray(self.p_B[:, 0]))
+        object.__setattr__(self, "py", np.ascontiguousarray(self.p_B[:, 1]))
+
     @property
     def f_max_N(self) -> float:
         """Largest friction force: mu m g (pure translation)."""
@@ -81,15 +85,10 @@ def friction_wrench_B(patch: FrictionPatch, v_B: np.ndarray) -> np.ndarray:
 
     v_B (3,) or (k, 3). Each sample point resists its own velocity with mu m g / N; points at rest
     contribute nothing (the quasi-static limit of a rotation about a sample point)."""
-    V = np.atleast_2d(np.asarray(v_B, float))
-    px, py = patch.p_B[:, 0], patch.p_B[:, 1]
-    ux = V[:, 0:1] - V[:, 2:3] * py[None, :]  # (k, N) point velocities
-    uy = V[:, 1:2] + V[:, 2:3] * px[None, :]
-    sp = np.sqrt(ux * ux + uy * uy)
-    inv = np.where(sp > 1e-12, 1.0 / np.maximum(sp, 1e-12), 0.0)
-    f = patch.f_max_N / len(px)
-    fx, fy = -f * ux * inv, -f * uy * inv
-    out = np.stack([fx.sum(1), fy.sum(1), (px[None, :] * fy - py[None, :] * fx).sum(1)], axis=1)
+    from pichs_drake.kernels import friction_wrench
+
+    V = np.ascontiguousarray(np.atleast_2d(np.asarray(v_B, float)))
+    out = friction_wrench(patch.px, patch.py, patch.f_max_N / len(patch.p_B), V)
     return out[0] if np.ndim(v_B) == 1 else out
 
 

@@ -116,6 +116,8 @@ class ModeProblem:
         for e in range(2):
             self.G[:, e::2] = mech.contact_wrench_B(self.p_B, self.E[:, e]).T
         self._lp = None
+        self._lp_subset: tuple[int, ...] | None = None
+        self.all_contacts = tuple(range(N))
 
     def forces(self, lam: np.ndarray) -> np.ndarray:
         """(N, 2) contact forces from cone coefficients (2N,)."""
@@ -173,12 +175,14 @@ class ModeProblem:
             boxes = [b for b in prog.bounding_box_constraints()]
             self._lp = (prog, lam, boxes, ClpSolver(), self._residual)
         prog, lam, boxes, solver, _ = self._lp
-        ub1 = np.zeros(2 * len(self.p_B))
-        for i in subset:
-            ub1[2 * i:2 * i + 2] = np.inf
-        ub = np.tile(ub1, len(self.twists))
-        for bx in boxes:
-            bx.evaluator().set_bounds(np.zeros(len(ub)), ub)
+        if subset != self._lp_subset:
+            ub1 = np.zeros(2 * len(self.p_B))
+            for i in subset:
+                ub1[2 * i:2 * i + 2] = np.inf
+            ub = np.tile(ub1, len(self.twists))
+            for bx in boxes:
+                bx.evaluator().set_bounds(np.zeros(len(ub)), ub)
+            self._lp_subset = subset
         res = solver.Solve(prog)
         if not res.is_success():
             raise InfeasibleModeError(f"contact LP failed: {res.get_solution_result()}")
@@ -296,10 +300,13 @@ def solve_mode(scene: Scene, obstacle: Obstacle, v_B: np.ndarray, cfg: ModeConfi
 
 def _mode(obstacle: Obstacle, prob: ModeProblem, idx: np.ndarray, chosen: tuple[int, ...], J_MF: float,
           L: np.ndarray, betas: list[float], solve_ms: float) -> Mode:
-    F = prob.forces(L[0])[list(chosen)]
-    q = mech.contact_wrench_B(prob.p_B[list(chosen)], F).sum(0)
+    sel = list(chosen)
+    lam = np.zeros(2 * len(prob.p_B))
+    cols = np.ravel([[2 * i, 2 * i + 1] for i in sel])
+    lam[cols] = L[0][cols]
+    q = prob.G @ lam  # the chosen contacts' wrench for the desired twist
     J_F = float(np.dot(prob.w, np.abs(q + prob.Q[0])))
-    return Mode(obstacle=obstacle.name, twist_B=tuple(float(x) for x in prob.twists[0]),
-                contacts=tuple(int(idx[i]) for i in chosen), points_B=prob.p_B[list(chosen)],
-                normals_B=prob.n_B[list(chosen)], forces_B=F, J_F=J_F, J_MF=float(J_MF),
+    return Mode(obstacle=obstacle.name, twist_B=tuple(prob.twists[0].tolist()),
+                contacts=tuple(int(idx[i]) for i in sel), points_B=prob.p_B[sel],
+                normals_B=prob.n_B[sel], forces_B=prob.forces(lam)[sel], J_F=J_F, J_MF=max(0.0, float(J_MF)),
                 friction_B=prob.Q[0], solve_ms=solve_ms)

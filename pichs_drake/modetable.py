@@ -15,6 +15,7 @@ import math
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,15 @@ class Entry:
 
 
 def geometry_key(scene: Scene, o: Obstacle, n_robots: int) -> str:
+    """The table key of an obstacle's local geometry, friction and the team's limits."""
+    team = scene.robots[:n_robots]
+    return _key(o.shape, o.size, o.vertices, o.radius, float(o.mass), scene.physics.mu_ground,
+                scene.physics.mu_contact, min(r.max_force for r in team), max(r.radius for r in team), n_robots)
+
+
+@lru_cache(maxsize=4096)
+def _key(shape, size, vertices, radius, mass, mu_g, mu_c, f_max, r_rob, n_robots) -> str:
+    o = Obstacle(name="_", shape=shape, pose=(0.0, 0.0, 0.0), mass=mass, size=size, vertices=vertices, radius=radius)
     if o.shape == "box":
         dims = "x".join(f"{v:.2f}" for v in o.size)  # type: ignore[union-attr]
     elif o.shape == "cylinder":
@@ -45,10 +55,7 @@ def geometry_key(scene: Scene, o: Obstacle, n_robots: int) -> str:
     else:
         dims = ";".join(f"{a:.2f},{b:.2f}" for a, b in o.vertices)  # type: ignore[union-attr]
     mass_bucket = round(math.log(o.mass) / math.log(1.05))
-    f_max = min(r.max_force for r in scene.robots[:n_robots])
-    r_rob = max(r.radius for r in scene.robots[:n_robots])
-    ph = scene.physics
-    return f"{o.shape}|{dims}|m{mass_bucket}|g{ph.mu_ground:.2f}|c{ph.mu_contact:.2f}|F{f_max:.0f}|r{r_rob:.2f}|n{n_robots}"
+    return f"{o.shape}|{dims}|m{mass_bucket}|g{mu_g:.2f}|c{mu_c:.2f}|F{f_max:.0f}|r{r_rob:.2f}|n{n_robots}"
 
 
 def _repair_problem(scene: Scene, o: Obstacle, e: Entry, v_B: np.ndarray, cfg: ModeConfig, nr: int) -> ModeProblem:
@@ -89,62 +96,58 @@ class ModeTable:
 
     def _nearest(self, key: str, v_B: np.ndarray) -> tuple[tuple[str, int], Entry] | None:
         best, best_d = None, math.inf
-        speed = math.hypot(v_B[0], v_B[1])
+        vx, vy, w = (float(x) for x in v_B)
+        speed = math.hypot(vx, vy)
         for k in self._by_key.get(key, ()):
             e = self._entries[k]
-            ev = np.array(e.twist_B)
-            es = math.hypot(ev[0], ev[1])
-            if (speed > 1e-9) != (es > 1e-9) or abs(ev[2] - v_B[2]) > self.rate_tol:
+            ex, ey, ew = e.twist_B
+            es = math.hypot(ex, ey)
+            if (speed > 1e-9) != (es > 1e-9) or abs(ew - w) > self.rate_tol:
                 continue
             ang = 0.0
             if speed > 1e-9:
-                c = float(np.dot(ev[:2], v_B[:2])) / (es * speed)
-                ang = math.acos(max(-1.0, min(1.0, c)))
+                ang = math.acos(max(-1.0, min(1.0, (ex * vx + ey * vy) / (es * speed))))
             if ang > self.angle_tol:
                 continue
-            dist = ang + abs(ev[2] - v_B[2]) + abs(es - speed)
+            dist = ang + abs(ew - w) + abs(es - speed)
             if dist < best_d:
                 best, best_d = (k, e), dist
         return best
 
     def lookup(self, scene: Scene, o: Obstacle, v_B: np.ndarray, cfg: ModeConfig | None = None,
                n_robots: int | None = None) -> Mode | None:
-        """A repaired mode from the nearest entry, or None (a miss). Never an unreachable mode."""
+        """A repaired mode from the nearest entry, or None (a miss). Never an unreachable mode:
+        the stored contacts must be usable for v_B and their pre-contact disks clear in `scene`."""
         cfg = cfg or ModeConfig()
         t0 = time.perf_counter()
+        v_B = np.asarray(v_B, float)
         nr = len(scene.robots) if n_robots is None else n_robots
-        found = self._nearest(geometry_key(scene, o, nr), np.asarray(v_B, float))
+        found = self._nearest(geometry_key(scene, o, nr), v_B)
         if found is None:
             return None
         k, e = found
-        cand = ct.boundary_candidates(o, cfg.spacing_m, cfg.max_candidates)
-        idx = np.array(e.contacts, dtype=int)
-        if idx.max(initial=-1) >= len(cand):
-            return None
-        sub = ct.Candidates(cand.p_B[idx], cand.n_B[idx])
-        robots = scene.robots[:nr]
-        r_rob = max(r.radius for r in robots)
+        prob = e.problem
+        if prob is None:
+            prob = e.problem = _repair_problem(scene, o, e, v_B, cfg, nr)
+        sub = ct.Candidates(prob.p_B, prob.n_B)
+        r_rob = max(r.radius for r in scene.robots[:nr])
         # (the stored contacts' robots stand apart by construction: the key fixes shape and robot size)
         if not (ct.useful_mask(sub, v_B).all() and ct.reachable_mask(scene, o, sub, r_rob, cfg.standoff_m).all()):
             return None
         betas, n_nb = betas_for(cfg, nr)
-        twists = [np.asarray(v_B, float)] + neighbour_twists(np.asarray(v_B, float), n_nb, cfg.neighbour_angle_deg)
-        patch = mech.cached_patch(o, scene.physics.mu_ground, scene.physics.gravity)
-        if e.problem is None:
-            e.problem = _repair_problem(scene, o, e, np.asarray(v_B, float), cfg, nr)
-        else:
-            e.problem.set_twists(twists, patch)
-        prob = e.problem
+        twists = [v_B] + neighbour_twists(v_B, n_nb, cfg.neighbour_angle_deg) if n_nb else [v_B]
+        prob.set_twists(twists, mech.cached_patch(o, scene.physics.mu_ground, scene.physics.gravity))
         try:
-            J, L = prob.solve_fixed(tuple(range(len(idx))))
+            J, L = prob.solve_fixed(prob.all_contacts)
         except InfeasibleModeError:
             return None
-        tol = 1e-6 * max(1.0, patch.f_max_N) * sum(betas)
+        tol = 1e-6 * max(1.0, float(np.abs(prob.Q).max())) * sum(betas)
         if J > self.accept_ratio * e.J_MF + tol:
             return None
         e.hits += 1
         self._entries.move_to_end(k)
-        return _mode(o, prob, idx, tuple(range(len(idx))), J, L, betas, 1e3 * (time.perf_counter() - t0))
+        return _mode(o, prob, np.asarray(e.contacts), prob.all_contacts, J, L, betas,
+                     1e3 * (time.perf_counter() - t0))
 
     def insert(self, scene: Scene, o: Obstacle, mode: Mode, n_robots: int | None = None,
                cfg: ModeConfig | None = None) -> None:

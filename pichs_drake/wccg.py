@@ -13,7 +13,7 @@ pair) about it, relative to the vehicle's start. Equal signatures, same face.
 Faces are labelled at the goal (the connectivity query) and at *probes*: free points just outside
 each blocking pair's lens, one on each side of the passage. A blocking pair with one side in the
 start's face and the other side in another face is a frontier gap: opening it merges the two.
-The inner loops are compiled (wccg_kernels); the networkx view is built on demand.
+The inner loops are compiled (kernels); the networkx view is built on demand.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pichs_drake import geometry_batch as gb
-from pichs_drake import wccg_kernels as kn
+from pichs_drake import kernels as kn
 from pichs_drake.errors import InputError
 from pichs_drake.scene import Scene
 

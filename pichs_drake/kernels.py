@@ -1,5 +1,6 @@
-"""Compiled (numba) inner loops of the clearance graph: exact planar distances between convex cores,
-ray exits from grown cores, lens corners, coverage and ray-crossing tests.
+"""Compiled (numba) inner loops: exact planar distances between convex cores (clearance graph),
+ray exits from grown cores, lens corners, coverage and ray-crossing tests, and the floor friction
+of a sample patch (mechanics).
 
 Shapes come as ShapeArrays fields: V (n, K, 2) padded CCW core vertices, E (n, K, 2) edge vectors,
 rho (n,) sweep radii, k (n,) vertex counts (1 = a point core). Only the first k[j] vertices and
@@ -440,3 +441,24 @@ def near_pairs(cen, bound, I, J, limit):
             out[m] = q
             m += 1
     return out[:m]
+
+
+@njit(**_NOPY)
+def friction_wrench(px, py, f_point, V):
+    """Floor wrench (k, 3) on a patch of sample points (px, py) each carrying f_point of friction,
+    for twists V (k, 3) at the origin: every moving point resists its own velocity."""
+    out = np.zeros((V.shape[0], 3))
+    for t in range(V.shape[0]):
+        vx, vy, w = V[t, 0], V[t, 1], V[t, 2]
+        fx = fy = tau = 0.0
+        for i in range(len(px)):
+            ux = vx - w * py[i]
+            uy = vy + w * px[i]
+            sp = math.sqrt(ux * ux + uy * uy)
+            if sp > 1e-12:
+                gx, gy = -f_point * ux / sp, -f_point * uy / sp
+                fx += gx
+                fy += gy
+                tau += px[i] * gy - py[i] * gx
+        out[t, 0], out[t, 1], out[t, 2] = fx, fy, tau
+    return out

@@ -1,0 +1,24 @@
+"""Config files: defaults, overrides, and one-line errors."""
+import pytest
+
+from pichs_drake.config import load_config
+from pichs_drake.errors import InputError
+from pichs_drake.modes import ModeConfig
+from pichs_drake.station import StationConfig
+
+
+def test_overrides_and_errors(tmp_path):
+    f = tmp_path / "m.yaml"
+    f.write_text("spacing_m: 0.05\nresidual_weights: [1, 1, 2]\nneighbour_count: 3\n")
+    c = load_config(ModeConfig, f)
+    assert c.spacing_m == 0.05 and c.residual_weights == [1.0, 1.0, 2.0] and c.neighbour_count == 3
+    assert c.standoff_m == ModeConfig().standoff_m
+    for text, word in (("spacing: 1\n", "unknown"), ("spacing_m: fast\n", "number"),
+                       ("residual_weights: [1, 2]\n", "list"), ("neighbour_count: 2.5\n", "integer"),
+                       ("- 1\n", "mapping"), ("a: [\n", "YAML")):
+        f.write_text(text)
+        with pytest.raises(InputError, match=word):
+            load_config(ModeConfig, f)
+    with pytest.raises(InputError, match="no such"):
+        load_config(StationConfig, tmp_path / "none.yaml")
+    assert load_config(StationConfig, None) == StationConfig()
