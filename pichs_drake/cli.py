@@ -76,7 +76,7 @@ def cmd_demo(args) -> int:
         def progress(frac: float) -> None:
             bar.update(int(round(100 * frac)) - bar.n)
 
-        res = run_demo(scene, args.out, html=not args.no_html, progress=progress)
+        res = run_demo(scene, args.out, html=not args.no_html, progress=progress, live=args.live)
     p = res.push
     print(f"{scene.name}: {p.robot} pushed {p.obstacle} {res.displacement_m:.3f} m "
           f"(turned {res.rotation_deg:+.1f} deg) in {res.sim_time_s:.1f} s simulated, "
@@ -84,6 +84,15 @@ def cmd_demo(args) -> int:
     if res.html:
         print(f"wrote {res.html}")
     print(f"wrote {res.png}")
+    if args.live:
+        import time
+
+        print("Meshcat stays open; press Ctrl-C to quit")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
     return 0
 
 
@@ -184,6 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out", help="output directory (default out/)")
     d.add_argument("--no-html", action="store_true", help="skip the Meshcat recording")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.add_argument("--live", action="store_true", help="watch in Meshcat in real time (prints the URL)")
     d.set_defaults(func=cmd_demo)
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")

@@ -95,7 +95,7 @@ class DemoResult:
 
 
 def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_m: float = 0.6,
-             progress=None) -> DemoResult:
+             progress=None, live: bool = False) -> DemoResult:
     """Simulate the demo push in Drake; write out/demo.html (Meshcat recording) and out/demo.png."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
@@ -108,7 +108,9 @@ def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_
     push = pick_push(scene, push_m)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    meshcat = meshcat_viz.start_meshcat() if html else None
+    meshcat = meshcat_viz.start_meshcat() if (html or live) else None
+    if live:
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
     st = make_station(scene, meshcat=meshcat)
     builder = DiagramBuilder()
     builder.AddSystem(st.diagram)
@@ -134,6 +136,8 @@ def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_
     ctx = diagram.CreateDefaultContext()
     st.set_poses(ctx, scene.poses())
     sim = Simulator(diagram, ctx)
+    if live:
+        sim.set_target_realtime_rate(1.0)
     if meshcat is not None:
         meshcat_viz.set_top_camera(meshcat, scene.workspace.size)
         st.visualizer.StartRecording(False)
@@ -147,7 +151,7 @@ def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_
             progress(k / steps)
     wall = time.perf_counter() - t0
     html_path = None
-    if meshcat is not None:
+    if meshcat is not None and html:
         html_path = meshcat_viz.save_recording_html(meshcat, st.visualizer, out / "demo.html")
     final = st.scene_at(ctx)
     o0, o1 = scene.obstacle(push.obstacle).pose, final.obstacle(push.obstacle).pose
