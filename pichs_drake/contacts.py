@@ -71,10 +71,10 @@ def precontact_centres_W(o: Obstacle, cand: Candidates, robot_radius: float, sta
 
 
 def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: float, standoff_m: float,
-                   margin_m: float = 0.01) -> np.ndarray:
+                   margin_m: float = 0.02) -> np.ndarray:
     """Candidates where a robot disk at the pre-contact pose fits: inside the room and clear (by
-    `margin_m`) of every other obstacle (the pushed one is touched only at the contact). Whether
-    the robot can travel there is the transit planner's question (Part 4)."""
+    `margin_m`, the transit planner's margin) of every other obstacle (the pushed one is touched
+    only at the contact). Whether the robot can travel there is the transit planner's question."""
     from pichs_drake import kernels as kn
 
     c_W = precontact_centres_W(o, cand, robot_radius, standoff_m)

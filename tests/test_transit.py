@@ -1,0 +1,98 @@
+"""Robot transit: exact straight lines when free, detours around obstacles, refusals before simulating."""
+import numpy as np
+import pytest
+from shapely.geometry import LineString
+
+from conftest import SCENARIOS, base_scene_dict
+from tests_helpers import footprint
+from pichs_drake.errors import UnreachableError
+from pichs_drake.scene import load_scene, parse_scene
+from pichs_drake.transit import TransitConfig, TransitPlanner, plan_team_transit
+
+
+def scene_with(obstacles, robots=None):
+    d = base_scene_dict()
+    d["obstacles"] = obstacles
+    if robots is not None:
+        d["robots"] = robots
+    return parse_scene(d)
+
+
+def min_clearance(scene, pts, step=0.005):
+    line = LineString(pts)
+    obs = [footprint(o) for o in scene.obstacles]
+    X, Y = scene.workspace.size
+    worst = np.inf
+    for t in np.arange(0, line.length + step, step):
+        p = line.interpolate(t)
+        worst = min([worst, p.x, p.y, X - p.x, Y - p.y] + [o.distance(p) for o in obs])
+    return worst
+
+
+def test_free_straight_line_is_exact():
+    s = scene_with([])
+    path = TransitPlanner(s).plan("r0", (3.0, 2.0))
+    assert len(path.points) == 2
+    assert path.length_m == pytest.approx(np.hypot(3.0 - 0.4, 2.0 - 0.4))
+    assert path.time_s == pytest.approx(path.length_m / 0.5)
+
+
+def test_detour_around_a_wall_keeps_clearance():
+    wall = [{"name": f"w{i}", "shape": "box", "size": [0.3, 0.6], "pose": [2.0, 0.3 + 0.6 * i, 0.0]} for i in range(5)]
+    s = scene_with(wall)  # a wall at x = 2 from y = 0 to 3: go around its top end (room is 4 m high)
+    path = TransitPlanner(s).plan("r0", (3.5, 0.5))
+    straight = np.hypot(3.1, 0.1)
+    assert path.length_m > straight + 1.0
+    assert path.points[:, 1].max() > 3.0 + 0.18  # it went over the top
+    assert min_clearance(s, path.points) >= 0.18 + 0.02 - 2e-3
+    # reasonably short: the taut path round the corner is about 2 x hypot(1.6, 2.7)
+    assert path.length_m < 1.15 * (np.hypot(1.6, 2.8) + np.hypot(1.5, 2.8))
+
+
+def test_unreachable_poses_raise():
+    s = scene_with([{"name": "b", "shape": "box", "size": [0.6, 0.6], "pose": [3.0, 2.0, 0.0]}])
+    with pytest.raises(UnreachableError):
+        TransitPlanner(s).plan("r0", (3.0, 2.0))  # inside the box
+    # a pocket closed by four boxes
+    ring = [{"name": "a", "shape": "box", "size": [1.2, 0.2], "pose": [4.0, 1.4, 0.0]},
+            {"name": "b", "shape": "box", "size": [1.2, 0.2], "pose": [4.0, 2.6, 0.0]},
+            {"name": "c", "shape": "box", "size": [0.2, 1.0], "pose": [3.5, 2.0, 0.0]},
+            {"name": "d", "shape": "box", "size": [0.2, 1.0], "pose": [4.5, 2.0, 0.0]}]
+    with pytest.raises(UnreachableError, match="no collision-free path"):
+        TransitPlanner(scene_with(ring)).plan("r0", (4.0, 2.0))
+
+
+def test_team_transit_avoids_the_other_robot():
+    robots = [{"name": "r0", "radius": 0.18, "pose": [0.4, 2.0, 0.0]},
+              {"name": "r1", "radius": 0.18, "pose": [2.0, 2.0, 0.0]}]
+    s = scene_with([], robots)
+    paths = plan_team_transit(s, {"r0": (3.5, 2.0)})
+    p = paths["r0"].points
+    d = LineString(p).distance(LineString([(2.0, 2.0), (2.0, 2.0001)]))
+    assert d >= 0.36 + 0.02 - 2e-3
+
+
+def test_curated_scene_paths_to_every_reachable_contact():
+    s = load_scene(SCENARIOS / "nominal.yaml")
+    planner = TransitPlanner(s, TransitConfig())
+    from pichs_drake import contacts as ct
+
+    o = s.obstacle("o2")
+    cand = ct.boundary_candidates(o)
+    centres = ct.precontact_centres_W(o, cand, 0.18, 0.03)
+    ok = ct.reachable_mask(s, o, cand, 0.18, 0.03)
+    n = 0
+    for c in centres[ok][:6]:
+        try:
+            path = planner.plan("r1", c)
+        except UnreachableError:
+            continue
+        assert min_clearance(s, path.points) >= 0.18 + 0.02 - 2e-3
+        n += 1
+    assert n >= 3
+
+
+def test_controllers_yaml_matches_the_defaults():
+    from pichs_drake.config import CONTROLLERS_DIR, load_config
+
+    assert load_config(TransitConfig, CONTROLLERS_DIR / "transit.yaml") == TransitConfig()
