@@ -1,0 +1,11 @@
+# Online push controller (pichs_drake.control.push_mpc.PushMpcConfig).
+period_s: 0.05                 # [s] control period (20 Hz)
+horizon: 15                    # [-] prediction steps
+step_s: 0.1                    # [s] prediction step (looks 1.5 s ahead)
+q_position: 100.0              # [1/m^2] weight of position error
+q_heading: 20.0                # [1/rad^2] weight of heading error
+r_twist: [1.0, 1.0, 0.2]       # [-] weights of deviation from the reference twist (body frame)
+press_m: 0.005                 # [m] the robot aims this far inside the face (keeps contact)
+k_normal_per_s: 4.0            # [1/s] contact-keeping gain along the normal
+k_tangent_per_s: 3.0           # [1/s] gain toward the contact point along the face
+max_speed_mps: 0.5             # [m/s] robot speed limit
