@@ -9,3 +9,5 @@ press_m: 0.005                 # [m] the robot aims this far inside the face (ke
 k_normal_per_s: 4.0            # [1/s] contact-keeping gain along the normal
 k_tangent_per_s: 3.0           # [1/s] gain toward the contact point along the face
 max_speed_mps: 0.5             # [m/s] robot speed limit
+approach_speed_mps: 0.1        # [m/s] closing speed before contact (no bumping)
+contact_band_m: 0.01           # [m] within this of its contact target a robot counts as in contact

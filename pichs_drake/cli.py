@@ -168,6 +168,38 @@ def cmd_modes(args) -> int:
     return 0
 
 
+def cmd_evalsim(args) -> int:
+    import numpy as np
+
+    from pichs_drake.errors import NoFrontierGapError, UnknownObstacleError
+    from pichs_drake.evalsim_run import evalsim_candidate
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene)
+    if args.obstacle not in scene.obstacle_names:
+        raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
+                                   f"(obstacles: {', '.join(scene.obstacle_names)})")
+    twist = np.array(args.twist, float)
+    if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
+        raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
+    if not scene.obstacle(args.obstacle).movable:
+        raise InputError(f"{args.obstacle} is fixed: it cannot be pushed")
+    try:
+        res = evalsim_candidate(scene, args.obstacle, twist, html=args.html)
+    except NoFrontierGapError as e:
+        raise InputError(str(e)) from None
+    if args.json:
+        print_json(res.to_json())
+    else:
+        print(f"{'success' if res.success else 'failure'}: {res.reason}")
+        print(f"  gap {res.between[0]} | {res.between[1]}: {res.gap_width_before:.3f} m -> {res.gap_width_after:.3f} m")
+        print(f"  time {res.time_s:.2f} s (transit + push + settle), effort {res.effort:.2f} J, "
+              f"wall {res.wall_ms:.0f} ms")
+        if args.html:
+            print(f"wrote {args.html}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -211,6 +243,14 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.add_argument("--png", default=None, metavar="FILE", help="draw the mode")
     m.set_defaults(func=cmd_modes)
+    e = sub.add_parser("evalsim", help="simulate one candidate push in Drake: does it open the gap?")
+    e.add_argument("scene", metavar="SCENE")
+    e.add_argument("--obstacle", required=True, metavar="NAME")
+    e.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
+                   help="intended twist of the obstacle, world frame [m/s, m/s, rad/s]")
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.add_argument("--html", default=None, metavar="FILE", help="save the rollout as a Meshcat recording")
+    e.set_defaults(func=cmd_evalsim)
     return p
 
 

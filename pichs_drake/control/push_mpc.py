@@ -46,6 +46,8 @@ class PushMpcConfig:
     k_normal_per_s: float = 4.0  # [1/s] contact-keeping gain along the normal
     k_tangent_per_s: float = 3.0  # [1/s] gain toward the contact point along the face
     max_speed_mps: float = 0.5  # [m/s] robot speed limit (also capped by the station)
+    approach_speed_mps: float = 0.1  # [m/s] closing speed before contact (no bumping)
+    contact_band_m: float = 0.01  # [m] within this of its contact target a robot is in contact
 
 
 def motion_cone(patch: mech.FrictionPatch, p_B: np.ndarray, n_B: np.ndarray, mu: float) -> np.ndarray:
@@ -152,7 +154,11 @@ class PushController(LeafSystem):
                 e = target - q[i, :2]
                 e_n = float(e @ n_W)
                 e_t = e - e_n * n_W
-                u = v_c + self.cfg.k_normal_per_s * e_n * n_W + self.cfg.k_tangent_per_s * e_t
+                if e_n > self.cfg.contact_band_m:  # not touching yet: close in gently, no feed-forward
+                    u = min(self.cfg.approach_speed_mps, self.cfg.k_normal_per_s * e_n) * n_W \
+                        + self.cfg.k_tangent_per_s * e_t + float(v_c @ n_W) * n_W * (v_c @ n_W < 0)
+                else:
+                    u = v_c + self.cfg.k_normal_per_s * e_n * n_W + self.cfg.k_tangent_per_s * e_t
                 sp = float(np.linalg.norm(u))
                 if sp > self.cfg.max_speed_mps:
                     u *= self.cfg.max_speed_mps / sp

@@ -1,0 +1,122 @@
+"""EvalSim rollouts in Drake: opening a slot, refusing the impossible, determinism."""
+import threading
+
+import numpy as np
+import pytest
+
+from conftest import base_scene_dict
+from pichs_drake import contacts as ct
+from pichs_drake import mechanics as mech
+from pichs_drake.evalsim import EvalSim, gap_width
+from pichs_drake.mode_report import assign_robots
+from pichs_drake.modes import solve_mode
+from pichs_drake.scene import parse_scene
+
+
+def slot_scene(mass, box_x=3.0):
+    """A fixed wall across x = 3 with a 1.2 m slot; a 0.5 x 1.0 box sits in the slot."""
+    d = base_scene_dict()
+    d["workspace"]["size"] = [6.0, 4.0]
+    d["vehicle"] = {"width": 1.0, "start": [0.6, 2.0], "goal": [5.4, 2.0]}
+    d["obstacles"] = [
+        {"name": "lo", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 0.7, 0.0], "movable": False},
+        {"name": "hi", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 3.3, 0.0], "movable": False},
+        {"name": "b", "shape": "box", "size": [0.5, 1.0], "pose": [box_x, 2.0, 0.0], "mass": mass}]
+    d["robots"] = [{"name": "r0", "radius": 0.18, "pose": [0.5, 0.5, 0.0]},
+                   {"name": "r1", "radius": 0.18, "pose": [0.5, 3.5, 0.0]}]
+    return parse_scene(d)
+
+
+def candidate(scene, twist_W, name="b"):
+    o = scene.obstacle(name)
+    mode = solve_mode(scene, o, mech.twist_to_body(np.asarray(twist_W, float), o.pose[2]))
+    c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), 0.18, 0.03)
+    return mode, assign_robots(scene, c)
+
+
+@pytest.fixture(scope="module")
+def light():
+    s = slot_scene(8.0)
+    return s, EvalSim(s)
+
+
+def test_light_box_pushed_out_of_the_slot_opens_the_gap(light):
+    s, ev = light
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    res = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    assert res.success, res.reason
+    assert res.gap_width_before == pytest.approx(0.1)
+    assert res.gap_width_after >= 1.0 + 0.1  # W plus the safety margin
+    assert res.final_poses["b"][0] > 3.5  # it moved out along the slot, in the simulation
+    assert res.final_poses["lo"] == s.obstacle("lo").pose and res.final_poses["hi"] == s.obstacle("hi").pose
+    assert res.time_s > 0 and res.effort > 0
+    # the reported final gap is the final scene's
+    assert gap_width(s.with_poses(res.final_poses), ("b", "hi")) == pytest.approx(res.gap_width_after)
+
+
+def test_repeated_and_threaded_rollouts_equal_serial(light):
+    s, ev = light
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    a = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    b = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    assert a.final_poses == b.final_poses and a.effort == b.effort
+    out = [None, None]
+
+    def run(i):
+        out[i] = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+
+    th = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    [t.start() for t in th]
+    [t.join() for t in th]
+    assert out[0].final_poses == a.final_poses and out[1].final_poses == a.final_poses
+
+
+def test_too_heavy_fails_with_a_reason_and_does_not_move():
+    s = slot_scene(60.0)  # 0.4 * 60 * 9.81 = 235 N > 2 x 80 N
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    res = EvalSim(s).rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    assert not res.success and "stall" in res.reason
+    moved = np.hypot(res.final_poses["b"][0] - 3.0, res.final_poses["b"][1] - 2.0)
+    assert moved < 0.01
+
+
+def test_a_push_into_the_wall_fails():
+    d = base_scene_dict()
+    d["obstacles"] = [{"name": "b", "shape": "box", "size": [0.6, 0.4], "pose": [5.6, 2.0, 0.0], "mass": 8.0},
+                      {"name": "c", "shape": "box", "size": [0.4, 0.4], "pose": [5.6, 2.9, 0.0], "mass": 8.0}]
+    d["vehicle"] = {"width": 1.0, "start": [0.6, 2.0], "goal": [0.6, 3.4]}
+    s = parse_scene(d)
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))  # toward the right wall, 0.1 m away
+    res = EvalSim(s).rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "c"))
+    assert not res.success
+    assert res.final_poses["b"][0] + 0.3 <= 6.0 + 0.01  # the wall held it
+
+
+def test_unreachable_precontact_fails_without_simulating():
+    s = slot_scene(8.0)
+    mode, robots = candidate(s, (-0.3, 0.0, 0.0))  # push from the far side of the slot...
+    d = s.to_dict()  # ...after closing the far side with a fixed rack
+    d["obstacles"].append({"name": "rack", "shape": "box", "size": [0.3, 3.8], "pose": [4.6, 2.0, 0.0],
+                           "movable": False})
+    s2 = parse_scene(d)
+    res = EvalSim(s2).rollout("b", (-0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    assert not res.success and res.reason.startswith("unreachable") and res.simulated is False
+    assert res.final_poses == s2.poses()
+
+
+def test_evalsim_command(tmp_path, capsys):
+    from pichs_drake.cli import main
+    from pichs_drake.scene import save_scene
+
+    f = tmp_path / "slot.yaml"
+    save_scene(slot_scene(8.0), f)
+    assert main(["evalsim", str(f), "--obstacle", "b", "--twist", "0.3", "0", "0", "--json"]) == 0
+    import json
+
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"success", "reason", "between", "gap_width_before", "gap_width_after", "time_s",
+                        "effort", "final_poses", "wall_ms"}
+    assert out["success"] is True and out["between"][0] == "b"
+    assert set(out["final_poses"]) == {"lo", "hi", "b", "r0", "r1"}
+    assert main(["evalsim", str(f), "--obstacle", "lo", "--twist", "0.3", "0", "0"]) == 2  # fixed: no gap to open
+    assert main(["evalsim", str(f), "--obstacle", "zz", "--twist", "0.3", "0", "0"]) == 2
