@@ -129,22 +129,31 @@ def cmd_wccg(args) -> int:
     return 0
 
 
-def cmd_modes(args) -> int:
+def _scene_obstacle_twist(args):
+    """The scene, with --obstacle checked (exists, movable) and --twist checked (finite, not zero)."""
     import numpy as np
 
     from pichs_drake.errors import UnknownObstacleError
-    from pichs_drake.mode_report import mode_report
     from pichs_drake.scene import load_scene
 
     scene = load_scene(args.scene)
     if args.obstacle not in scene.obstacle_names:
         raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
                                    f"(obstacles: {', '.join(scene.obstacle_names)})")
+    if not scene.obstacle(args.obstacle).movable:
+        raise InputError(f"{args.obstacle} is fixed: it cannot be pushed")
     twist = np.array(args.twist, float)
     if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
         raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
-    if not scene.obstacle(args.obstacle).movable:
-        raise InputError(f"{args.obstacle} is fixed: it has no pushing modes")
+    return scene, twist
+
+
+def cmd_modes(args) -> int:
+    import numpy as np
+
+    from pichs_drake.mode_report import mode_report
+
+    scene, twist = _scene_obstacle_twist(args)
     result, drawing = mode_report(scene, args.obstacle, twist)
     if args.png:
         from pichs_drake.viz.modes_plot import save_mode_png
@@ -169,21 +178,10 @@ def cmd_modes(args) -> int:
 
 
 def cmd_evalsim(args) -> int:
-    import numpy as np
-
-    from pichs_drake.errors import NoFrontierGapError, UnknownObstacleError
+    from pichs_drake.errors import NoFrontierGapError
     from pichs_drake.evalsim_run import evalsim_candidate
-    from pichs_drake.scene import load_scene
 
-    scene = load_scene(args.scene)
-    if args.obstacle not in scene.obstacle_names:
-        raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
-                                   f"(obstacles: {', '.join(scene.obstacle_names)})")
-    twist = np.array(args.twist, float)
-    if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
-        raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
-    if not scene.obstacle(args.obstacle).movable:
-        raise InputError(f"{args.obstacle} is fixed: it cannot be pushed")
+    scene, twist = _scene_obstacle_twist(args)
     try:
         res = evalsim_candidate(scene, args.obstacle, twist, html=args.html)
     except NoFrontierGapError as e:
