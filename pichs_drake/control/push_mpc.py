@@ -22,6 +22,7 @@ The QP is rebuilt every period (about 1-2 ms); EvalSim will need the program reu
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,6 +106,7 @@ class PushController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("robot_cmd_W", self._state)
         self._solver = OsqpSolver()
+        self._local = threading.local()  # per-thread reusable QPs (rollouts run in parallel threads)
         self._options = SolverOptions()
         self._options.SetOption(OsqpSolver().solver_id(), "verbose", 0)
         self._options.SetOption(OsqpSolver().solver_id(), "polishing", 0)  # (it prints when it skips)
@@ -167,49 +169,56 @@ class PushController(LeafSystem):
 
     def solve(self, x: np.ndarray, ref: np.ndarray, gens: list[np.ndarray], points: list[np.ndarray],
               t: float = 0.0) -> np.ndarray:
-        """First twist (body frame) of the horizon's QP, from pose x and reference (pose, twist)."""
+        """First twist (body frame) of the horizon's QP, from pose x and reference (pose, twist).
+
+        Decision variables: motion-cone coefficients mu_k >= 0 for k < H. With L the lower-triangular
+        ones (H x H): pose errors e = e0 + kron(L, B G dt) mu, twists kron(I, G) mu."""
         cfg = self.cfg
         H, dt = cfg.horizon, cfg.step_s
         G = np.hstack(gens)  # (3, m)
         m = G.shape[1]
         th = x[2]
-        B = np.zeros((3, 3))
+        B = np.eye(3)
         B[:2, :2] = [[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]]
-        B[2, 2] = 1.0
-        prog = MathematicalProgram()
-        mu = prog.NewContinuousVariables(H * m, "mu")
-        prog.AddBoundingBoxConstraint(0.0, np.inf, mu)
-        Qw = np.diag([cfg.q_position, cfg.q_position, cfg.q_heading])
-        Rw = np.diag(cfg.r_twist)
-        Hm = np.zeros((H * m, H * m))
-        gv = np.zeros(H * m)
-        # x_k = x + sum_{j<k} B G mu_j dt  ->  error_k = (x - r_k) + S_k mu
+        e0 = np.empty(3 * H)
+        nu_ref = np.empty(3 * H)
         for k in range(1, H + 1):
             r_pose, r_twist = self._preview(ref, t, k * dt)
-            e0 = x - r_pose
-            e0[2] = _wrap(e0[2])
-            S = np.zeros((3, H * m))
-            for jj in range(k):
-                S[:, jj * m:(jj + 1) * m] = B @ G * dt
-            Hm += 2 * S.T @ Qw @ S
-            gv += 2 * S.T @ Qw @ e0
-            # twist tracking at step k-1: G mu_{k-1} ~ r_twist (body frame)
-            T = np.zeros((3, H * m))
-            T[:, (k - 1) * m:k * m] = G
-            nu_ref = mech.twist_to_body(r_twist, th)
-            Hm += 2 * T.T @ Rw @ T
-            gv += -2 * T.T @ Rw @ nu_ref
-            # contact-point speed limits (body frame, per axis)
-            for p in points:
-                C = np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G
-                A = np.zeros((2, H * m))
-                A[:, (k - 1) * m:k * m] = C
-                prog.AddLinearConstraint(A, -cfg.max_speed_mps * np.ones(2), cfg.max_speed_mps * np.ones(2), mu)
-        prog.AddQuadraticCost(Hm + 1e-6 * np.eye(H * m), gv, mu, is_convex=True)
+            e = x - r_pose
+            e[2] = _wrap(e[2])
+            e0[3 * (k - 1):3 * k] = e
+            nu_ref[3 * (k - 1):3 * k] = mech.twist_to_body(r_twist, th)
+        S = np.kron(np.tril(np.ones((H, H))), B @ G * dt)
+        T = np.kron(np.eye(H), G)
+        q = np.tile([cfg.q_position, cfg.q_position, cfg.q_heading], H)
+        rw = np.tile(np.asarray(cfg.r_twist, float), H)
+        Hm = 2 * (S.T * q) @ S + 2 * (T.T * rw) @ T + 1e-6 * np.eye(H * m)
+        gv = 2 * (S.T * q) @ e0 - 2 * (T.T * rw) @ nu_ref
+        C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
+        A = np.kron(np.eye(H), C)
+        prog, mu, cost, lim = self._program(H * m, A.shape[0])
+        cost.evaluator().UpdateCoefficients(Hm, gv)
+        bound = np.full(A.shape[0], cfg.max_speed_mps)
+        lim.evaluator().UpdateCoefficients(A, -bound, bound)
         res = self._solver.Solve(prog, None, self._options)
         if not res.is_success():
             return np.zeros(3)
         return G @ res.GetSolution(mu)[:m]
+
+    def _program(self, n: int, n_rows: int):
+        """One QP per (size, rows) and thread, reused: only its coefficients change."""
+        cache = getattr(self._local, "programs", None)
+        if cache is None:
+            cache = self._local.programs = {}
+        key = (n, n_rows)
+        if key not in cache:
+            prog = MathematicalProgram()
+            mu = prog.NewContinuousVariables(n, "mu")
+            prog.AddBoundingBoxConstraint(0.0, np.inf, mu)
+            cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), mu, is_convex=True)
+            lim = prog.AddLinearConstraint(np.zeros((n_rows, n)), -np.ones(n_rows), np.ones(n_rows), mu)
+            cache[key] = (prog, mu, cost, lim)
+        return cache[key]
 
     def _preview(self, ref: np.ndarray, t: float, dt_ahead: float) -> tuple[np.ndarray, np.ndarray]:
         if self._reference is not None:
