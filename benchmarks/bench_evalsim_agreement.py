@@ -1,0 +1,82 @@
+"""Benchmark: do fast rollouts agree with fine ones?
+
+    python benchmarks/bench_evalsim_agreement.py [--scenes 20] [--fine-step 0.002]
+
+Candidates: for generated nominal scenes (15 obstacles), up to 3 frontier gaps each and the best
+2 intents of Part 3 for the gap's first movable obstacle. Each candidate is rolled out with the
+rollout settings (10 ms step) and with a fine step (2 ms), both on the full scene. Agreement: the
+same success, the final gap width within 5 cm, the pushed obstacle's final pose within 5 cm and
+5 degrees. Unreachable candidates (no simulation) are skipped.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from pichs_drake import contacts as ct
+from pichs_drake.errors import PichsError
+from pichs_drake.evalsim import EvalSim, EvalSimConfig
+from pichs_drake.generate import generate
+from pichs_drake.intents import best_modes_for_gap
+from pichs_drake.mode_report import assign_robots
+from pichs_drake.wccg import WCCG
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenes", type=int, default=20)
+    ap.add_argument("--fine-step", type=float, default=0.002)
+    ap.add_argument("--max-candidates", type=int, default=100)
+    a = ap.parse_args()
+    n = agree = same_success = 0
+    gap_err, pos_err, yaw_err, fast_ms, fine_ms = [], [], [], [], []
+    for seed in range(a.scenes):
+        s = generate("nominal", seed, obstacles=15)
+        fast, fine = EvalSim(s), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step))
+        for g in WCCG(s).query(corridor=False).frontier_gaps[:3]:
+            if not g.movable:
+                continue
+            name = g.movable[0]
+            o = s.obstacle(name)
+            other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
+            try:
+                best = best_modes_for_gap(s, o, g)
+            except PichsError:
+                continue
+            for it, mode in best[:2]:
+                c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), 0.18, 0.03)
+                robots = assign_robots(s, c)
+                r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
+                if not r1.simulated:
+                    continue
+                r2 = fine.rollout(name, it.twist_W, mode, robots, (name, other))
+                p1, p2 = np.array(r1.final_poses[name]), np.array(r2.final_poses[name])
+                ge = abs(r1.gap_width_after - r2.gap_width_after)
+                pe = float(np.hypot(*(p1[:2] - p2[:2])))
+                ye = abs(math.degrees((p1[2] - p2[2] + math.pi) % (2 * math.pi) - math.pi))
+                ok = r1.success == r2.success and ge <= 0.05 and pe <= 0.05 and ye <= 5.0
+                n += 1
+                agree += ok
+                same_success += r1.success == r2.success
+                gap_err.append(ge)
+                pos_err.append(pe)
+                yaw_err.append(ye)
+                fast_ms.append(r1.wall_ms)
+                fine_ms.append(r2.wall_ms)
+                if n >= a.max_candidates:
+                    break
+            if n >= a.max_candidates:
+                break
+        if n >= a.max_candidates:
+            break
+    print(f"{n} simulated candidates: {agree} agree ({100 * agree / max(n, 1):.0f} %), same verdict {same_success}")
+    print(f"  final gap |diff|: median {np.median(gap_err):.3f} m, p90 {np.percentile(gap_err, 90):.3f} m")
+    print(f"  pushed obstacle: position |diff| median {np.median(pos_err):.3f} m, p90 {np.percentile(pos_err, 90):.3f} m;"
+          f" heading median {np.median(yaw_err):.1f} deg, p90 {np.percentile(yaw_err, 90):.1f} deg")
+    print(f"  wall per rollout: fast median {np.median(fast_ms):.0f} ms, fine median {np.median(fine_ms):.0f} ms")
+
+
+if __name__ == "__main__":
+    main()
