@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
-import shapely
 from shapely import STRtree  # noqa: F401  (re-exported: spatial index used by the scene checks)
 from shapely.geometry import Point, Polygon
 
@@ -29,10 +28,6 @@ class Shape2d:
 
     core_W: np.ndarray
     rho: float
-
-    @property
-    def centroid_W(self) -> np.ndarray:
-        return self.core_W.mean(axis=0)
 
 
 def rot2(theta: float) -> np.ndarray:
@@ -92,11 +87,6 @@ def _point_segment(p: np.ndarray, a: np.ndarray, d: np.ndarray) -> tuple[np.ndar
     t = np.clip(t, 0.0, 1.0)
     q = a[None, :, :] + t[..., None] * d[None, :, :]
     return np.linalg.norm(p[:, None, :] - q, axis=2), q
-
-
-def cores_intersect(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two convex cores (CCW polygons or points) share a point (touching counts)."""
-    return sat_penetration(a, b) >= 0.0
 
 
 def sat_penetration(a: np.ndarray, b: np.ndarray) -> float:
@@ -182,11 +172,3 @@ def wall_closest_points(s: Shape2d, size: Sequence[float]) -> list[tuple[np.ndar
         q[axis] = 0.0 if outward < 0 else (X, Y)[axis]
         out.append((p, q))
     return out
-
-
-def room_polygon(size: Sequence[float]) -> Polygon:
-    return shapely.box(0.0, 0.0, float(size[0]), float(size[1]))
-
-
-def union_footprints(obstacles: Iterable[Obstacle]):
-    return shapely.union_all([footprint(o) for o in obstacles])

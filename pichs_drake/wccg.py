@@ -47,10 +47,6 @@ class Bridge:
     faces: tuple[int | None, int | None] = (None, None)  # faces on its two sides (0 = start's; None: plugged)
     probes: tuple[tuple[float, float], tuple[float, float]] | None = None  # free points on the two sides
 
-    @property
-    def blocked(self) -> bool:
-        return self.faces != (None, None) or self.probes is not None
-
 
 @dataclass(frozen=True)
 class FrontierGap:
@@ -322,9 +318,6 @@ class WCCG:
         return in_room & ~kn.covered(sa.V, sa.E, sa.rho, sa.k, self._c, self._R, np.ascontiguousarray(pts, float),
                                      skip, self.r)
 
-    def same_face_as_start(self, pts: np.ndarray) -> np.ndarray:
-        return self.face_ids(pts) == 0
-
     def face_ids(self, pts: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
         """Face labels of points (0 = the face of `ref`, default the vehicle's start; -1 = not free)."""
         ref = np.asarray(self.scene.vehicle.start if ref is None else ref, float)
@@ -471,8 +464,3 @@ def _merge_by_components(gaps: list[FrontierGap]) -> list[FrontierGap]:
         if key not in best or g.width < best[key].width:
             best[key] = g
     return sorted(best.values(), key=lambda g: g.width)
-
-
-def build_and_query(scene: Scene, width: float | None = None, corridor: bool = True) -> QueryResult:
-    return WCCG(scene, width).query(corridor=corridor)
-
