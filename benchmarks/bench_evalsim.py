@@ -13,13 +13,9 @@ import time
 
 import numpy as np
 
-from pichs_drake import contacts as ct
-from pichs_drake.errors import PichsError
 from pichs_drake.evalsim import EvalSim
+from pichs_drake.evalsim_run import frontier_candidates
 from pichs_drake.generate import generate
-from pichs_drake.intents import best_modes_for_gap
-from pichs_drake.mode_report import assign_robots
-from pichs_drake.wccg import WCCG
 
 
 def main() -> None:
@@ -32,21 +28,8 @@ def main() -> None:
         t0 = time.perf_counter()
         ev = EvalSim(s)
         builds.append(time.perf_counter() - t0)
-        for g in WCCG(s).query(corridor=False).frontier_gaps[:3]:
-            if not g.movable:
-                continue
-            name = g.movable[0]
-            o = s.obstacle(name)
-            other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
-            try:
-                best = best_modes_for_gap(s, o, g)
-            except PichsError:
-                continue
-            if not best:
-                continue
-            it, mode = best[0]
-            c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), 0.18, 0.03)
-            res = ev.rollout(name, it.twist_W, mode, assign_robots(s, c), (name, other))
+        for name, other, it, mode, robots in frontier_candidates(s, 3, 1):
+            res = ev.rollout(name, it.twist_W, mode, robots, (name, other))
             walls.append(res.wall_ms)
             outcomes.append((s.name, name, res.success, res.reason, res.simulated))
     w = np.array(walls)

@@ -15,13 +15,9 @@ import math
 
 import numpy as np
 
-from pichs_drake import contacts as ct
-from pichs_drake.errors import PichsError
 from pichs_drake.evalsim import EvalSim, EvalSimConfig
+from pichs_drake.evalsim_run import frontier_candidates
 from pichs_drake.generate import generate
-from pichs_drake.intents import best_modes_for_gap
-from pichs_drake.mode_report import assign_robots
-from pichs_drake.wccg import WCCG
 
 
 def main() -> None:
@@ -35,38 +31,24 @@ def main() -> None:
     for seed in range(a.scenes):
         s = generate("nominal", seed, obstacles=15)
         fast, fine = EvalSim(s), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step))
-        for g in WCCG(s).query(corridor=False).frontier_gaps[:3]:
-            if not g.movable:
+        for name, other, it, mode, robots in frontier_candidates(s, 3, 2):
+            r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
+            if not r1.simulated:
                 continue
-            name = g.movable[0]
-            o = s.obstacle(name)
-            other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
-            try:
-                best = best_modes_for_gap(s, o, g)
-            except PichsError:
-                continue
-            for it, mode in best[:2]:
-                c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), 0.18, 0.03)
-                robots = assign_robots(s, c)
-                r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
-                if not r1.simulated:
-                    continue
-                r2 = fine.rollout(name, it.twist_W, mode, robots, (name, other))
-                p1, p2 = np.array(r1.final_poses[name]), np.array(r2.final_poses[name])
-                ge = abs(r1.gap_width_after - r2.gap_width_after)
-                pe = float(np.hypot(*(p1[:2] - p2[:2])))
-                ye = abs(math.degrees((p1[2] - p2[2] + math.pi) % (2 * math.pi) - math.pi))
-                ok = r1.success == r2.success and ge <= 0.05 and pe <= 0.05 and ye <= 5.0
-                n += 1
-                agree += ok
-                same_success += r1.success == r2.success
-                gap_err.append(ge)
-                pos_err.append(pe)
-                yaw_err.append(ye)
-                fast_ms.append(r1.wall_ms)
-                fine_ms.append(r2.wall_ms)
-                if n >= a.max_candidates:
-                    break
+            r2 = fine.rollout(name, it.twist_W, mode, robots, (name, other))
+            p1, p2 = np.array(r1.final_poses[name]), np.array(r2.final_poses[name])
+            ge = abs(r1.gap_width_after - r2.gap_width_after)
+            pe = float(np.hypot(*(p1[:2] - p2[:2])))
+            ye = abs(math.degrees((p1[2] - p2[2] + math.pi) % (2 * math.pi) - math.pi))
+            ok = r1.success == r2.success and ge <= 0.05 and pe <= 0.05 and ye <= 5.0
+            n += 1
+            agree += ok
+            same_success += r1.success == r2.success
+            gap_err.append(ge)
+            pos_err.append(pe)
+            yaw_err.append(ye)
+            fast_ms.append(r1.wall_ms)
+            fine_ms.append(r2.wall_ms)
             if n >= a.max_candidates:
                 break
         if n >= a.max_candidates:

@@ -198,6 +198,17 @@ def cmd_evalsim(args) -> int:
     return 0
 
 
+def _push_parser(sub, name: str, help_text: str):
+    """A subcommand taking SCENE --obstacle NAME --twist VX VY W [--json]."""
+    q = sub.add_parser(name, help=help_text)
+    q.add_argument("scene", metavar="SCENE")
+    q.add_argument("--obstacle", required=True, metavar="NAME")
+    q.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
+                   help="intended twist of the obstacle, world frame [m/s, m/s, rad/s]")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    return q
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -233,20 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
     w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
     w.set_defaults(func=cmd_wccg)
-    m = sub.add_parser("modes", help="the best pushing mode for an obstacle and a twist")
-    m.add_argument("scene", metavar="SCENE")
-    m.add_argument("--obstacle", required=True, metavar="NAME")
-    m.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
-                   help="desired twist of the obstacle, world frame [m/s, m/s, rad/s]")
-    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m = _push_parser(sub, "modes", "the best pushing mode for an obstacle and a twist")
     m.add_argument("--png", default=None, metavar="FILE", help="draw the mode")
     m.set_defaults(func=cmd_modes)
-    e = sub.add_parser("evalsim", help="simulate one candidate push in Drake: does it open the gap?")
-    e.add_argument("scene", metavar="SCENE")
-    e.add_argument("--obstacle", required=True, metavar="NAME")
-    e.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
-                   help="intended twist of the obstacle, world frame [m/s, m/s, rad/s]")
-    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e = _push_parser(sub, "evalsim", "simulate one candidate push in Drake: does it open the gap?")
     e.add_argument("--html", default=None, metavar="FILE", help="save the rollout as a Meshcat recording")
     e.set_defaults(func=cmd_evalsim)
     return p

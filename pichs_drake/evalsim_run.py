@@ -52,3 +52,28 @@ def evalsim_candidate(scene: Scene, obstacle: str, twist_W: np.ndarray, html: st
 
         meshcat_viz.save_recording_html(meshcat, ev.station.visualizer, html)
     return res
+
+
+def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1):
+    """(obstacle, other side, intent, mode, robots) for the first movable obstacle of each of the
+    first `n_gaps` frontier gaps and its best `n_intents` intents: the candidates a search would
+    try first (used by the benchmarks)."""
+    from pichs_drake.errors import PichsError
+    from pichs_drake.intents import best_modes_for_gap
+
+    out = []
+    for g in WCCG(scene).query(corridor=False).frontier_gaps[:n_gaps]:
+        if not g.movable:
+            continue
+        name = g.movable[0]
+        o = scene.obstacle(name)
+        other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
+        try:
+            best = best_modes_for_gap(scene, o, g)
+        except PichsError:
+            continue
+        for it, mode in best[:n_intents]:
+            c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
+                                        max(r.radius for r in scene.robots), ModeConfig().standoff_m)
+            out.append((name, other, it, mode, assign_robots(scene, c)))
+    return out

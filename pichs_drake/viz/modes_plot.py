@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pichs_drake import geometry as geo  # noqa: E402
-from pichs_drake.viz.scene_plot import draw_scene  # noqa: E402
+from pichs_drake.viz.scene_plot import draw_scene, save_figure  # noqa: E402
 
 
 def save_mode_png(scene, obstacle, cand_W, reachable, useful, result: dict, path: str | Path,
@@ -49,9 +49,4 @@ def save_mode_png(scene, obstacle, cand_W, reachable, useful, result: dict, path
     ax.set_xlim(x - pad - 0.6, x + pad + 0.6)
     ax.set_ylim(y - pad, y + pad)
     ax.legend(loc="upper left", fontsize=7)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi)

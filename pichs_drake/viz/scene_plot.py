@@ -76,9 +76,14 @@ def scene_figure(scene: Scene, title: str | None = None):
 
 
 def save_scene_png(scene: Scene, path: str | Path, title: str | None = None, dpi: int = 120) -> Path:
+    return save_figure(scene_figure(scene, title), path, dpi)
+
+
+def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Lay out, write (making the folder) and close a figure; returns the path."""
+    fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = scene_figure(scene, title)
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out
@@ -105,9 +110,4 @@ def save_trace_png(before: Scene, after: Scene, obstacle_log, robot_log, path: s
         mpatches.Patch(fc="none", ec="none", label="faded: before; solid: after"),
     ], loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi)

@@ -14,7 +14,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from shapely.geometry import Point  # noqa: E402
 
 from pichs_drake.corridor import free_polygon  # noqa: E402
-from pichs_drake.viz.scene_plot import draw_scene  # noqa: E402
+from pichs_drake.viz.scene_plot import draw_scene, save_figure  # noqa: E402
 
 START_FACE = "#4a7fd6"
 
@@ -81,9 +81,4 @@ def save_wccg_png(w, q, path: str | Path, dpi: int = 120) -> Path:
     X, Y = w.scene.workspace.size
     fig, ax = plt.subplots(figsize=(min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
     draw_wccg(ax, w, q)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi)
