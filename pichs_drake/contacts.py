@@ -3,7 +3,6 @@ reach and use for an intended motion."""
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -75,6 +74,7 @@ def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: fl
     """Candidates where a robot disk at the pre-contact pose fits: inside the room and clear (by
     `margin_m`, the transit planner's margin) of every other obstacle (the pushed one is touched
     only at the contact). Whether the robot can travel there is the transit planner's question."""
+    from pichs_drake import geometry_batch as gb
     from pichs_drake import kernels as kn
 
     c_W = precontact_centres_W(o, cand, robot_radius, standoff_m)
@@ -82,35 +82,10 @@ def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: fl
     r = robot_radius + margin_m
     ok = (c_W[:, 0] >= r) & (c_W[:, 1] >= r) & (c_W[:, 0] <= X - r) & (c_W[:, 1] <= Y - r)
     if len(scene.obstacles) > 1 and ok.any():
-        sa, cen, bound, index = _scene_arrays(scene)
+        sa, cen, bound, index = gb.scene_arrays(scene)
         skip = np.full((len(c_W), 1), index.get(o.name, -1), dtype=np.int64)
         ok &= ~kn.covered(sa.V, sa.E, sa.rho, sa.k, cen, bound, np.ascontiguousarray(c_W), skip, r)
     return ok
-
-
-_LAST_SCENE: list = [None, None]  # (weak reference to the last scene, its arrays)
-
-
-def _scene_arrays(scene: Scene):
-    """Obstacle arrays of a scene with centres and bounding radii. Scenes are immutable, so the
-    last one's arrays are kept (by identity: hashing a whole scene costs more than the lookup)."""
-    ref, arrays = _LAST_SCENE
-    if ref is not None and ref() is scene:
-        return arrays
-    arrays = _build_scene_arrays(scene)
-    _LAST_SCENE[:] = [weakref.ref(scene), arrays]
-    return arrays
-
-
-def _build_scene_arrays(scene: Scene):
-    from pichs_drake import geometry_batch as gb
-    from pichs_drake import kernels as kn
-
-    sa = gb.ShapeArrays.from_scene(scene)
-    n = len(scene.obstacles)
-    cen, bound = np.zeros((n, 2)), np.zeros(n)
-    kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
-    return sa, cen, bound, {q.name: i for i, q in enumerate(scene.obstacles)}
 
 
 def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndarray:

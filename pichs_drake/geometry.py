@@ -157,18 +157,3 @@ def wall_distances(s: Shape2d, size: Sequence[float]) -> np.ndarray:
     c = s.core_W
     X, Y = size
     return np.array([c[:, 0].min(), c[:, 1].min(), X - c[:, 0].max(), Y - c[:, 1].max()]) - s.rho
-
-
-def wall_closest_points(s: Shape2d, size: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """For each side (left, bottom, right, top): the closest point on the shape and its foot on the side."""
-    c = s.core_W
-    X, Y = size
-    out = []
-    for axis, outward in ((0, -1), (1, -1), (0, 1), (1, 1)):
-        i = int(np.argmin(c[:, axis])) if outward < 0 else int(np.argmax(c[:, axis]))
-        p = c[i].copy()
-        p[axis] += outward * s.rho
-        q = p.copy()
-        q[axis] = 0.0 if outward < 0 else (X, Y)[axis]
-        out.append((p, q))
-    return out

@@ -5,6 +5,7 @@ kernels read only the first k[j] vertices and edges of obstacle j.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -59,3 +60,24 @@ class ShapeArrays:
         pose_cores(self.body, self.k, np.asarray(poses, float).reshape(-1, 3), np.asarray(idx, np.int64),
                    self.V, self.E)
         self.poses[idx] = poses
+
+
+_LAST_SCENE: list = [None, None]  # (weak reference to the last scene, its arrays)
+
+
+def scene_arrays(scene: Scene):
+    """(ShapeArrays, centres, bounding radii, name -> index) of a scene's obstacles at their poses,
+    for read-only clearance queries (contacts, transit). Scenes are immutable, so the last one's
+    arrays are kept, by identity: hashing a whole scene costs more than a query."""
+    from pichs_drake import kernels as kn
+
+    ref, arrays = _LAST_SCENE
+    if ref is not None and ref() is scene:
+        return arrays
+    sa = ShapeArrays.from_scene(scene)
+    n = len(scene.obstacles)
+    cen, bound = np.zeros((n, 2)), np.zeros(n)
+    kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
+    arrays = (sa, cen, bound, {q.name: i for i, q in enumerate(scene.obstacles)})
+    _LAST_SCENE[:] = [weakref.ref(scene), arrays]
+    return arrays

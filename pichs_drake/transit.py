@@ -42,11 +42,11 @@ class TransitPlanner:
     """Free-space oracle and planner for one scene (obstacles at their scene poses)."""
 
     def __init__(self, scene: Scene, cfg: TransitConfig | None = None):
-        from pichs_drake.contacts import _scene_arrays
+        from pichs_drake.geometry_batch import scene_arrays
 
         self.scene = scene
         self.cfg = cfg or TransitConfig()
-        self._arrays = _scene_arrays(scene) if scene.obstacles else None
+        self._arrays = scene_arrays(scene) if scene.obstacles else None
 
     def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
         """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""

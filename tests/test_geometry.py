@@ -65,6 +65,3 @@ def test_against_shapely_random():
 def test_wall_distances():
     s = geo.shape2d(box("a", (1.0, 2.0, 0.0)))
     np.testing.assert_allclose(geo.wall_distances(s, (8.0, 5.0)), [0.6, 1.75, 6.6, 2.75])
-    pts = geo.wall_closest_points(s, (8.0, 5.0))
-    assert pts[0][1][0] == 0.0 and pts[3][1][1] == 5.0
-    assert np.linalg.norm(pts[2][1] - pts[2][0]) == pytest.approx(6.6)
