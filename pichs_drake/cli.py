@@ -76,7 +76,8 @@ def cmd_demo(args) -> int:
         def progress(frac: float) -> None:
             bar.update(int(round(100 * frac)) - bar.n)
 
-        res = run_demo(scene, args.out, html=not args.no_html, progress=progress, live=args.live)
+        res = run_demo(scene, args.out, html=not args.no_html, progress=progress, live=args.live,
+                       on_meshcat=(lambda url: print(f"Meshcat: {url}", flush=True)) if args.live else None)
     p = res.push
     print(f"{scene.name}: {p.robot} pushed {p.obstacle} {res.displacement_m:.3f} m "
           f"(turned {res.rotation_deg:+.1f} deg) in {res.sim_time_s:.1f} s simulated, "

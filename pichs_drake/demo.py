@@ -95,8 +95,10 @@ class DemoResult:
 
 
 def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_m: float = 0.6,
-             progress=None, live: bool = False) -> DemoResult:
-    """Simulate the demo push in Drake; write out/demo.html (Meshcat recording) and out/demo.png."""
+             progress=None, live: bool = False, on_meshcat=None) -> DemoResult:
+    """Simulate the demo push in Drake; write out/demo.html (Meshcat recording) and out/demo.png.
+
+    `live` runs in real time; `on_meshcat(url)` is called once the Meshcat server is up."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
@@ -109,8 +111,8 @@ def run_demo(scene: Scene, out_dir: str | Path = "out", html: bool = True, push_
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     meshcat = meshcat_viz.start_meshcat() if (html or live) else None
-    if live:
-        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    if meshcat is not None and on_meshcat is not None:
+        on_meshcat(meshcat.web_url())
     st = make_station(scene, meshcat=meshcat)
     builder = DiagramBuilder()
     builder.AddSystem(st.diagram)

@@ -32,6 +32,7 @@ from pichs_drake.modes import Mode
 from pichs_drake.scene import Scene
 from pichs_drake.station import StationConfig, make_station
 from pichs_drake.transit import TransitConfig, TransitPlanner
+from pichs_drake.wccg import SIDES
 
 
 @dataclass
@@ -111,7 +112,7 @@ def gap_width(scene: Scene, names: tuple[str, str]) -> float:
     """Clearance between two obstacles, or an obstacle and a wall side ("wall:left", ...)."""
     a = geo.shape2d(scene.obstacle(names[0]))
     if names[1].startswith("wall"):
-        side = ("left", "bottom", "right", "top").index(names[1].split(":")[1]) if ":" in names[1] else None
+        side = SIDES.index(names[1].split(":")[1]) if ":" in names[1] else None
         d = geo.wall_distances(a, scene.workspace.size)
         return float(d[side] if side is not None else d.min())
     return geo.distance(a, geo.shape2d(scene.obstacle(names[1])))

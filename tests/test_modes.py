@@ -123,10 +123,7 @@ def test_mode_table_hits_are_close_to_fresh_and_never_unreachable(tmp_path):
     blocker = {"name": "blk", "shape": "cylinder", "radius": 0.08, "pose": [float(c[0]), float(c[1]), 0.0]}
     d = s.to_dict()
     d["obstacles"].append(blocker)
-    try:
-        s2 = parse_scene(d)
-    except Exception:
-        pytest.skip("blocker overlaps another obstacle in this scene")
+    s2 = parse_scene(d)  # (the blocker fits there: that is where a robot would have stood)
     assert table.lookup(s2, s2.obstacle("o2"), v) is None
     m2 = table.get_or_solve(s2, s2.obstacle("o2"), v)
     c2 = ct.precontact_centres_W(o, ct.Candidates(m2.points_B, m2.normals_B), 0.18, 0.03)
