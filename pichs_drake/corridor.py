@@ -25,14 +25,19 @@ MARGIN_M = 3e-3
 PORTAL_FRACTIONS = (0.15, 0.5, 0.85)  # where path nodes sit on the edges shared by two triangles
 
 
-def free_polygon(scene: Scene, width: float, margin: float = MARGIN_M) -> shapely.Geometry:
+def free_polygon(scene: Scene, width: float, margin: float = MARGIN_M, grown: shapely.Geometry | None = None,
+                 quad_segs: int = QUAD_SEGS) -> shapely.Geometry:
+    """Where the centre of a disk of diameter `width` (+ 2 margin) may be: the room shrunk by the
+    radius minus the obstacles grown by it (shapely, arcs with `quad_segs` per quarter). `grown`
+    may pass that union of grown obstacles when the caller keeps it up to date."""
     X, Y = scene.workspace.size
     r = 0.5 * width + margin
     room = shapely.box(r, r, X - r, Y - r)
-    if not scene.obstacles:
-        return room
-    grown = shapely.union_all([geo.footprint(o, quad_segs=QUAD_SEGS).buffer(r, quad_segs=QUAD_SEGS)
-                               for o in scene.obstacles])
+    if grown is None:
+        if not scene.obstacles:
+            return room
+        grown = shapely.union_all([geo.footprint(o, quad_segs=quad_segs).buffer(r, quad_segs=quad_segs)
+                                   for o in scene.obstacles])
     return room.difference(grown)
 
 

@@ -16,6 +16,7 @@ import shapely
 from shapely.geometry import Point
 
 from pichs_drake import geometry as geo
+from pichs_drake.corridor import free_polygon
 from pichs_drake.errors import InputError, ScenarioError
 from pichs_drake.scene import Obstacle, Physics, Robot, Scene, Vehicle, Workspace, parse_scene, scene_to_dict
 
@@ -95,23 +96,9 @@ def _draw_obstacle(rng: np.random.Generator, kind: Kind, name: str, xy: np.ndarr
     return Obstacle(name=name, shape="polygon", pose=pose, mass=mass, vertices=verts)
 
 
-def free_region(scene: Scene, width: float, grown: shapely.Geometry | None = None) -> shapely.Geometry:
-    """Where the centre of a disk of diameter `width` may be (shapely, disks to 64 sides).
-
-    `grown` may pass the union of the obstacles already buffered by width/2 (saves recomputing it)."""
-    X, Y = scene.workspace.size
-    r = 0.5 * width
-    room = shapely.box(r, r, X - r, Y - r)
-    if grown is None:
-        if not scene.obstacles:
-            return room
-        grown = shapely.union_all([geo.footprint(o).buffer(r, quad_segs=geo.QUAD_SEGS) for o in scene.obstacles])
-    return room.difference(grown)
-
-
 def passable(scene: Scene, width: float, grown: shapely.Geometry | None = None) -> shapely.Geometry | None:
     """The piece of the free region holding both start and goal, or None when they are apart."""
-    free = free_region(scene, width, grown)
+    free = free_polygon(scene, width, margin=0.0, grown=grown, quad_segs=geo.QUAD_SEGS)
     s, g = Point(scene.vehicle.start), Point(scene.vehicle.goal)
     for piece in getattr(free, "geoms", [free]):
         if piece.covers(s):
