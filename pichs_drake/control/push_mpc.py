@@ -188,14 +188,11 @@ class PushController(LeafSystem):
             e[2] = _wrap(e[2])
             e0[3 * (k - 1):3 * k] = e
             nu_ref[3 * (k - 1):3 * k] = mech.twist_to_body(r_twist, th)
-        S = np.kron(np.tril(np.ones((H, H))), B @ G * dt)
-        T = np.kron(np.eye(H), G)
+        TtR, HT, A = self._mode_terms(G, points)
+        S = np.kron(np.tril(np.ones((H, H))), B @ G * dt)  # depends on the heading: every solve
         q = np.tile([cfg.q_position, cfg.q_position, cfg.q_heading], H)
-        rw = np.tile(np.asarray(cfg.r_twist, float), H)
-        Hm = 2 * (S.T * q) @ S + 2 * (T.T * rw) @ T + 1e-6 * np.eye(H * m)
-        gv = 2 * (S.T * q) @ e0 - 2 * (T.T * rw) @ nu_ref
-        C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
-        A = np.kron(np.eye(H), C)
+        Hm = 2 * (S.T * q) @ S + HT
+        gv = 2 * (S.T * q) @ e0 - 2 * TtR @ nu_ref
         prog, mu, cost, lim = self._program(H * m, A.shape[0])
         cost.evaluator().UpdateCoefficients(Hm, gv)
         bound = np.full(A.shape[0], cfg.max_speed_mps)
@@ -204,6 +201,24 @@ class PushController(LeafSystem):
         if not res.is_success():
             return np.zeros(3)
         return G @ res.GetSolution(mu)[:m]
+
+    def _mode_terms(self, G: np.ndarray, points: list[np.ndarray]):
+        """The parts of the QP fixed by the mode (generators and contact points), cached per
+        thread: the twist-tracking weights T'R, their Hessian (+ regularisation), speed rows A."""
+        cache = getattr(self._local, "terms", None)
+        if cache is None:
+            cache = self._local.terms = {}
+        key = (G.tobytes(), b"".join(np.asarray(p, float).tobytes() for p in points))
+        if key not in cache:
+            H = self.cfg.horizon
+            T = np.kron(np.eye(H), G)
+            TtR = T.T * np.tile(np.asarray(self.cfg.r_twist, float), H)
+            HT = 2 * TtR @ T + 1e-6 * np.eye(T.shape[1])
+            C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = (TtR, HT, np.kron(np.eye(H), C))
+        return cache[key]
 
     def _program(self, n: int, n_rows: int):
         """One QP per (size, rows) and thread, reused: only its coefficients change."""
