@@ -13,7 +13,8 @@
 
 Success needs the gap widened by `min_widening_m`, contact held to the end of the push, every
 obstacle still inside the room, and the robots' forces within their limits (the drive caps them).
-dJ is the control effort: the integral of sum_i |F_i . v_i| over the push.
+dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampled at every check
+(every `chunk_s`, rectangle rule; F_i the drive's capped force, v_i the robot's velocity).
 """
 from __future__ import annotations
 
