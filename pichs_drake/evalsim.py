@@ -3,8 +3,9 @@
 `EvalSim(scene)` builds the station, the push controller and a constant-twist reference once; each
 `rollout(...)` restores a clean context, so the same inputs give the same outputs. A rollout:
 
-1. transit: every pushing robot needs a collision-free path to its pre-contact pose (TransitPlanner);
-   none -> failure before any simulation. The path's time counts in dT. The rollout then starts the
+1. transit: every pushing robot needs a collision-free path to its pre-contact pose, avoiding the
+   other robots (plan_team_transit: one after another); none -> failure before any simulation.
+   The paths' times count in dT. The rollout then starts the
    robots at their pre-contact poses: transit is planned clear of every obstacle, so it cannot change
    the obstacles' physics (execution, Part 5, drives it in the simulation);
 2. push: the controller pushes the obstacle along the intent until the target gap reaches W plus the
@@ -32,7 +33,7 @@ from pichs_drake.errors import UnreachableError
 from pichs_drake.modes import Mode
 from pichs_drake.scene import Scene
 from pichs_drake.station import StationConfig, make_station
-from pichs_drake.transit import TransitConfig, TransitPlanner
+from pichs_drake.transit import TransitConfig, TransitPlanner, plan_team_transit
 from pichs_drake.wccg import SIDES
 
 
@@ -150,19 +151,17 @@ class EvalSim:
         W = sc.vehicle.width
         before = gap_width(sc, gap)
         R = geo.rot2(o.pose[2])
-        contacts, pre, transit_s = {}, {}, 0.0
+        contacts, pre = {}, {}
         for name, p_B, n_B in zip(robots, mode.points_B, mode.normals_B):
             r = sc.robot(name).radius
-            c = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + cfg.standoff_m))
-            others = [(np.asarray(pre[k]), sc.robot(k).radius) for k in pre]
-            try:
-                path = self.planner.plan(name, c, others)
-            except UnreachableError as e:
-                return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
-                                  1e3 * (time.perf_counter() - t_wall), simulated=False)
-            transit_s = max(transit_s, path.time_s)
+            pre[name] = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + cfg.standoff_m))
             contacts[name] = (np.asarray(p_B), np.asarray(n_B))
-            pre[name] = c
+        try:
+            paths = plan_team_transit(sc, pre, planner=self.planner)
+        except UnreachableError as e:
+            return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
+                              1e3 * (time.perf_counter() - t_wall), simulated=False)
+        transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
         ctx = self._base.Clone()
         st.set_poses(ctx, {k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
         self.controller.set_mode(ctx, o, contacts)

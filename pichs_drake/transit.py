@@ -135,11 +135,12 @@ class TransitPlanner:
         return np.array(out)
 
 
-def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: TransitConfig | None = None
-                      ) -> dict[str, TransitPath]:
-    """Paths for several robots, one after another: each avoids the others' final poses and the
-    robots that stay where they are (a simple prioritised scheme; the robots move in sequence)."""
-    planner = TransitPlanner(scene, cfg)
+def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: TransitConfig | None = None,
+                      planner: TransitPlanner | None = None) -> dict[str, TransitPath]:
+    """Paths for several robots, one after another: each avoids the final poses of those already
+    moved and the current poses of the others (a prioritised scheme: the robots move in sequence,
+    so the team's transit time is the sum of the paths' times). Raises UnreachableError."""
+    planner = planner or TransitPlanner(scene, cfg)
     out: dict[str, TransitPath] = {}
     for name in goals:
         others = []
