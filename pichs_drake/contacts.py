@@ -63,6 +63,23 @@ def _boundary_candidates(o: Obstacle, spacing_m: float, max_count: int) -> Candi
     return Candidates(p, n)
 
 
+def face_extent_B(o: Obstacle, p_B: np.ndarray, n_B: np.ndarray) -> tuple[float, float]:
+    """Where the straight face through contact p_B (inward normal n_B) ends, as offsets along its
+    tangent (-n_y, n_x) from p_B; (0, 0) on a cylinder (no straight face)."""
+    if o.shape == "cylinder":
+        return 0.0, 0.0
+    core = geo.core_vertices_B(o)
+    t = np.array([-n_B[1], n_B[0]])
+    best, ends = np.inf, (0.0, 0.0)
+    for i in range(len(core)):
+        a, b = core[i], core[(i + 1) % len(core)]
+        off = abs(float((a - p_B) @ n_B)) + abs(float((b - p_B) @ n_B))  # both ends on the face line
+        if off < best:
+            s = sorted((float((a - p_B) @ t), float((b - p_B) @ t)))
+            best, ends = off, (s[0], s[1])
+    return ends
+
+
 def precontact_centres_W(o: Obstacle, cand: Candidates, robot_radius: float, standoff_m: float) -> np.ndarray:
     """Robot centres (N, 2, world) just behind each contact: p - n (r + standoff)."""
     c_B = cand.p_B - cand.n_B * (robot_radius + standoff_m)

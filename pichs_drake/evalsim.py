@@ -46,7 +46,8 @@ class EvalSimConfig:
     stall_move_m: float = 0.01  # [m] ... by at least this much
     safety_margin_m: float = 0.1  # [m] the gap must reach W + this
     min_widening_m: float = 0.05  # [m] success needs at least this much widening otherwise
-    contact_tol_m: float = 0.03  # [m] a robot farther than this from its contact has lost it
+    contact_tol_m: float = 0.03  # [m] a robot this far off its face (or slipped this much beyond the
+    # controller's slip dead band along it) has lost its contact
     settle_s: float = 0.5  # [s]
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
@@ -197,7 +198,8 @@ class EvalSim:
                 reason = "stalled: the obstacle stopped moving"
                 break
         push_s = t
-        held = _contact_held(st.scene_at(ctx), obstacle, contacts, cfg.contact_tol_m, sc)
+        held = _contact_held(st.scene_at(ctx), obstacle, contacts, cfg.contact_tol_m,
+                             cfg.contact_tol_m + cfg.mpc.slip_deadband_m, sc)
         self.controller.set_mode(ctx, o, {})  # robots stop
         sim.AdvanceTo(t + cfg.settle_s)
         final = st.scene_at(ctx)
@@ -219,12 +221,15 @@ def _inside(o, X: float, Y: float, tol: float = 0.02) -> bool:
     return b[0] >= -tol and b[1] >= -tol and b[2] <= X + tol and b[3] <= Y + tol
 
 
-def _contact_held(scene: Scene, obstacle: str, contacts: dict, tol: float, base: Scene) -> bool:
+def _contact_held(scene: Scene, obstacle: str, contacts: dict, tol_normal_m: float, tol_along_m: float,
+                  base: Scene) -> bool:
+    """Every robot still touches its face (within tol_normal_m) near its contact point (within
+    tol_along_m along the face: the controller tolerates some slip there)."""
     o = scene.obstacle(obstacle)
     R = geo.rot2(o.pose[2])
     for name, (p_B, n_B) in contacts.items():
         r = base.robot(name).radius
-        target = np.array(o.pose[:2]) + R @ (p_B - n_B * r)
-        if np.linalg.norm(np.array(scene.robot(name).pose[:2]) - target) > tol:
+        d_B = R.T @ (np.array(scene.robot(name).pose[:2]) - np.array(o.pose[:2])) - (p_B - n_B * r)
+        if abs(float(d_B @ n_B)) > tol_normal_m or abs(float(d_B @ [-n_B[1], n_B[0]])) > tol_along_m:
             return False
     return True

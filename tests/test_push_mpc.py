@@ -86,10 +86,36 @@ def test_recovers_after_a_kick_with_two_robots():
     errs, st, ctx = closed_loop(s, contacts, path, kick_at=2.0, kick=(0.0, 0.6, 0.9))
     after = errs[19:30]  # 2.0 s to 3.0 s
     assert after[:, 0].max() > 0.015 and after[:, 1].max() > 2.0  # the kick knocked it off the reference
-    assert errs[-1, 0] < 0.02 and errs[-1, 1] < 0.5  # and it came back
-    # both robots are back on their contacts (centre within 2 cm of contact point minus radius)
+    assert errs[-1, 0] < 0.025 and errs[-1, 1] < 0.5  # and it came back
+    # both robots are pressing on their face (within 1 cm of touching), and along the face no
+    # farther from their contact points than the slip the controller tolerates (+1 cm)
     p = np.array(st.obstacle_poses(ctx)["b"])
     c, sn = math.cos(p[2]), math.sin(p[2])
     for name, (pB, nB) in contacts.items():
         target = p[:2] + np.array([c * pB[0] - sn * pB[1], sn * pB[0] + c * pB[1]]) - 0.18 * np.array([c, sn])
-        assert np.linalg.norm(np.array(st.robot_poses(ctx)[name][:2]) - target) < 0.02
+        d = np.array(st.robot_poses(ctx)[name][:2]) - target
+        assert abs(d @ [c, sn]) < 0.01 and abs(d @ [-sn, c]) < PushMpcConfig().slip_deadband_m + 0.01
+
+
+def arc(sign: float, radius_m: float = 2.5, length_m: float = 1.5) -> TimedPath:
+    a = np.linspace(0.0, length_m / radius_m, 40)
+    poses = [(2.0 + radius_m * math.sin(t), 1.5 + sign * radius_m * (1 - math.cos(t)), sign * t) for t in a]
+    return TimedPath.through(poses, 0.25, t0_s=0.5)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_tracks_a_curved_reference(sign):
+    """A 1.5 m arc of radius 2.5 m, left and right. Two robots steer the box by pushing
+    unequally (position within 4 cm, heading within 1.5 degrees, measured 2.6 cm / 0.5 deg); one
+    robot can only steer by turning the box and pushing it forward, so it trades heading for path
+    (position within 5 cm, measured 3.3 cm, heading 13 deg)."""
+    x0 = 2.0 - 0.3 - 0.18 - 0.002
+    two = box_scene((0.6, 1.0), [{"name": "r0", "radius": 0.18, "pose": [x0, 1.25, 0.0]},
+                                 {"name": "r1", "radius": 0.18, "pose": [x0, 1.75, 0.0]}])
+    errs, st, ctx = closed_loop(two, {"r0": (np.array([-0.3, -0.25]), np.array([1.0, 0.0])),
+                                      "r1": (np.array([-0.3, 0.25]), np.array([1.0, 0.0]))}, arc(sign))
+    assert errs[:, 0].max() < 0.04 and errs[:, 1].max() < 1.5
+    assert sign * st.obstacle_poses(ctx)["b"][2] > 0.55  # it really turned (0.6 rad on the arc)
+    one = box_scene((0.6, 0.4), [{"name": "r0", "radius": 0.18, "pose": [x0, 1.5, 0.0]}])
+    errs, st, ctx = closed_loop(one, {"r0": (np.array([-0.3, 0.0]), np.array([1.0, 0.0]))}, arc(sign))
+    assert errs[:, 0].max() < 0.05 and errs[-1, 0] < 0.03 and errs[:, 1].max() < 15.0

@@ -30,6 +30,7 @@ from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pichs_drake import mechanics as mech
+from pichs_drake.contacts import face_extent_B
 from pichs_drake.scene import Obstacle, Scene
 
 
@@ -41,14 +42,21 @@ class PushMpcConfig:
     horizon: int = 15  # [-] prediction steps
     step_s: float = 0.1  # [s] prediction step (the horizon looks horizon x step_s ahead)
     q_position: float = 100.0  # [1/m^2] weight of position error
-    q_heading: float = 20.0  # [1/rad^2] weight of heading error
+    q_heading: float = 2.0  # [1/rad^2] weight of heading error (low: one pusher trades heading for path)
     r_twist: list[float] = field(default_factory=lambda: [1.0, 1.0, 0.2])  # [-] weights of twist deviation
     press_m: float = 0.005  # [m] how far inside the face the robot aims (keeps contact)
     k_normal_per_s: float = 4.0  # [1/s] contact-keeping gain along the normal
-    k_tangent_per_s: float = 3.0  # [1/s] gain toward the contact point along the face
+    k_tangent_per_s: float = 3.0  # [1/s] gain toward the contact point along the face, before contact
+    k_tangent_contact_per_s: float = 2.0  # [1/s] the same once in contact, for slip beyond the dead band
+    cone_fraction: float = 0.7  # [-] friction cone used by the model, as a fraction of mu_contact (margin against slip)
+    slip_deadband_m: float = 0.05  # [m] slip along the face tolerated in contact; beyond it the robot re-seats
+    reseat_gap_m: float = 0.01  # [m] how far off the face a re-seating robot slides back
     max_speed_mps: float = 0.5  # [m/s] robot speed limit (also capped by the station)
     approach_speed_mps: float = 0.1  # [m/s] closing speed before contact (no bumping)
     contact_band_m: float = 0.01  # [m] within this of its contact target a robot is in contact
+
+
+_BLK = 7  # parameters per robot
 
 
 def motion_cone(patch: mech.FrictionPatch, p_B: np.ndarray, n_B: np.ndarray, mu: float) -> np.ndarray:
@@ -99,8 +107,8 @@ class PushController(LeafSystem):
         self._rob = self.DeclareVectorInputPort("robot_poses_W", 3 * self._n_rob)
         self._ref = self.DeclareVectorInputPort("obstacle_ref_W", 6)
         n = self._n_rob
-        # [obstacle index, (active, px, py, nx, ny, 6 generators) per robot]
-        self._np = 1 + n * 11
+        # [obstacle index, (active, px, py, nx, ny, face start, face end) per robot]
+        self._np = 1 + n * _BLK
         self._param = self.DeclareNumericParameter(BasicVector(np.zeros(self._np)))
         self._state = self.DeclareDiscreteState(3 * n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.period_s, 0.0, self._update)
@@ -115,14 +123,12 @@ class PushController(LeafSystem):
 
     def set_mode(self, context, obstacle: Obstacle, contacts: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
         """Push `obstacle` with robots {name: (p_B, n_B)} (body-frame contact and inward normal)."""
-        patch = mech.cached_patch(obstacle, self._scene.physics.mu_ground, self._scene.physics.gravity)
         vec = np.zeros(self._np)
         vec[0] = [o.name for o in self._scene.obstacles].index(obstacle.name)
         for i, r in enumerate(self._scene.robots):
             if r.name in contacts:
                 p, nrm = (np.asarray(x, float) for x in contacts[r.name])
-                G = motion_cone(patch, p[None], nrm[None], self._scene.physics.mu_contact)
-                vec[1 + 11 * i:1 + 11 * (i + 1)] = np.concatenate([[1.0], p, nrm, G.T.ravel()])
+                vec[1 + _BLK * i:1 + _BLK * (i + 1)] = [1.0, *p, *nrm, *face_extent_B(obstacle, p, nrm)]
         self.GetMyMutableContextFromRoot(context).get_mutable_numeric_parameter(0).SetFromVector(vec)
 
     def _unpack(self, context):
@@ -130,9 +136,9 @@ class PushController(LeafSystem):
         j = int(round(vec[0]))
         robots = []
         for i in range(self._n_rob):
-            blk = vec[1 + 11 * i:1 + 11 * (i + 1)]
+            blk = vec[1 + _BLK * i:1 + _BLK * (i + 1)]
             if blk[0] > 0.5:
-                robots.append((i, blk[1:3], blk[3:5], blk[5:11].reshape(2, 3).T))
+                robots.append((i, blk[1:3], blk[3:5], blk[5:7]))
         return j, robots
 
     # ------------------------------------------------------------------------------------------
@@ -144,12 +150,16 @@ class PushController(LeafSystem):
             x = self._obs.Eval(context)[3 * j:3 * j + 3]
             q = self._rob.Eval(context).reshape(-1, 3)
             ref = self._ref.Eval(context)
-            nu = self.solve(x, ref, [g for _, _, _, g in robots], [p for _, p, _, _ in robots],
-                            t=context.get_time())
             th = x[2]
             R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-            for i, p_B, n_B, _ in robots:
-                v_c = R @ np.array([nu[0] - nu[2] * p_B[1], nu[1] + nu[2] * p_B[0]])  # contact point velocity
+            # where each robot touches its face now (offset along the face from the planned point,
+            # clipped to the face): slipped contacts act there, not at the planned point
+            offs = [self._touch_offset(x, R, q[i, :2], p_B, n_B, self._radii[i], ext) for i, p_B, n_B, ext in robots]
+            actual = [p_B + o * np.array([-n_B[1], n_B[0]]) for (_, p_B, n_B, _), o in zip(robots, offs)]
+            gens = [self._cone_at(j, p_act, n_B) for (_, _, n_B, _), p_act in zip(robots, actual)]
+            nu = self.solve(x, ref, gens, actual, t=context.get_time())
+            for (i, p_B, n_B, ext), p_act, off in zip(robots, actual, offs):
+                v_c = R @ np.array([nu[0] - nu[2] * p_act[1], nu[1] + nu[2] * p_act[0]])  # contact point velocity
                 p_W = x[:2] + R @ p_B
                 n_W = R @ n_B
                 target = p_W - n_W * (self._radii[i] - self.cfg.press_m)  # robot centre just pressing in
@@ -159,48 +169,91 @@ class PushController(LeafSystem):
                 if e_n > self.cfg.contact_band_m:  # not touching yet: close in gently, no feed-forward
                     u = min(self.cfg.approach_speed_mps, self.cfg.k_normal_per_s * e_n) * n_W \
                         + self.cfg.k_tangent_per_s * e_t + float(v_c @ n_W) * n_W * (v_c @ n_W < 0)
-                else:
-                    u = v_c + self.cfg.k_normal_per_s * e_n * n_W + self.cfg.k_tangent_per_s * e_t
+                else:  # in contact: slip is tolerated (pulling back drags the box) until near a face end
+                    slipped = max(0.0, abs(off) - self.cfg.slip_deadband_m) * math.copysign(1.0, -off)
+                    if slipped:  # re-seat: ease off the face (no dragging) and slide back toward the contact
+                        e_n -= self.cfg.reseat_gap_m + self.cfg.press_m
+                    u = v_c + self.cfg.k_normal_per_s * e_n * n_W \
+                        + self.cfg.k_tangent_contact_per_s * slipped * (R @ np.array([-n_B[1], n_B[0]]))
                 sp = float(np.linalg.norm(u))
                 if sp > self.cfg.max_speed_mps:
                     u *= self.cfg.max_speed_mps / sp
                 cmd[i, :2] = u
         discrete_state.get_mutable_vector().SetFromVector(cmd.ravel())
 
+    def _cone_at(self, j: int, p_B: np.ndarray, n_B: np.ndarray) -> np.ndarray:
+        """Motion-cone generators of one contact (rounded to 1 mm so the QP terms cache)."""
+        o = self._scene.obstacles[j]
+        patch = mech.cached_patch(o, self._scene.physics.mu_ground, self._scene.physics.gravity)
+        mu = self.cfg.cone_fraction * self._scene.physics.mu_contact
+        return motion_cone(patch, np.round(p_B, 3)[None], n_B[None], mu)
+
+    @staticmethod
+    def _touch_offset(x, R, q_W, p_B, n_B, radius, ext) -> float:
+        """Where the robot at q_W touches its face, as an offset along the face from p_B: its
+        centre moved by the radius along the inward normal, clipped to the face's extent."""
+        t_B = R.T @ (q_W - x[:2]) + n_B * radius
+        return float(np.clip((t_B - p_B) @ np.array([-n_B[1], n_B[0]]), ext[0], ext[1]))
+
     def solve(self, x: np.ndarray, ref: np.ndarray, gens: list[np.ndarray], points: list[np.ndarray],
               t: float = 0.0) -> np.ndarray:
         """First twist (body frame) of the horizon's QP, from pose x and reference (pose, twist).
 
-        Decision variables: motion-cone coefficients mu_k >= 0 for k < H. With L the lower-triangular
-        ones (H x H): pose errors e = e0 + kron(L, B G dt) mu, twists kron(I, G) mu."""
+        Decision variables: motion-cone coefficients mu_k >= 0 for k < H (twist nu_k = G mu_k).
+        The pose error e_k = x_k - r_k is linearised about the reference (heading theta_k, body
+        twist nu_r,k), so a heading error is seen to turn into a lateral one - the only way one
+        pusher can move a box sideways:
+            e_{k+1} = A_k e_k + R(theta_k) nu_k dt - (r_{k+1} - r_k),   A_k = I + dR/dtheta nu_r,k dt (col 3).
+        Stacked: e = f + S mu, with S and f built by this recursion every solve."""
         cfg = self.cfg
-        H, dt = cfg.horizon, cfg.step_s
         G = np.hstack(gens)  # (3, m)
-        m = G.shape[1]
-        th = x[2]
-        B = np.eye(3)
-        B[:2, :2] = [[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]]
-        e0 = np.empty(3 * H)
-        nu_ref = np.empty(3 * H)
-        for k in range(1, H + 1):
-            r_pose, r_twist = self._preview(ref, t, k * dt)
-            e = x - r_pose
-            e[2] = _wrap(e[2])
-            e0[3 * (k - 1):3 * k] = e
-            nu_ref[3 * (k - 1):3 * k] = mech.twist_to_body(r_twist, th)
-        TtR, HT, A = self._mode_terms(G, points)
-        S = np.kron(np.tril(np.ones((H, H))), B @ G * dt)  # depends on the heading: every solve
+        S, f, nu_ref = self.prediction(x, ref, G, t)
+        H, m = cfg.horizon, G.shape[1]
+        TtR, HT, Ac = self._mode_terms(G, points)
         q = np.tile([cfg.q_position, cfg.q_position, cfg.q_heading], H)
         Hm = 2 * (S.T * q) @ S + HT
-        gv = 2 * (S.T * q) @ e0 - 2 * TtR @ nu_ref
-        prog, mu, cost, lim = self._program(H * m, A.shape[0])
+        gv = 2 * (S.T * q) @ f - 2 * TtR @ nu_ref
+        prog, mu, cost, lim = self._program(H * m, Ac.shape[0])
         cost.evaluator().UpdateCoefficients(Hm, gv)
-        bound = np.full(A.shape[0], cfg.max_speed_mps)
-        lim.evaluator().UpdateCoefficients(A, -bound, bound)
+        bound = np.full(Ac.shape[0], cfg.max_speed_mps)
+        lim.evaluator().UpdateCoefficients(Ac, -bound, bound)
         res = self._solver.Solve(prog, None, self._options)
         if not res.is_success():
             return np.zeros(3)
         return G @ res.GetSolution(mu)[:m]
+
+    def prediction(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
+        """Linearised pose errors over the horizon: e = f + S mu (e_1..e_H stacked), and the
+        reference body twists nu_r (stacked), for generators G (3, m)."""
+        cfg = self.cfg
+        H, dt = cfg.horizon, cfg.step_s
+        m = G.shape[1]
+        r_pose, r_twist = self._preview(ref, t, 0.0)
+        e = x - r_pose
+        e[2] = _wrap(e[2])
+        M = np.zeros((3, H * m))  # sensitivity of e_k to mu
+        S = np.empty((3 * H, H * m))
+        f = np.empty(3 * H)
+        nu_ref = np.empty(3 * H)
+        for k in range(H):
+            th = float(r_pose[2])
+            c, sn = math.cos(th), math.sin(th)
+            nu_r = mech.twist_to_body(r_twist, th)
+            Rk = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+            A = np.eye(3)
+            A[0, 2] = (-sn * nu_r[0] - c * nu_r[1]) * dt
+            A[1, 2] = (c * nu_r[0] - sn * nu_r[1]) * dt
+            r_next, tw_next = self._preview(ref, t, (k + 1) * dt)
+            step = r_next - r_pose
+            step[2] = _wrap(step[2])
+            e = A @ e - step  # the reference's own motion, exactly
+            M = A @ M
+            M[:, k * m:(k + 1) * m] += Rk @ G * dt
+            S[3 * k:3 * k + 3] = M
+            f[3 * k:3 * k + 3] = e
+            nu_ref[3 * k:3 * k + 3] = nu_r
+            r_pose, r_twist = r_next, tw_next
+        return S, f, nu_ref
 
     def _mode_terms(self, G: np.ndarray, points: list[np.ndarray]):
         """The parts of the QP fixed by the mode (generators and contact points), cached per
