@@ -66,6 +66,7 @@ class EvalResult:
     final_poses: dict[str, tuple[float, float, float]]
     wall_ms: float
     simulated: bool = True
+    transit: dict[str, np.ndarray] = field(default_factory=dict)  # robot -> (k, 2) waypoints [m]
 
     def to_json(self) -> dict:
         return {"success": self.success, "reason": self.reason, "between": list(self.between),
@@ -143,11 +144,13 @@ class EvalSim:
         self.planner = TransitPlanner(scene, self.cfg.transit)
 
     def rollout(self, obstacle: str, twist_W, mode: Mode, robots: list[str], gap: tuple[str, str],
-                on_context=None) -> EvalResult:
+                on_context=None, state: Scene | None = None) -> EvalResult:
         """Push `obstacle` with `mode` (robots[i] on mode contact i) along world twist `twist_W` to
-        open the passage `gap` = (obstacle, other)."""
+        open the passage `gap` = (obstacle, other), from `state` (the scene's poses by default;
+        the same bodies, other poses: a search node)."""
         t_wall = time.perf_counter()
-        cfg, sc, st = self.cfg, self.scene, self.station
+        cfg, st = self.cfg, self.station
+        sc = self.scene if state is None else state
         o = sc.obstacle(obstacle)
         W = sc.vehicle.width
         before = gap_width(sc, gap)
@@ -158,12 +161,15 @@ class EvalSim:
             pre[name] = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + cfg.standoff_m))
             contacts[name] = (np.asarray(p_B), np.asarray(n_B))
         try:
-            paths = plan_team_transit(sc, pre, planner=self.planner)
+            planner = self.planner if state is None else TransitPlanner(sc, self.cfg.transit)
+            paths = plan_team_transit(sc, pre, planner=planner)
         except UnreachableError as e:
             return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
                               1e3 * (time.perf_counter() - t_wall), simulated=False)
         transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
         ctx = self._base.Clone()
+        if state is not None:
+            st.set_poses(ctx, state.poses())
         st.set_poses(ctx, {k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
         self.controller.set_mode(ctx, o, contacts)
         self.reference.set(ctx, np.array(o.pose), np.asarray(twist_W, float), 0.0)
@@ -171,33 +177,10 @@ class EvalSim:
             on_context(ctx)
         sim = Simulator(self.diagram, ctx)
         sim.Initialize()
-        t, effort, reason, success = 0.0, 0.0, "horizon reached", False
-        history = [np.array(o.pose[:2])]
-        target = W + cfg.safety_margin_m
-        plant, pc = st.plant, st.plant_context(ctx)
-        X, Y = sc.workspace.size
-        while t < cfg.horizon_s - 1e-9:
-            t = round(t + cfg.chunk_s, 9)
-            sim.AdvanceTo(t)
-            now = st.scene_at(ctx)
-            x = plant.GetPositionsAndVelocities(pc)
-            cmd = self.controller.GetOutputPort("robot_cmd_W").Eval(self.controller.GetMyContextFromRoot(ctx))
-            F = st.drive.forces(x, cmd.reshape(-1, 3))
-            v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
-            effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
-            if any(not _inside(q, X, Y) for q in now.obstacles):
-                reason = "an obstacle left the room"
-                break
-            w_now = gap_width(now, gap)
-            if w_now >= target:
-                success, reason = True, f"gap reached W + {cfg.safety_margin_m:g} m"
-                break
-            history.append(np.array(now.obstacle(obstacle).pose[:2]))
-            k = int(round(cfg.stall_window_s / cfg.chunk_s))
-            if len(history) > k and np.linalg.norm(history[-1] - history[-1 - k]) < cfg.stall_move_m:
-                reason = "stalled: the obstacle stopped moving"
-                break
+        t, effort, reason, success = push_phase(sim, ctx, st, self.controller, sc, obstacle, gap, cfg, 0.0)
         push_s = t
+        X, Y = sc.workspace.size
+        target = sc.vehicle.width + cfg.safety_margin_m
         held = _contact_held(st.scene_at(ctx), obstacle, contacts, cfg.contact_tol_m,
                              cfg.contact_tol_m + cfg.mpc.slip_deadband_m, sc)
         self.controller.set_mode(ctx, o, {})  # robots stop
@@ -213,7 +196,41 @@ class EvalSim:
         if success and after - before < cfg.min_widening_m and after < target:
             success, reason = False, "the gap did not widen"
         return EvalResult(success, reason, gap, before, after, transit_s + push_s + cfg.settle_s, effort,
-                          final.poses(), 1e3 * (time.perf_counter() - t_wall))
+                          final.poses(), 1e3 * (time.perf_counter() - t_wall),
+                          transit={k: p.points for k, p in paths.items()})
+
+
+def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],
+               cfg: EvalSimConfig, t_start: float) -> tuple[float, float, str, bool]:
+    """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until the
+    gap reaches W + margin, the obstacle stalls or leaves the room, or the horizon ends. Shared by
+    EvalSim and the execution supervisor. Returns (end time, effort [J], reason, reached)."""
+    t, effort, reason, success = t_start, 0.0, "horizon reached", False
+    history = [np.array(sc.obstacle(obstacle).pose[:2])]
+    target = sc.vehicle.width + cfg.safety_margin_m
+    plant, pc = st.plant, st.plant_context(ctx)
+    X, Y = sc.workspace.size
+    k = int(round(cfg.stall_window_s / cfg.chunk_s))
+    while t < t_start + cfg.horizon_s - 1e-9:
+        t = round(t + cfg.chunk_s, 9)
+        sim.AdvanceTo(t)
+        now = st.scene_at(ctx)
+        x = plant.GetPositionsAndVelocities(pc)
+        cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
+        F = st.drive.forces(x, cmd.reshape(-1, 3))
+        v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
+        effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
+        if any(not _inside(q, X, Y) for q in now.obstacles):
+            reason = "an obstacle left the room"
+            break
+        if gap_width(now, gap) >= target:
+            success, reason = True, f"gap reached W + {cfg.safety_margin_m:g} m"
+            break
+        history.append(np.array(now.obstacle(obstacle).pose[:2]))
+        if len(history) > k and np.linalg.norm(history[-1] - history[-1 - k]) < cfg.stall_move_m:
+            reason = "stalled: the obstacle stopped moving"
+            break
+    return t, effort, reason, success
 
 
 def _inside(o, X: float, Y: float, tol: float = 0.02) -> bool:

@@ -101,7 +101,10 @@ class TransitPlanner:
         G = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
                        shape=(nx * ny, nx * ny)).tocsr()
         ends = []
-        for p in (a, b):  # the nearest free cell that the exact check connects to p
+        # a robot that ended a push touching its obstacle may back out of the margin (its own disk,
+        # 1 cm slimmer, must still clear everything on the way to the first free cell)
+        r_a = r if self.clear(a[None], r, others)[0] else self.scene.robot(robot).radius - 0.01
+        for p, rr in ((a, r_a), (b, r)):  # the nearest free cell that the exact check connects to p
             d = np.hypot(gx - p[0], gy - p[1])
             d[~free] = np.inf
             order = np.argsort(d, axis=None)[:50]
@@ -109,7 +112,7 @@ class TransitPlanner:
                 if np.isinf(d.flat[k]):
                     break
                 c = np.array([gx.flat[k], gy.flat[k]])
-                if self.segment_clear(p, c, r, others):
+                if self.segment_clear(p, c, rr, others):
                     ends.append(int(k))
                     break
             else:

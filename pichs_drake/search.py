@@ -1,0 +1,254 @@
+"""PICHS: selective expansion search over validated pushes (Algorithm 1 of the paper).
+
+A node holds a state (every body's pose), the partial plan that reached it and its realised cost
+chi. Popping a node whose state has a W-clear corridor ends the search. Otherwise its frontier
+gaps (WCCG) are ranked by Cost(g) = C(g | L, SR) + C_pre(g):
+
+* C: the nearest robot's transit time to the gap plus the estimated time and effort to widen it
+  (sliding the lightest movable obstacle beside it by the missing width: mu m g d joules);
+* C_pre (presearch, `cost_to_go.py`): the cheapest way from the gap's far side to the goal over a
+  grid where crossing space blocked at W by a movable obstacle costs that obstacle's sliding work.
+
+Expansion is selective: a popped node expands its next-ranked gap only and goes back into the
+queue with the one after (up to `gaps_per_node`), at f = chi + Cost(that gap). For the gap, each
+movable obstacle's best modes (Part 3, through the ModeTable unless it is switched off) are rolled
+out by EvalSim (Part 4) in order until one succeeds: that push is a child with
+chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
+rounded) are pruned. Time and simulation budgets end the search with an honest status.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from pichs_drake import contacts as ct
+from pichs_drake.cost_to_go import CostToGo
+from pichs_drake.errors import PichsError
+from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
+from pichs_drake.intents import best_modes_for_gap, intents_for_gap
+from pichs_drake.mode_report import assign_robots
+from pichs_drake.modes import ModeConfig
+from pichs_drake.modetable import ModeTable
+from pichs_drake.scene import Scene
+from pichs_drake.wccg import WCCG, FrontierGap
+
+
+@dataclass
+class SearchConfig:
+    """controllers/search.yaml"""
+
+    time_limit_s: float = 100.0  # [s] planning budget (wall time)
+    max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
+    gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
+    alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
+    presearch: bool = True  # [-] add C_pre (cost to go beyond the gap) to the gap ranking
+    mode_table: bool = True  # [-] reuse modes through a ModeTable
+    pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
+    pose_res_rad: float = 0.1  # [rad]
+    max_depth: int = 10  # [-] pushes in one plan at most
+    grid_m: float = 0.1  # [m] presearch grid
+    vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
+
+
+@dataclass
+class PushTask:
+    """One push of a plan, as it was validated in EvalSim."""
+
+    gap: tuple[str, str]  # the passage it opens (obstacle, other side)
+    obstacle: str
+    intent: str
+    twist_W: tuple[float, float, float]  # [m/s, m/s, rad/s]
+    robots: list[str]
+    contacts_B: list[tuple[tuple[float, float], tuple[float, float]]]  # (p_B, n_B) per robot
+    transit: dict[str, list[tuple[float, float]]]  # robot -> waypoints [m]
+    predicted: dict  # gap_width_before/after [m], time_s, effort [J], poses {name: [x, y, theta]}
+
+    def to_json(self) -> dict:
+        return {"gap": list(self.gap), "obstacle": self.obstacle, "intent": self.intent,
+                "twist_W": [float(x) for x in self.twist_W], "robots": list(self.robots),
+                "contacts_B": [[list(map(float, p)), list(map(float, n))] for p, n in self.contacts_B],
+                "transit": {k: [list(map(float, q)) for q in v] for k, v in self.transit.items()},
+                "predicted": self.predicted}
+
+
+@dataclass
+class SearchResult:
+    status: str  # success | already_clear | infeasible | budget_exhausted
+    plan: list[PushTask]
+    state: Scene  # the predicted state at the end of the plan (the start when none)
+    planning_time_s: float
+    sim_calls: int
+    expansions: int
+    visited: int
+    mode_solves: int = 0
+    table_hits: int = 0
+    reason: str = ""
+    ranked: list[tuple[FrontierGap, float, float]] = field(default_factory=list)  # root: (gap, C, C_pre)
+
+    @property
+    def pushes(self) -> int:
+        return len(self.plan)
+
+
+@dataclass(order=True)
+class _Node:
+    f: float
+    tie: int
+    chi: float = field(compare=False)
+    state: Scene = field(compare=False)
+    plan: list = field(compare=False)
+    gaps: list | None = field(compare=False)  # ranked (gap, C, C_pre); None: the corridor is open
+    k: int = field(default=0, compare=False)  # the next gap of `gaps` to expand
+
+
+def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
+    """Movable obstacles' poses rounded: two states with equal keys are the same for the search."""
+    return tuple((o.name, round(o.pose[0] / res_m), round(o.pose[1] / res_m),
+                  round(math.remainder(o.pose[2], 2 * math.pi) / res_rad)) for o in scene.obstacles if o.movable)
+
+
+def fixed_only_blocked(scene: Scene) -> bool:
+    """True when no corridor exists even with every movable obstacle removed: nothing can help."""
+    fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
+    return not WCCG(fixed).query(corridor=False).connected
+
+
+class Pichs:
+    """The planner for one scene (one EvalSim diagram, one ModeTable, shared by replans)."""
+
+    def __init__(self, scene: Scene, cfg: SearchConfig | None = None, mode_cfg: ModeConfig | None = None,
+                 eval_cfg: EvalSimConfig | None = None, table: ModeTable | None = None):
+        self.scene = scene
+        self.cfg = cfg or SearchConfig()
+        self.mode_cfg = mode_cfg or ModeConfig()
+        self.evalsim = EvalSim(scene, eval_cfg)
+        self.table = (table or ModeTable()) if self.cfg.mode_table else None
+        self._mode_solves = 0
+
+    # ------------------------------------------------------------------------------------ ranking
+
+    def rank(self, state: Scene, gaps: list[FrontierGap]) -> list[tuple[FrontierGap, float, float]]:
+        """Gaps with a movable side, best first, with their C and C_pre."""
+        cfg, W = self.cfg, state.vehicle.width
+        need_W = W + self.evalsim.cfg.safety_margin_m
+        ctg = CostToGo(state, cfg.grid_m, cfg.alpha_s_per_J, cfg.vehicle_speed_mps,
+                       self.mode_cfg.push_speed_mps) if cfg.presearch else None
+        speed = self.evalsim.cfg.transit.speed_mps
+        out = []
+        for g in gaps:
+            if not g.movable:
+                continue
+            mid = np.mean(np.array(g.bridge.points), axis=0)
+            transit = min(math.dist(r.pose[:2], mid) for r in state.robots) / speed
+            miss = max(0.0, need_W - g.width)
+            o = min((state.obstacle(n) for n in g.movable), key=lambda o: o.mass)
+            work = state.physics.mu_ground * o.mass * state.physics.gravity * miss
+            C = transit + miss / self.mode_cfg.push_speed_mps + cfg.alpha_s_per_J * work
+            C_pre = ctg.at(g.beyond_side) if ctg is not None else 0.0
+            if math.isfinite(C_pre):
+                out.append((g, C, C_pre))
+        out.sort(key=lambda t: t[1] + t[2])
+        return out
+
+    # ------------------------------------------------------------------------------------- search
+
+    def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        """Algorithm 1 from `state` (the scene by default). `progress(dict)` is called per expansion."""
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        root = state or self.scene
+        sims = expansions = 0
+        self._mode_solves = 0
+        hits0 = self.table.hits if self.table is not None else 0
+
+        def done(status, node_plan, st, reason="", ranked=()):
+            return SearchResult(status, node_plan, st, time.perf_counter() - t0, sims, expansions, len(seen),
+                                self._mode_solves, (self.table.hits - hits0) if self.table is not None else 0,
+                                reason, list(ranked))
+
+        seen: set = {state_key(root, cfg.pose_res_m, cfg.pose_res_rad)}
+        q = WCCG(root).query(corridor=False)
+        if q.connected:
+            return done("already_clear", [], root, "the corridor exists")
+        if not (q.start_free and q.goal_free) or fixed_only_blocked(root):
+            return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
+        tie = itertools.count()
+        ranked0 = self.rank(root, q.frontier_gaps)
+        heap = [_Node(min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root, [], ranked0)]
+        while heap:
+            node = heapq.heappop(heap)
+            if node.gaps is None:  # goal test on pop
+                return done("success", node.plan, node.state, "corridor open", ranked0)
+            if len(node.plan) >= cfg.max_depth:
+                continue
+            # selective expansion: one gap per pop; the node returns with its next-ranked gap
+            g = node.gaps[node.k][0]
+            if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
+                _, c, p = node.gaps[node.k + 1]
+                heapq.heappush(heap, _Node(node.chi + c + p, next(tie), node.chi, node.state, node.plan, node.gaps,
+                                           node.k + 1))
+            expansions += 1
+            if progress is not None:
+                progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
+                          "elapsed_s": time.perf_counter() - t0})
+            for name in g.movable:
+                for it, mode, robots, other in self._candidates(node.state, name, g):
+                    if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
+                        return done("budget_exhausted", [], root,
+                                    "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
+                    res = self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
+                                               state=node.state)
+                    sims += res.simulated
+                    if not res.success:
+                        continue  # the next mode for this obstacle
+                    child = node.state.with_poses(res.final_poses)
+                    key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
+                    if key not in seen:
+                        seen.add(key)
+                        chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
+                        plan = node.plan + [_task(name, other, it, mode, robots, res)]
+                        cq = WCCG(child).query(corridor=False)
+                        if cq.connected:
+                            heapq.heappush(heap, _Node(chi, next(tie), chi, child, plan, None))
+                        else:
+                            ranked = self.rank(child, cq.frontier_gaps)
+                            if ranked:
+                                h = ranked[0][1] + ranked[0][2]
+                                heapq.heappush(heap, _Node(chi + h, next(tie), chi, child, plan, ranked))
+                    break  # one validated push per obstacle and gap
+        return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
+
+    def _candidates(self, state: Scene, name: str, g: FrontierGap):
+        """(intent, mode, robots, other side) for pushing `name` to open `g`, best mode first."""
+        o = state.obstacle(name)
+        other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
+        misses = self.table.misses if self.table is not None else 0
+        try:
+            best = best_modes_for_gap(state, o, g, self.mode_cfg, table=self.table)
+        except PichsError:
+            return []
+        self._mode_solves += (self.table.misses - misses) if self.table is not None else \
+            len(intents_for_gap(state, o, g, self.mode_cfg))
+        rmax = max(r.radius for r in state.robots)
+        out = []
+        for it, mode in best:
+            if len(mode.contacts) > len(state.robots):
+                continue
+            c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), rmax, self.mode_cfg.standoff_m)
+            out.append((it, mode, assign_robots(state, c), other))
+        return out
+
+
+def _task(name: str, other: str, it, mode, robots: list[str], res: EvalResult) -> PushTask:
+    return PushTask(
+        gap=(name, other), obstacle=name, intent=it.label, twist_W=tuple(it.twist_W), robots=list(robots),
+        contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
+        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()},
+        predicted={"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
+                   "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
+                   "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}})
