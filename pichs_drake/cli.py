@@ -64,37 +64,89 @@ def cmd_generate(args) -> int:
     return 0
 
 
-def cmd_demo(args) -> int:
-    from tqdm import tqdm
+class _Progress:
+    """A one-line progress display on stderr (only on a terminal): phase, expansions, sim calls, task."""
 
-    from pichs_drake.demo import run_demo
+    def __init__(self, quiet: bool):
+        self.on = not quiet and sys.stderr.isatty()
+
+    def __call__(self, d: dict) -> None:
+        if not self.on:
+            return
+        if d.get("phase") == "planning":
+            msg = f"planning: {d.get('expansions', 0)} expansions, {d.get('sim_calls', 0)} simulations, " \
+                  f"{d.get('elapsed_s', 0.0):.1f} s"
+        else:
+            msg = f"executing: push {d.get('task', '-')} ({d.get('obstacle', '')}), {d.get('replans', 0)} replans"
+        print(f"\r{msg:<78}", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.on:
+            print(file=sys.stderr)
+
+
+def _summary(scene, rep: dict) -> str:
+    s = (f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['sim_calls']} simulations, "
+         f"{rep['expansions']} expansions, {rep['replans']} replans; planning {rep['planning_time_s']:.2f} s, "
+         f"execution {rep['execution_time_s']:.1f} s simulated")
+    if rep.get("execution_time_s"):
+        s += f"; vehicle {'reached its goal' if rep['vehicle_reached_goal'] else 'did not reach its goal'}"
+        if rep.get("vehicle_touched"):
+            s += " (touched an obstacle)"
+    return s
+
+
+def cmd_plan(args) -> int:
+    from pichs_drake.plan_run import OK_STATUSES, RunOptions, run_plan
+    from pichs_drake.scene import load_scene
+
+    if args.time_limit <= 0:
+        raise InputError("--time-limit must be positive")
+    if not 0.0 <= args.mismatch < 1.0:
+        raise InputError("--mismatch must be in [0, 1)")
+    scene = load_scene(args.scene)
+    opt = RunOptions(method=args.method, presearch=not args.no_presearch, mode_table=not args.no_mode_table,
+                     time_limit_s=args.time_limit, seed=args.seed, execute=not args.no_execute,
+                     mismatch=args.mismatch, html=args.html, figures=args.figures)
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_plan(scene, opt, progress=prog)
+    finally:
+        prog.close()
+    print(_summary(scene, rep))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(rep, indent=1))
+        print(f"wrote {args.json}")
+    for f in (args.html, args.figures):
+        if f:
+            print(f"wrote {f}")
+    return 0 if rep["status"] in OK_STATUSES else 3
+
+
+def cmd_demo(args) -> int:
+    from pichs_drake.plan_run import RunOptions, run_plan
     from pichs_drake.scene import load_scene
 
     scene = load_scene(args.scene or _default_scene())
-    with tqdm(total=100, desc="simulating", unit="%", disable=args.quiet or not sys.stderr.isatty(),
-              bar_format="{l_bar}{bar}| {elapsed}") as bar:
-        def progress(frac: float) -> None:
-            bar.update(int(round(100 * frac)) - bar.n)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out))
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_plan(scene, opt, progress=prog)
+    finally:
+        prog.close()
+    (out / "summary.json").write_text(json.dumps(rep, indent=1))
+    if (out / "snapshots.png").exists():
+        import shutil
 
-        res = run_demo(scene, args.out, html=not args.no_html, progress=progress, live=args.live,
-                       on_meshcat=(lambda url: print(f"Meshcat: {url}", flush=True)) if args.live else None)
-    p = res.push
-    print(f"{scene.name}: {p.robot} pushed {p.obstacle} {res.displacement_m:.3f} m "
-          f"(turned {res.rotation_deg:+.1f} deg) in {res.sim_time_s:.1f} s simulated, "
-          f"{res.wall_time_s:.1f} s wall")
-    if res.html:
-        print(f"wrote {res.html}")
-    print(f"wrote {res.png}")
-    if args.live:
-        import time
-
-        print("Meshcat stays open; press Ctrl-C to quit")
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-    return 0
+        shutil.copyfile(out / "snapshots.png", out / "demo.png")
+    print(_summary(scene, rep))
+    for f in sorted(out.iterdir()):
+        if f.suffix in (".html", ".png", ".json"):
+            print(f"wrote {f}")
+    return 0 if rep["status"] in ("success", "already_clear") else 3
 
 
 def cmd_wccg(args) -> int:
@@ -230,13 +282,29 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", required=True, metavar="FILE")
     g.set_defaults(func=cmd_generate)
 
-    d = sub.add_parser("demo", help="one robot pushes one obstacle in Drake; writes out/demo.html and out/demo.png")
+    d = sub.add_parser("demo", help="the whole pipeline on the nominal scene: plan, execute in Drake, drive the "
+                                    "vehicle; writes the recording, figures and summary to out/")
     d.add_argument("scene", nargs="?", default=None, help=f"scenario file (default {DEFAULT_SCENE})")
     d.add_argument("--out", default="out", help="output directory (default out/)")
     d.add_argument("--no-html", action="store_true", help="skip the Meshcat recording")
-    d.add_argument("--quiet", action="store_true", help="no progress bar")
-    d.add_argument("--live", action="store_true", help="watch in Meshcat in real time (prints the URL)")
+    d.add_argument("--quiet", action="store_true", help="no progress display")
     d.set_defaults(func=cmd_demo)
+
+    pl = sub.add_parser("plan", help="plan with PICHS, execute the plan in the Drake world and drive the vehicle")
+    pl.add_argument("scene", metavar="SCENE")
+    pl.add_argument("--method", default="pichs", help="planner (default pichs)")
+    pl.add_argument("--no-presearch", action="store_true", help="ablation: rank gaps without C_pre")
+    pl.add_argument("--no-mode-table", action="store_true", help="ablation: solve every mode afresh")
+    pl.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning budget [s] (default 100)")
+    pl.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the world's perturbation (default 0)")
+    pl.add_argument("--no-execute", action="store_true", help="plan only")
+    pl.add_argument("--mismatch", type=float, default=0.0, metavar="F",
+                    help="perturb mass, floor friction and force limit by +-F in the world (default 0)")
+    pl.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
+    pl.add_argument("--html", default=None, metavar="FILE", help="save the execution as a Meshcat recording")
+    pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")
+    pl.add_argument("--quiet", action="store_true", help="no progress display")
+    pl.set_defaults(func=cmd_plan)
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
     w.add_argument("scene", metavar="SCENE")

@@ -144,10 +144,12 @@ class EvalSim:
         self.planner = TransitPlanner(scene, self.cfg.transit)
 
     def rollout(self, obstacle: str, twist_W, mode: Mode, robots: list[str], gap: tuple[str, str],
-                on_context=None, state: Scene | None = None) -> EvalResult:
+                on_context=None, state: Scene | None = None, opened=None) -> EvalResult:
         """Push `obstacle` with `mode` (robots[i] on mode contact i) along world twist `twist_W` to
         open the passage `gap` = (obstacle, other), from `state` (the scene's poses by default;
-        the same bodies, other poses: a search node)."""
+        the same bodies, other poses: a search node). `opened(scene) -> bool`, if given, is a second
+        test of success (the search passes "the gap's far side joined the start's face at W + margin",
+        which also covers passages whose both sides are one component, such as a door in a doorway)."""
         t_wall = time.perf_counter()
         cfg, st = self.cfg, self.station
         sc = self.scene if state is None else state
@@ -177,7 +179,7 @@ class EvalSim:
             on_context(ctx)
         sim = Simulator(self.diagram, ctx)
         sim.Initialize()
-        t, effort, reason, success = push_phase(sim, ctx, st, self.controller, sc, obstacle, gap, cfg, 0.0)
+        t, effort, reason, success = push_phase(sim, ctx, st, self.controller, sc, obstacle, gap, cfg, 0.0, opened)
         push_s = t
         X, Y = sc.workspace.size
         target = sc.vehicle.width + cfg.safety_margin_m
@@ -191,9 +193,11 @@ class EvalSim:
             success, reason = False, "an obstacle left the room"
         elif not success and after - before >= cfg.min_widening_m and reason == "horizon reached":
             success, reason = True, f"gap widened by {after - before:.3f} m"
+        elif not success and opened is not None and opened(final):
+            success, reason = True, f"passage open at W + {cfg.safety_margin_m:g} m"
         if success and not held:
             success, reason = False, "contact lost during the push"
-        if success and after - before < cfg.min_widening_m and after < target:
+        if success and after - before < cfg.min_widening_m and after < target and not (opened and opened(final)):
             success, reason = False, "the gap did not widen"
         return EvalResult(success, reason, gap, before, after, transit_s + push_s + cfg.settle_s, effort,
                           final.poses(), 1e3 * (time.perf_counter() - t_wall),
@@ -201,7 +205,7 @@ class EvalSim:
 
 
 def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],
-               cfg: EvalSimConfig, t_start: float) -> tuple[float, float, str, bool]:
+               cfg: EvalSimConfig, t_start: float, opened=None) -> tuple[float, float, str, bool]:
     """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until the
     gap reaches W + margin, the obstacle stalls or leaves the room, or the horizon ends. Shared by
     EvalSim and the execution supervisor. Returns (end time, effort [J], reason, reached)."""
@@ -225,6 +229,9 @@ def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, ga
             break
         if gap_width(now, gap) >= target:
             success, reason = True, f"gap reached W + {cfg.safety_margin_m:g} m"
+            break
+        if opened is not None and opened(now):
+            success, reason = True, f"passage open at W + {cfg.safety_margin_m:g} m"
             break
         history.append(np.array(now.obstacle(obstacle).pose[:2]))
         if len(history) > k and np.linalg.norm(history[-1] - history[-1 - k]) < cfg.stall_move_m:

@@ -177,8 +177,9 @@ class Supervisor:
         t0 = self.ctx.get_time()
         self.controller.set_mode(self.ctx, o, contacts)
         self.reference.set(self.ctx, np.array(o.pose), np.asarray(task.twist_W, float), t0)
+        opened = None if task.beyond_side is None else self.planner.opened_test(obs, task.beyond_side)
         _, _, reason, ok = push_phase(self.sim, self.ctx, self.station, self.controller, with_vehicle(obs),
-                                      task.obstacle, task.gap, self.push_cfg, t0)
+                                      task.obstacle, task.gap, self.push_cfg, t0, opened)
         self.controller.set_mode(self.ctx, o, {})
         self.sim.AdvanceTo(self.ctx.get_time() + self.push_cfg.settle_s)
         return ok, reason

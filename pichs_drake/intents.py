@@ -12,7 +12,9 @@ from pichs_drake.errors import InfeasibleModeError, NoFrontierGapError
 from pichs_drake.modes import Mode, ModeConfig, solve_mode
 from pichs_drake.scene import Obstacle, Scene
 
-TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0)  # translation directions relative to "away from the gap"
+# translation directions relative to "away from the gap"; +-90 slides the obstacle out of a
+# passage whose both sides belong to one component (a door in a doorway)
+TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0)
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,7 @@ def opening_direction(gap, obstacle: str) -> np.ndarray:
 
 
 def intents_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None) -> list[Intent]:
-    """Away from the gap's other side, oblique variants (+-30, +-60 deg), and two turning pushes."""
+    """Away from the gap's other side, oblique variants (+-30, +-60, +-90 deg), and two turning pushes."""
     cfg = cfg or ModeConfig()
     d = opening_direction(gap, obstacle.name)
     out = []

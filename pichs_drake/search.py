@@ -31,6 +31,7 @@ from pichs_drake.cost_to_go import CostToGo
 from pichs_drake.errors import PichsError
 from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
 from pichs_drake.intents import best_modes_for_gap, intents_for_gap
+from pichs_drake.lookahead import far_side_samples, opening_distance, passage_open
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import ModeConfig
 from pichs_drake.modetable import ModeTable
@@ -51,6 +52,7 @@ class SearchConfig:
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
     pose_res_rad: float = 0.1  # [rad]
     max_depth: int = 10  # [-] pushes in one plan at most
+    modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
 
@@ -67,13 +69,15 @@ class PushTask:
     contacts_B: list[tuple[tuple[float, float], tuple[float, float]]]  # (p_B, n_B) per robot
     transit: dict[str, list[tuple[float, float]]]  # robot -> waypoints [m]
     predicted: dict  # gap_width_before/after [m], time_s, effort [J], poses {name: [x, y, theta]}
+    beyond_side: tuple[float, float] | None = None  # a free point beyond the gap [m]
 
     def to_json(self) -> dict:
         return {"gap": list(self.gap), "obstacle": self.obstacle, "intent": self.intent,
                 "twist_W": [float(x) for x in self.twist_W], "robots": list(self.robots),
                 "contacts_B": [[list(map(float, p)), list(map(float, n))] for p, n in self.contacts_B],
                 "transit": {k: [list(map(float, q)) for q in v] for k, v in self.transit.items()},
-                "predicted": self.predicted}
+                "predicted": self.predicted,
+                "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side))}
 
 
 @dataclass
@@ -196,13 +200,14 @@ class Pichs:
             if progress is not None:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                           "elapsed_s": time.perf_counter() - t0})
+            opened = self.opened_test(node.state, g.beyond_side)
             for name in g.movable:
                 for it, mode, robots, other in self._candidates(node.state, name, g):
                     if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
                         return done("budget_exhausted", [], root,
                                     "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
                     res = self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
-                                               state=node.state)
+                                               state=node.state, opened=opened)
                     sims += res.simulated
                     if not res.success:
                         continue  # the next mode for this obstacle
@@ -211,8 +216,10 @@ class Pichs:
                     if key not in seen:
                         seen.add(key)
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
-                        plan = node.plan + [_task(name, other, it, mode, robots, res)]
+                        plan = node.plan + [_task(name, other, it, mode, robots, res, g.beyond_side)]
                         cq = WCCG(child).query(corridor=False)
+                        if not (cq.start_free and cq.goal_free):
+                            continue  # the push parked something on the vehicle's start or goal
                         if cq.connected:
                             heapq.heappush(heap, _Node(chi, next(tie), chi, child, plan, None))
                         else:
@@ -223,20 +230,36 @@ class Pichs:
                     break  # one validated push per obstacle and gap
         return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
 
+    def opened_test(self, state: Scene, beyond_side):
+        """EvalSim's second success test for a gap of `state`: the face beyond it joins the start's
+        face at W + margin (None for a side plugged by further obstacles: the gap width decides)."""
+        samples = far_side_samples(state, beyond_side, state.vehicle.width)
+        if samples is None or not len(samples):
+            return None
+        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+        return lambda s: passage_open(s, samples, width)
+
     def _candidates(self, state: Scene, name: str, g: FrontierGap):
-        """(intent, mode, robots, other side) for pushing `name` to open `g`, best mode first."""
+        """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
+        (Part 3), ordered: modes that balance the friction first, then by the kinematic look-ahead
+        (shortest travel that opens the gap at W + margin), then J_MF; the first
+        `modes_per_obstacle` of them."""
         o = state.obstacle(name)
         other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
         misses = self.table.misses if self.table is not None else 0
+        n_int = len(intents_for_gap(state, o, g, self.mode_cfg))
         try:
-            best = best_modes_for_gap(state, o, g, self.mode_cfg, table=self.table)
+            best = best_modes_for_gap(state, o, g, replace(self.mode_cfg, keep_best=n_int), table=self.table)
         except PichsError:
             return []
-        self._mode_solves += (self.table.misses - misses) if self.table is not None else \
-            len(intents_for_gap(state, o, g, self.mode_cfg))
+        self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
+        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+        dist = [opening_distance(state, name, g, it.twist_W, width) for it, _ in best]
+        order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
         rmax = max(r.radius for r in state.robots)
         out = []
-        for it, mode in best:
+        for i in order[:self.cfg.modes_per_obstacle]:
+            it, mode = best[i]
             if len(mode.contacts) > len(state.robots):
                 continue
             c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), rmax, self.mode_cfg.standoff_m)
@@ -244,8 +267,8 @@ class Pichs:
         return out
 
 
-def _task(name: str, other: str, it, mode, robots: list[str], res: EvalResult) -> PushTask:
-    return PushTask(
+def _task(name: str, other: str, it, mode, robots: list[str], res: EvalResult, beyond) -> PushTask:
+    return PushTask(beyond_side=tuple(map(float, beyond)),
         gap=(name, other), obstacle=name, intent=it.label, twist_W=tuple(it.twist_W), robots=list(robots),
         contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
         transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()},

@@ -148,8 +148,10 @@ def test_intents_open_the_gap():
     its = intents_for_gap(s, o, g)
     i0 = g.bridge.obstacles.index(name)
     away = np.array(g.bridge.points[i0]) - np.array(g.bridge.points[1 - i0])
-    assert len(its) == 7
-    assert all(np.dot(it.twist_W[:2], away) > 0 for it in its if "60" not in it.label)
+    assert len(its) == 9
+    assert all(np.dot(it.twist_W[:2], away) > 0 for it in its if "60" not in it.label and "90" not in it.label)
+    side = [it for it in its if "90" in it.label]  # slide along the gap: perpendicular to "away"
+    assert len(side) == 2 and all(abs(np.dot(it.twist_W[:2], away)) < 1e-9 * np.linalg.norm(away) for it in side)
     best = best_modes_for_gap(s, o, g, table=ModeTable())
     assert 1 <= len(best) <= 3 and best[0][1].J_MF <= best[-1][1].J_MF
 

@@ -1,0 +1,81 @@
+"""Kinematic look-ahead for ranking push intents: how far must an obstacle travel along an intent
+before the gap it borders opens at W?
+
+The obstacle is moved rigidly along the intent's constant twist in steps; the motion stops at the
+first contact with another obstacle, a wall or the vehicle's start or goal disk (what lies beyond
+is for the simulation to find out).
+After each step the WCCG of the moved scene says whether the face that lay beyond the gap (grid
+points of it, taken at W before the push) has joined the start's face at W + margin, or the
+corridor exists. This is geometry only; it orders the candidates, EvalSim decides.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from pichs_drake import geometry as geo
+from pichs_drake.scene import Scene
+from pichs_drake.wccg import WCCG
+
+STEPS_M = (0.2, 0.4, 0.6, 0.8, 1.0, 1.25, 1.5, 1.75, 2.0)  # [m] travel distances tried
+
+
+def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
+    """Pose after travelling d_m along a constant world twist (the origin's path length)."""
+    vx, vy, w = twist_W
+    v = math.hypot(vx, vy)
+    t = d_m / v if v > 1e-9 else 0.0
+    x, y, th = pose
+    if abs(w) < 1e-9:
+        return (x + vx * t, y + vy * t, th)
+    a = w * t
+    s, c = math.sin(a) / w, (1 - math.cos(a)) / w
+    return (x + vx * s - vy * c, y + vx * c + vy * s, th + a)
+
+
+def far_side_samples(scene: Scene, far_point, width: float, cell_m: float = 0.1) -> np.ndarray | None:
+    """Grid points of the face beyond a gap (the face of its far-side probe at `width`); None when
+    the probe is not free (a side plugged by further obstacles)."""
+    X, Y = scene.workspace.size
+    gx, gy = np.meshgrid(np.arange(0.5 * cell_m, X, cell_m), np.arange(0.5 * cell_m, Y, cell_m))
+    P = np.column_stack([gx.ravel(), gy.ravel()])
+    w = WCCG(scene, width)
+    far = np.asarray(far_point, float)
+    if w.face_ids(far[None])[0] < 0:
+        return None
+    ids = w.face_ids(P, ref=far)
+    return P[ids == 0]
+
+
+def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
+    """Whether the start's face at `width` now reaches any of `samples` (the face that lay beyond a
+    gap, see far_side_samples), or the corridor exists: the gap is open."""
+    w = WCCG(scene, width)
+    if w.query(corridor=False).connected:
+        return True
+    return bool(len(samples) and (w.face_ids(samples) == 0).any())
+
+
+def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, steps=STEPS_M) -> float:
+    """The shortest travel in `steps` after which `gap` is open at `width`; inf when it does not
+    open before the obstacle would touch something (or within the last step)."""
+    samples = far_side_samples(scene, gap.beyond_side, scene.vehicle.width)
+    if samples is None or not len(samples):
+        return math.inf
+    o = scene.obstacle(obstacle)
+    v = scene.vehicle
+    others = [geo.footprint(p) for p in scene.obstacles if p.name != obstacle]
+    others += [shapely.Point(v.start).buffer(v.radius), shapely.Point(v.goal).buffer(v.radius)]  # keep them free
+    block = shapely.union_all(others)
+    X, Y = scene.workspace.size
+    room = shapely.box(0.0, 0.0, X, Y)
+    for d in steps:
+        pose = moved_pose(o.pose, twist_W, d)
+        fp = geo.footprint(o, pose)
+        if not room.contains(fp) or fp.intersects(block):
+            return math.inf
+        if passage_open(scene.with_poses({obstacle: pose}), samples, width):
+            return d
+    return math.inf

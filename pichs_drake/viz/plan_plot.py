@@ -1,0 +1,50 @@
+"""Figures of a PICHS run: ranked frontier gaps (paper Fig. 3) and a snapshot strip with WCCG
+overlays after each push (Fig. 4: the start's reachable face growing toward the goal)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from pichs_drake.viz.scene_plot import save_figure  # noqa: E402
+from pichs_drake.viz.wccg_plot import draw_wccg  # noqa: E402
+from pichs_drake.wccg import WCCG  # noqa: E402
+
+
+def save_ranked_gaps_png(scene, ranked, path: str | Path) -> Path:
+    """The start state's WCCG with its frontier gaps numbered by PICHS rank, C + C_pre beside."""
+    w = WCCG(scene)
+    q = w.query(corridor=False)
+    X, Y = scene.workspace.size
+    fig, ax = plt.subplots(figsize=(min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
+    draw_wccg(ax, w, q)
+    for k, (g, c, p) in enumerate(ranked):
+        (x0, y0), (x1, y1) = g.bridge.points
+        ax.annotate(f"#{k + 1}: C={c:.1f} s + Cpre={p:.1f} s", (0.5 * (x0 + x1), 0.5 * (y0 + y1)),
+                    xytext=(6, -14), textcoords="offset points", fontsize=8, color="#5a1a8a", zorder=9,
+                    bbox=dict(fc="white", ec="#5a1a8a", alpha=0.85, boxstyle="round,pad=0.2"))
+    ax.set_title(f"{scene.name}: frontier gaps ranked by Cost(g) = C(g | L, SR) + C_pre(g)", fontsize=10)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return save_figure(fig, path)
+
+
+def save_snapshot_strip_png(states, titles, path: str | Path) -> Path:
+    """One panel per state (start, after each push), each with its WCCG overlay."""
+    n = len(states)
+    X, Y = states[0].workspace.size
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(cols * (0.75 * X + 1.5), rows * (0.75 * Y + 1.6)), squeeze=False)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    for ax, s, t in zip(axes.ravel(), states, titles):
+        w = WCCG(s)
+        draw_wccg(ax, w, w.query(corridor=True))
+        ax.set_title(t, fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    return save_figure(fig, path)
