@@ -1,6 +1,6 @@
 """Benchmark: EvalSim wall time per rollout on 15-obstacle nominal scenes.
 
-    python benchmarks/bench_evalsim.py [--scenes 5]
+    python benchmarks/bench_evalsim.py [--scenes 5] [--near 0.3]
 
 For each scene: the narrowest frontier gap with a movable obstacle, its best intent (Part 3) and
 the rollout (transit check, push, settle) at the rollout step (10 ms). Prints the median and the
@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from pichs_drake.evalsim import EvalSim
+from pichs_drake.evalsim import EvalSim, EvalSimConfig
 from pichs_drake.evalsim_run import frontier_candidates
 from pichs_drake.generate import generate
 
@@ -21,12 +21,14 @@ from pichs_drake.generate import generate
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", type=int, default=5)
+    ap.add_argument("--near", type=float, default=EvalSimConfig().near_m,
+                    help="simulate obstacles within this of the push [m]; 0: the whole scene")
     a = ap.parse_args()
     walls, builds, outcomes = [], [], []
     for seed in range(a.scenes):
         s = generate("nominal", seed, obstacles=15)
         t0 = time.perf_counter()
-        ev = EvalSim(s)
+        ev = EvalSim(s, EvalSimConfig(near_m=a.near))
         builds.append(time.perf_counter() - t0)
         for name, other, it, mode, robots in frontier_candidates(s, 3, 1):
             res = ev.rollout(name, it.twist_W, mode, robots, (name, other))
@@ -34,7 +36,7 @@ def main() -> None:
             outcomes.append((s.name, name, res.success, res.reason, res.simulated))
     w = np.array(walls)
     print(f"{len(w)} rollouts: median {np.median(w):.0f} ms, p90 {np.percentile(w, 90):.0f} ms; "
-          f"diagram build median {1e3 * np.median(builds):.0f} ms")
+          f"diagram build median {1e3 * np.median(builds):.0f} ms; near_m {a.near:g}")
     for o in outcomes:
         print("  ", *o)
 

@@ -4,7 +4,8 @@
 
 Candidates: for generated nominal scenes (15 obstacles), up to 3 frontier gaps each and the best
 2 intents of Part 3 for the gap's first movable obstacle. Each candidate is rolled out with the
-rollout settings (10 ms step) and with a fine step (2 ms), both on the full scene. Agreement: the
+rollout settings (10 ms step, only the bodies near the push simulated) and with a fine step (2 ms)
+on the full scene. Agreement: the
 same success, the final gap width within 5 cm, the pushed obstacle's final pose within 5 cm and
 5 degrees. Unreachable candidates (no simulation) are skipped.
 """
@@ -30,7 +31,7 @@ def main() -> None:
     gap_err, pos_err, yaw_err, fast_ms, fine_ms = [], [], [], [], []
     for seed in range(a.scenes):
         s = generate("nominal", seed, obstacles=15)
-        fast, fine = EvalSim(s), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step))
+        fast, fine = EvalSim(s), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step, near_m=0.0))
         for name, other, it, mode, robots in frontier_candidates(s, 3, 2):
             r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
             if not r1.simulated:

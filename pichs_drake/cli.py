@@ -124,6 +124,41 @@ def cmd_plan(args) -> int:
     return 0 if rep["status"] in OK_STATUSES else 3
 
 
+def cmd_bench(args) -> int:
+    from tqdm import tqdm
+
+    from pichs_drake import bench
+    from pichs_drake.bench_report import save_plots, table_md
+
+    methods = bench.parse_methods(args.methods)
+    n = args.scenes if args.scenes is not None else bench.DEFAULT_SCENES.get(args.suite, 10)
+    if n < 1 or args.workers < 1 or args.time_limit <= 0:
+        raise InputError("--scenes, --workers and --time-limit must be positive")
+    jobs = bench.jobs_for(args.suite, n, args.seed, methods, args.time_limit)
+    ex = None if args.workers == 1 and args.executor == "process" else \
+        bench.make_executor(args.executor, args.workers, args.scheduler)
+    out = Path(args.out)
+    with tqdm(total=len(jobs), desc=f"bench {args.suite}", unit="run", disable=args.quiet) as bar:
+        def progress(row: dict) -> None:
+            bar.set_postfix_str(f"{row['scene']} {row['method']}: {row['status']}")
+            bar.update(1)
+
+        try:
+            rows = bench.run_jobs(jobs, ex, progress)
+        finally:
+            if ex is not None:
+                ex.shutdown()
+    bench.write_csv(rows, out / "results.csv")
+    text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
+                    with_paper=args.suite == "nominal")
+    (out / "table.md").write_text(text)
+    save_plots(rows, out)
+    print(text)
+    print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, {out / 'success_vs_obstacles.png'}, "
+          f"{out / 'planning_time.png'}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from pichs_drake.plan_run import RunOptions, run_plan
     from pichs_drake.scene import load_scene
@@ -305,6 +340,19 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")
     pl.add_argument("--quiet", action="store_true", help="no progress display")
     pl.set_defaults(func=cmd_plan)
+
+    bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
+    bn.add_argument("--suite", default="nominal", help="nominal | dense30 | density8x8 | robots | mismatch | hardware")
+    bn.add_argument("--scenes", type=int, default=None, metavar="N", help="scenes per variant (default: per suite)")
+    bn.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    bn.add_argument("--methods", default="pichs", help="all or a comma list (default pichs)")
+    bn.add_argument("--workers", type=int, default=1, metavar="K", help="parallel jobs (default 1)")
+    bn.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit per run [s]")
+    bn.add_argument("--out", default="out/bench", metavar="DIR", help="output directory (default out/bench)")
+    bn.add_argument("--executor", default="process", help="process (default) or dask")
+    bn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address")
+    bn.add_argument("--quiet", action="store_true", help="no progress bar")
+    bn.set_defaults(func=cmd_bench)
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
     w.add_argument("scene", metavar="SCENE")

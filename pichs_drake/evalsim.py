@@ -20,8 +20,9 @@ dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampl
 from __future__ import annotations
 
 import math
+import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -50,6 +51,8 @@ class EvalSimConfig:
     # controller's slip dead band along it) has lost its contact
     settle_s: float = 0.5  # [s]
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
+    near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
+    guard_m: float = 0.05  # [m] ... and redo the rollout on the full scene if a body comes this close to a left-out one
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
 
@@ -122,26 +125,75 @@ def gap_width(scene: Scene, names: tuple[str, str]) -> float:
     return geo.distance(a, geo.shape2d(scene.obstacle(names[1])))
 
 
+@dataclass
+class _Rig:
+    """One rollout diagram: a station for (a part of) the scene, the controller and the reference."""
+
+    scene: Scene
+    station: object
+    controller: PushController
+    reference: TwistReference
+    diagram: object
+    base: object  # context at the scene's poses
+
+    @staticmethod
+    def build(scene: Scene, cfg: EvalSimConfig, meshcat=None) -> "_Rig":
+        st = make_station(scene, StationConfig(time_step_s=cfg.time_step_s), meshcat=meshcat)
+        b = DiagramBuilder()
+        b.AddSystem(st.diagram)
+        ctrl = b.AddSystem(PushController(scene, cfg.mpc))
+        ref = b.AddSystem(TwistReference())
+        d = st.diagram
+        b.Connect(d.GetOutputPort("obstacle_poses_W"), ctrl.GetInputPort("obstacle_poses_W"))
+        b.Connect(d.GetOutputPort("robot_poses_W"), ctrl.GetInputPort("robot_poses_W"))
+        b.Connect(ref.get_output_port(0), ctrl.GetInputPort("obstacle_ref_W"))
+        b.Connect(ctrl.GetOutputPort("robot_cmd_W"), d.GetInputPort("robot_cmd_W"))
+        diagram = b.Build()
+        base = diagram.CreateDefaultContext()
+        st.set_poses(base, scene.poses())
+        return _Rig(scene, st, ctrl, ref, diagram, base)
+
+
 class EvalSim:
-    """Rollouts of candidate pushes in one scene (diagram built once)."""
+    """Rollouts of candidate pushes in one scene.
+
+    The full-scene diagram is built once. With `cfg.near_m` > 0 (and no Meshcat), a rollout
+    simulates only the obstacles within near_m of the pushed one or of the gap's other side (plus
+    every robot): the others are left out of the plant (a diagram per such set, cached). If a
+    simulated body comes within `guard_m` of a left-out obstacle, the rollout is discarded and run
+    again on the full scene, so leaving bodies out never changes a verdict silently."""
 
     def __init__(self, scene: Scene, cfg: EvalSimConfig | None = None, meshcat=None):
         self.scene = scene
         self.cfg = cfg or EvalSimConfig()
-        self.station = make_station(scene, StationConfig(time_step_s=self.cfg.time_step_s), meshcat=meshcat)
-        b = DiagramBuilder()
-        b.AddSystem(self.station.diagram)
-        self.controller = b.AddSystem(PushController(scene, self.cfg.mpc))
-        self.reference = b.AddSystem(TwistReference())
-        d = self.station.diagram
-        b.Connect(d.GetOutputPort("obstacle_poses_W"), self.controller.GetInputPort("obstacle_poses_W"))
-        b.Connect(d.GetOutputPort("robot_poses_W"), self.controller.GetInputPort("robot_poses_W"))
-        b.Connect(self.reference.get_output_port(0), self.controller.GetInputPort("obstacle_ref_W"))
-        b.Connect(self.controller.GetOutputPort("robot_cmd_W"), d.GetInputPort("robot_cmd_W"))
-        self.diagram = b.Build()
-        self._base = self.diagram.CreateDefaultContext()
-        self.station.set_poses(self._base, scene.poses())
+        self._meshcat = meshcat
+        self._full = _Rig.build(scene, self.cfg, meshcat)
+        self.station, self.controller = self._full.station, self._full.controller
+        self._rigs: dict[frozenset, _Rig] = {}
+        self._lock = threading.Lock()  # rollouts run in parallel threads
         self.planner = TransitPlanner(scene, self.cfg.transit)
+        self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
+
+    def _near_set(self, state: Scene, obstacle: str, gap: tuple[str, str]) -> frozenset:
+        """Names of the obstacles a rollout simulates: those within near_m of the pushed obstacle
+        or of the gap's other side."""
+        keys = [geo.footprint(state.obstacle(obstacle))]
+        if not gap[1].startswith("wall"):
+            keys.append(geo.footprint(state.obstacle(gap[1])))
+        keep = {obstacle, gap[1]} - {gap[1]} if gap[1].startswith("wall") else {obstacle, gap[1]}
+        for o in state.obstacles:
+            if o.name not in keep and min(k.distance(geo.footprint(o)) for k in keys) <= self.cfg.near_m:
+                keep.add(o.name)
+        return frozenset(keep)
+
+    def _rig_for(self, names: frozenset) -> _Rig:
+        with self._lock:
+            if names not in self._rigs:
+                if len(self._rigs) >= 32:
+                    self._rigs.pop(next(iter(self._rigs)))
+                sub = replace(self.scene, obstacles=tuple(o for o in self.scene.obstacles if o.name in names))
+                self._rigs[names] = _Rig.build(sub, self.cfg)
+            return self._rigs[names]
 
     def rollout(self, obstacle: str, twist_W, mode: Mode, robots: list[str], gap: tuple[str, str],
                 on_context=None, state: Scene | None = None, opened=None) -> EvalResult:
@@ -150,11 +202,28 @@ class EvalSim:
         the same bodies, other poses: a search node). `opened(scene) -> bool`, if given, is a second
         test of success (the search passes "the gap's far side joined the start's face at W + margin",
         which also covers passages whose both sides are one component, such as a door in a doorway)."""
-        t_wall = time.perf_counter()
-        cfg, st = self.cfg, self.station
         sc = self.scene if state is None else state
+        rig = self._full
+        if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
+            names = self._near_set(sc, obstacle, gap)
+            if len(names) < len(sc.obstacles):
+                rig = self._rig_for(names)
+        t_wall = time.perf_counter()
+        res = self._run(rig, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+        with self._lock:
+            key = "fallbacks" if res is None else ("reduced" if rig is not self._full else "full")
+            self.stats[key] += 1 if res is None else res.simulated
+        if res is None:  # a simulated body came near a left-out one: the whole scene decides
+            res = self._run(self._full, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+        res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
+        return res
+
+    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, mode, robots, gap, on_context, opened):
+        """One rollout on `rig`; None when it must be redone on the full scene (guard)."""
+        t_wall = time.perf_counter()
+        cfg, st, ctrl = self.cfg, rig.station, rig.controller
+        full = rig is self._full
         o = sc.obstacle(obstacle)
-        W = sc.vehicle.width
         before = gap_width(sc, gap)
         R = geo.rot2(o.pose[2])
         contacts, pre = {}, {}
@@ -163,31 +232,41 @@ class EvalSim:
             pre[name] = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + cfg.standoff_m))
             contacts[name] = (np.asarray(p_B), np.asarray(n_B))
         try:
-            planner = self.planner if state is None else TransitPlanner(sc, self.cfg.transit)
+            planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
             paths = plan_team_transit(sc, pre, planner=planner)
         except UnreachableError as e:
             return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
                               1e3 * (time.perf_counter() - t_wall), simulated=False)
         transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
-        ctx = self._base.Clone()
-        if state is not None:
-            st.set_poses(ctx, state.poses())
+        ctx = rig.base.Clone()
+        st.set_poses(ctx, sc.poses())
         st.set_poses(ctx, {k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
-        self.controller.set_mode(ctx, o, contacts)
-        self.reference.set(ctx, np.array(o.pose), np.asarray(twist_W, float), 0.0)
+        ctrl.set_mode(ctx, o, contacts)
+        rig.reference.set(ctx, np.array(o.pose), np.asarray(twist_W, float), 0.0)
         if on_context is not None:
             on_context(ctx)
-        sim = Simulator(self.diagram, ctx)
+        sim = Simulator(rig.diagram, ctx)
         sim.Initialize()
-        t, effort, reason, success = push_phase(sim, ctx, st, self.controller, sc, obstacle, gap, cfg, 0.0, opened)
+        left_out = [geo.footprint(q) for q in sc.obstacles if q.name not in {p.name for p in rig.scene.obstacles}]
+        guard = None if full or not left_out else _Guard(left_out, cfg.guard_m, st.scene_at(ctx))
+        def held_now(now: Scene) -> bool:
+            return _contact_held(now, obstacle, contacts, cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m,
+                                 sc)
+
+        t, effort, reason, success = push_phase(sim, ctx, st, ctrl, sc, obstacle, gap, cfg, 0.0, opened, guard,
+                                                held_now)
+        if guard is not None and guard.tripped:
+            return None
         push_s = t
         X, Y = sc.workspace.size
         target = sc.vehicle.width + cfg.safety_margin_m
         held = _contact_held(st.scene_at(ctx), obstacle, contacts, cfg.contact_tol_m,
                              cfg.contact_tol_m + cfg.mpc.slip_deadband_m, sc)
-        self.controller.set_mode(ctx, o, {})  # robots stop
+        ctrl.set_mode(ctx, o, {})  # robots stop
         sim.AdvanceTo(t + cfg.settle_s)
-        final = st.scene_at(ctx)
+        final = sc.with_poses(st.scene_at(ctx).poses())
+        if guard is not None and guard(final):
+            return None
         after = gap_width(final, gap)
         if any(not _inside(q, X, Y) for q in final.obstacles):
             success, reason = False, "an obstacle left the room"
@@ -205,20 +284,26 @@ class EvalSim:
 
 
 def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],
-               cfg: EvalSimConfig, t_start: float, opened=None) -> tuple[float, float, str, bool]:
+               cfg: EvalSimConfig, t_start: float, opened=None, guard=None, held=None
+               ) -> tuple[float, float, str, bool]:
     """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until the
     gap reaches W + margin, the obstacle stalls or leaves the room, or the horizon ends. Shared by
-    EvalSim and the execution supervisor. Returns (end time, effort [J], reason, reached)."""
+    EvalSim and the execution supervisor. `guard(scene) -> bool` stops it early (EvalSim: a body
+    came near one left out of the plant); `held(scene) -> bool` says whether the contacts hold: two
+    checks in a row without them end the push as failed. Returns (end time, effort [J], reason, reached)."""
     t, effort, reason, success = t_start, 0.0, "horizon reached", False
     history = [np.array(sc.obstacle(obstacle).pose[:2])]
     target = sc.vehicle.width + cfg.safety_margin_m
     plant, pc = st.plant, st.plant_context(ctx)
     X, Y = sc.workspace.size
     k = int(round(cfg.stall_window_s / cfg.chunk_s))
+    misses = 0
     while t < t_start + cfg.horizon_s - 1e-9:
         t = round(t + cfg.chunk_s, 9)
         sim.AdvanceTo(t)
-        now = st.scene_at(ctx)
+        now = sc.with_poses(st.scene_at(ctx).poses())  # bodies left out of the plant stay where they are
+        if guard is not None and guard(now):
+            break
         x = plant.GetPositionsAndVelocities(pc)
         cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
         F = st.drive.forces(x, cmd.reshape(-1, 3))
@@ -233,11 +318,46 @@ def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, ga
         if opened is not None and opened(now):
             success, reason = True, f"passage open at W + {cfg.safety_margin_m:g} m"
             break
+        if held is not None:
+            misses = 0 if held(now) else misses + 1
+            if misses >= 2:
+                reason = "contact lost during the push"
+                break
         history.append(np.array(now.obstacle(obstacle).pose[:2]))
         if len(history) > k and np.linalg.norm(history[-1] - history[-1 - k]) < cfg.stall_move_m:
             reason = "stalled: the obstacle stopped moving"
             break
     return t, effort, reason, success
+
+
+class _Guard:
+    """Trips when a simulated body that has moved (more than 1 cm) is within margin_m of an
+    obstacle left out of the plant: from then on the reduced rollout could differ from the full one."""
+
+    def __init__(self, left_out: list, margin_m: float, start: Scene):
+        import shapely
+
+        self._union = shapely.union_all(left_out)
+        self._margin = margin_m
+        self._start = {**{o.name: o.pose for o in start.obstacles}, **{r.name: r.pose for r in start.robots}}
+        self.tripped = False
+
+    def _moved(self, name: str, pose) -> bool:
+        p0 = self._start[name]
+        return math.dist(p0[:2], pose[:2]) > 0.01 or abs(p0[2] - pose[2]) > 0.02
+
+    def __call__(self, now: Scene) -> bool:
+        import shapely
+
+        for o in now.obstacles:
+            if o.name in self._start and self._moved(o.name, o.pose) and \
+                    geo.footprint(o).distance(self._union) < self._margin:
+                self.tripped = True
+        for r in now.robots:
+            if r.name in self._start and self._moved(r.name, r.pose) and \
+                    shapely.Point(r.pose[:2]).distance(self._union) < r.radius + self._margin:
+                self.tripped = True
+        return self.tripped
 
 
 def _inside(o, X: float, Y: float, tol: float = 0.02) -> bool:

@@ -32,7 +32,7 @@ from pichs_drake import geometry as geo
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.transit_follower import TransitFollower, timed_path
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim import EvalSimConfig, TwistReference, gap_width, push_phase
+from pichs_drake.evalsim import TwistReference, gap_width, push_phase
 from pichs_drake.scene import Robot, Scene
 from pichs_drake.search import Pichs, PushTask, SearchResult
 from pichs_drake.station import StationConfig, make_station

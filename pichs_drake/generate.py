@@ -106,11 +106,16 @@ def passable(scene: Scene, width: float, grown: shapely.Geometry | None = None) 
     return None
 
 
-def generate(suite: str, seed: int, obstacles: int | None = None) -> Scene:
-    """A valid, blocked scene of `suite` for `seed` (raises InputError for unknown suites/counts)."""
+def generate(suite: str, seed: int, obstacles: int | None = None, robots: int | None = None) -> Scene:
+    """A valid, blocked scene of `suite` for `seed` (raises InputError for unknown suites/counts);
+    `robots` overrides the suite's team size (the scene then differs from the one without it)."""
     if suite not in SUITES:
         raise InputError(f"unknown suite {suite!r} (choose from {', '.join(SUITES)})")
     spec = SUITES[suite]
+    if robots is not None:
+        if not 1 <= robots <= 8:
+            raise InputError(f"robots must be between 1 and 8, got {robots}")
+        spec = replace(spec, robots=int(robots))
     if obstacles is not None and not (1 <= obstacles <= 80):
         raise InputError(f"--obstacles must be between 1 and 80, got {obstacles}")
     rng = np.random.default_rng([seed, sum(map(ord, suite))])

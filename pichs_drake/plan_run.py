@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from pichs_drake.config import CONTROLLERS_DIR, load_config
 from pichs_drake.execute import ExecConfig, Supervisor
 from pichs_drake.scene import Scene
 from pichs_drake.search import Pichs, SearchConfig
@@ -26,6 +27,8 @@ class RunOptions:
     mismatch: float = 0.0
     html: str | None = None
     figures: str | None = None
+    search_config: str | None = None  # None: controllers/search.yaml if present, else the defaults
+    exec_config: str | None = None  # None: controllers/execution.yaml if present, else the defaults
 
 
 def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
@@ -34,7 +37,8 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
         from pichs_drake.errors import InputError
 
         raise InputError(f"unknown method {opt.method!r} (this version has: pichs)")
-    cfg = SearchConfig(time_limit_s=opt.time_limit_s, presearch=opt.presearch, mode_table=opt.mode_table)
+    cfg = replace(load_config(SearchConfig, _config_file(opt.search_config, "search.yaml")), time_limit_s=opt.time_limit_s,
+                  presearch=opt.presearch, mode_table=opt.mode_table)
     planner = Pichs(scene, cfg)
     say = progress or (lambda d: None)
     say({"phase": "planning"})
@@ -61,7 +65,8 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
 
         meshcat = meshcat_viz.start_meshcat()
     say({"phase": "executing"})
-    sup = Supervisor(scene, planner, ExecConfig(mismatch=opt.mismatch, seed=opt.seed), meshcat=meshcat)
+    exec_cfg = replace(load_config(ExecConfig, _config_file(opt.exec_config, "execution.yaml")), mismatch=opt.mismatch, seed=opt.seed)
+    sup = Supervisor(scene, planner, exec_cfg, meshcat=meshcat)
     if meshcat is not None:
         from pichs_drake.viz import meshcat_viz
 
@@ -89,5 +94,8 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
     return report
 
 
-def options_from(**kw) -> RunOptions:
-    return replace(RunOptions(), **kw)
+def _config_file(given: str | None, name: str) -> str | None:
+    if given is not None:
+        return given
+    default = CONTROLLERS_DIR / name
+    return str(default) if default.is_file() else None

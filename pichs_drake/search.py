@@ -12,13 +12,15 @@ gaps (WCCG) are ranked by Cost(g) = C(g | L, SR) + C_pre(g):
 Expansion is selective: a popped node expands its next-ranked gap only and goes back into the
 queue with the one after (up to `gaps_per_node`), at f = chi + Cost(that gap). For the gap, each
 movable obstacle's best modes (Part 3, through the ModeTable unless it is switched off) are rolled
-out by EvalSim (Part 4) in order until one succeeds: that push is a child with
+out by EvalSim (Part 4) in order until one succeeds (`workers` at a time in parallel threads; the
+first success in order counts, every rollout counts as a simulation call): that push is a child with
 chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
 rounded) are pruned. Time and simulation budgets end the search with an honest status.
 """
 from __future__ import annotations
 
 import heapq
+from concurrent.futures import ThreadPoolExecutor
 import itertools
 import math
 import time
@@ -47,11 +49,13 @@ class SearchConfig:
     max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
     gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
     alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
+    heuristic_weight: float = 2.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; 2 dives deeper sooner)
     presearch: bool = True  # [-] add C_pre (cost to go beyond the gap) to the gap ranking
     mode_table: bool = True  # [-] reuse modes through a ModeTable
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
     pose_res_rad: float = 0.1  # [rad]
     max_depth: int = 10  # [-] pushes in one plan at most
+    workers: int = 2  # [-] rollouts run in parallel threads (a batch of candidates, read in order)
     modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
@@ -133,6 +137,7 @@ class Pichs:
         self.evalsim = EvalSim(scene, eval_cfg)
         self.table = (table or ModeTable()) if self.cfg.mode_table else None
         self._mode_solves = 0
+        self._pool = ThreadPoolExecutor(self.cfg.workers) if self.cfg.workers > 1 else None
 
     # ------------------------------------------------------------------------------------ ranking
 
@@ -183,7 +188,8 @@ class Pichs:
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
         tie = itertools.count()
         ranked0 = self.rank(root, q.frontier_gaps)
-        heap = [_Node(min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root, [], ranked0)]
+        heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
+                      [], ranked0)]
         while heap:
             node = heapq.heappop(heap)
             if node.gaps is None:  # goal test on pop
@@ -194,23 +200,26 @@ class Pichs:
             g = node.gaps[node.k][0]
             if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
                 _, c, p = node.gaps[node.k + 1]
-                heapq.heappush(heap, _Node(node.chi + c + p, next(tie), node.chi, node.state, node.plan, node.gaps,
-                                           node.k + 1))
+                heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
+                                           node.state, node.plan, node.gaps, node.k + 1))
             expansions += 1
             if progress is not None:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                           "elapsed_s": time.perf_counter() - t0})
             opened = self.opened_test(node.state, g.beyond_side)
             for name in g.movable:
-                for it, mode, robots, other in self._candidates(node.state, name, g):
+                cands = self._candidates(node.state, name, g)
+                for k in range(0, len(cands), cfg.workers):
                     if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
                         return done("budget_exhausted", [], root,
                                     "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
-                    res = self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
-                                               state=node.state, opened=opened)
-                    sims += res.simulated
-                    if not res.success:
-                        continue  # the next mode for this obstacle
+                    batch = cands[k:k + cfg.workers]  # rolled out in parallel threads, read in order
+                    results = self._rollouts(node.state, name, batch, opened)
+                    sims += sum(r.simulated for r in results)
+                    hit = next(((c, r) for c, r in zip(batch, results) if r.success), None)
+                    if hit is None:
+                        continue  # the next modes for this obstacle
+                    (it, mode, robots, other), res = hit
                     child = node.state.with_poses(res.final_poses)
                     key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                     if key not in seen:
@@ -218,17 +227,26 @@ class Pichs:
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
                         plan = node.plan + [_task(name, other, it, mode, robots, res, g.beyond_side)]
                         cq = WCCG(child).query(corridor=False)
-                        if not (cq.start_free and cq.goal_free):
-                            continue  # the push parked something on the vehicle's start or goal
-                        if cq.connected:
-                            heapq.heappush(heap, _Node(chi, next(tie), chi, child, plan, None))
-                        else:
-                            ranked = self.rank(child, cq.frontier_gaps)
-                            if ranked:
-                                h = ranked[0][1] + ranked[0][2]
-                                heapq.heappush(heap, _Node(chi + h, next(tie), chi, child, plan, ranked))
+                        if cq.start_free and cq.goal_free:  # else the push parked something on them
+                            if cq.connected:
+                                heapq.heappush(heap, _Node(chi, next(tie), chi, child, plan, None))
+                            else:
+                                ranked = self.rank(child, cq.frontier_gaps)
+                                if ranked:
+                                    h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
+                                    heapq.heappush(heap, _Node(chi + h, next(tie), chi, child, plan, ranked))
                     break  # one validated push per obstacle and gap
         return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
+
+    def _rollouts(self, state: Scene, name: str, batch, opened) -> list[EvalResult]:
+        """EvalSim rollouts of `batch` [(intent, mode, robots, other)], in parallel threads."""
+        def one(c):
+            it, mode, robots, other = c
+            return self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
+                                        state=state, opened=opened)
+        if len(batch) == 1 or self._pool is None:
+            return [one(c) for c in batch]
+        return list(self._pool.map(one, batch))
 
     def opened_test(self, state: Scene, beyond_side):
         """EvalSim's second success test for a gap of `state`: the face beyond it joins the start's

@@ -18,7 +18,6 @@ per-material values so that box-floor, robot-box and box-box pairs get the scene
 from __future__ import annotations
 
 import hashlib
-import math
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
@@ -32,7 +31,6 @@ from pydrake.geometry import (
     Box,
     HalfSpace,
     ProximityProperties,
-    Rgba,
     SceneGraph,
 )
 from pydrake.math import RigidTransform, RotationMatrix

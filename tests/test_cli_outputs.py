@@ -1,9 +1,7 @@
 """`pichs show` and `pichs demo` write real files from real work."""
-import json
 import re
 
 import numpy as np
-import pytest
 from matplotlib.image import imread
 
 from conftest import SCENARIOS
@@ -25,11 +23,21 @@ def test_show_bad_file_is_one_line(tmp_path, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
-def test_demo_pushes_an_obstacle_in_drake(tmp_path, capsys):
+def test_demo_runs_the_pipeline_in_drake(tmp_path, capsys):
+    """Plan, execute, drive: the summary says success, an obstacle really moved in the simulation,
+    and the recording and figures are written."""
+    import json
+    import math
+
+    from pichs_drake.scene import load_scene
+
     assert main(["demo", str(SCENARIOS / "nominal.yaml"), "--out", str(tmp_path), "--quiet"]) == 0
-    text = capsys.readouterr().out
-    m = re.search(r"pushed (\w+) ([0-9.]+) m", text)
-    assert m and float(m.group(2)) > 0.3  # the obstacle really moved in the simulation
+    assert "success" in capsys.readouterr().out
+    rep = json.loads((tmp_path / "summary.json").read_text())
+    assert rep["status"] == "success" and rep["pushes"] >= 1 and rep["vehicle_reached_goal"]
+    s = load_scene(SCENARIOS / "nominal.yaml")
+    moved = max(math.dist(rep["final_poses"][o.name][:2], o.pose[:2]) for o in s.obstacles)
+    assert moved > 0.3
     html = (tmp_path / "demo.html").read_text()
     assert len(html) > 100_000 and "<html" in html.lower()
-    assert imread(tmp_path / "demo.png").shape[1] > 500
+    assert imread(tmp_path / "demo.png").shape[1] > 500 and (tmp_path / "ranked_gaps.png").exists()

@@ -22,3 +22,15 @@ def test_overrides_and_errors(tmp_path):
     with pytest.raises(InputError, match="no such"):
         load_config(StationConfig, tmp_path / "none.yaml")
     assert load_config(StationConfig, None) == StationConfig()
+
+
+@pytest.mark.parametrize("schema,name", [("pichs_drake.search:SearchConfig", "search.yaml"),
+                                         ("pichs_drake.execute:ExecConfig", "execution.yaml")])
+def test_shipped_config_files_equal_the_defaults(schema, name):
+    import importlib
+
+    from pichs_drake.config import CONTROLLERS_DIR
+
+    mod, cls = schema.split(":")
+    c = getattr(importlib.import_module(mod), cls)
+    assert load_config(c, CONTROLLERS_DIR / name) == c()

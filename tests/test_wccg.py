@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString
 
 import raster_ref
 from conftest import SCENARIOS, base_scene_dict

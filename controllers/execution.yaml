@@ -1,0 +1,15 @@
+# Execution in the world (pichs_drake.execute.ExecConfig).
+time_step_s: 0.005             # [s] world plant step (finer than EvalSim's 10 ms)
+push_horizon_s: 10.0           # [s] longest push
+transit_timeout_s: 60.0        # [s]
+arrive_tol_m: 0.03             # [m] a robot has arrived at its pre-contact pose
+replan_dist_m: 0.3             # [m] deviation from the prediction that triggers a replan
+replan_angle_rad: 0.7853981633974483  # [rad] (pi/4)
+gap_tol_m: 0.05                # [m] the gap "did not open" when this much short of its prediction
+max_replans: 3                 # [-]
+vehicle_speed_mps: 0.4         # [m/s]
+drive_timeout_s: 120.0         # [s]
+drive_margin_m: 0.02           # [m] the vehicle drives a corridor this much wider on each side when one exists
+park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor
+mismatch: 0.0                  # [-] relative perturbation of mass, floor friction and force limit
+seed: 0                        # [-] draws the perturbation's signs

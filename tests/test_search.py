@@ -1,0 +1,112 @@
+"""PICHS search (Algorithm 1) and `pichs plan`: statuses, plans, ablation switches, and the
+execution in the world checked by an independent raster."""
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import raster_ref
+from pichs_drake.cli import main
+from pichs_drake.cost_to_go import CostToGo
+from pichs_drake.lookahead import moved_pose
+from pichs_drake.plan_run import RunOptions, run_plan
+from pichs_drake.scene import load_scene
+from pichs_drake.search import Pichs, SearchConfig
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def test_already_clear_scene_needs_no_push(tmp_path):
+    out = tmp_path / "p.json"
+    assert main(["plan", str(SCENES / "already_clear.yaml"), "--no-execute", "--quiet", "--json", str(out)]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["status"] == "already_clear" and rep["pushes"] == 0 and rep["sim_calls"] == 0 and rep["plan"] == []
+    keys = {"status", "planning_time_s", "execution_time_s", "sim_calls", "pushes", "expansions", "visited",
+            "replans", "plan", "final_poses", "vehicle_reached_goal"}
+    assert keys <= set(rep)
+
+
+def test_a_fixed_wall_across_the_room_is_infeasible_at_once(tmp_path):
+    out = tmp_path / "p.json"
+    t0 = time.perf_counter()
+    assert main(["plan", str(SCENES / "walled_off.yaml"), "--quiet", "--json", str(out)]) == 3
+    rep = json.loads(out.read_text())
+    assert rep["status"] == "infeasible" and rep["sim_calls"] == 0
+    assert time.perf_counter() - t0 < 10.0  # decided from the fixed obstacles alone, no search
+    assert set(rep["final_poses"]) == {"barrier", "box"}
+
+
+def test_bad_input_exits_2(tmp_path, capsys):
+    assert main(["plan", str(SCENES / "one_box.yaml"), "--time-limit", "-1"]) == 2
+    assert main(["plan", str(tmp_path / "missing.yaml")]) == 2
+    assert main(["plan", str(SCENES / "one_box.yaml"), "--method", "nope", "--no-execute"]) == 2
+
+
+def test_two_doors_need_two_pushes_in_order():
+    s = load_scene(SCENES / "two_doors.yaml")
+    res = Pichs(s).plan()
+    assert res.status == "success" and [t.obstacle for t in res.plan] == ["door_a", "door_b"]
+    # the predicted end state has the corridor (independent raster), the start did not
+    assert not raster_ref.connected(s, s.vehicle.width)
+    assert raster_ref.connected(res.state, s.vehicle.width)
+    for t in res.plan:
+        assert t.predicted["time_s"] > 0 and t.predicted["effort"] > 0 and t.robots and t.transit
+    rep = run_plan(s, RunOptions())  # and in the world
+    assert rep["status"] == "success" and rep["pushes"] == 2 and rep["vehicle_reached_goal"]
+    assert raster_ref.connected(s.with_poses(rep["final_poses"]), s.vehicle.width)
+
+
+def test_presearch_avoids_the_dead_end():
+    """The light box by the robots opens only a closed chamber: ranked by C alone it is tried first
+    (a wasted simulation); with the presearch's cost to go beyond each gap it is not."""
+    s = load_scene(SCENES / "dead_end.yaml")
+    on = Pichs(s).plan()
+    off = Pichs(s, SearchConfig(presearch=False)).plan()
+    assert on.status == off.status == "success"
+    assert [t.obstacle for t in on.plan] == [t.obstacle for t in off.plan] == ["door_goal"]
+    assert on.sim_calls < off.sim_calls
+    assert on.ranked[0][0].movable == ("door_goal",)
+
+
+def test_mode_table_switch():
+    """Same pushes either way; with the table, modes are reused across the search's nodes, so fewer
+    are solved; without it every candidate mode is solved afresh and no table is kept."""
+    s = load_scene(SCENES / "two_doors.yaml")
+    on = Pichs(s)
+    a = on.plan()
+    b = on.plan()  # a replan in the same planner (what execution does) hits the table
+    off = Pichs(s, SearchConfig(mode_table=False)).plan()
+    assert a.status == off.status == "success" and a.sim_calls == off.sim_calls
+    assert off.table_hits == 0 and b.table_hits > 0 and b.mode_solves < off.mode_solves
+
+
+def test_cost_to_go_blocked_by_fixed_and_priced_by_movable():
+    s = load_scene(SCENES / "dead_end.yaml")
+    c = CostToGo(s, 0.1, 0.02, 0.5, 0.3)
+    assert c.at(s.vehicle.goal) == 0.0
+    assert math.isfinite(c.at(s.vehicle.start))
+    # beyond the light box lies only the closed chamber: its way out crosses both boxes
+    assert c.at((1.25, 0.6)) > c.at(s.vehicle.start) > c.at((4.0, 3.3))
+
+
+def test_moved_pose_follows_the_arc():
+    p = moved_pose((0.0, 0.0, 0.0), (0.3, 0.0, 0.3), math.pi / 2)  # quarter circle of radius 1
+    np.testing.assert_allclose(p, (1.0, 1.0, math.pi / 2), atol=1e-9)
+    assert moved_pose((1.0, 2.0, 0.5), (0.0, 0.2, 0.0), 0.4) == pytest.approx((1.0, 2.4, 0.5))
+
+
+def test_one_box_plan_executes_in_the_world(tmp_path):
+    """One push, executed in the full 5 ms world; the measured final poses are W-clear by an
+    independent 1 cm raster, and the vehicle drove to its goal without touching anything."""
+    s = load_scene(SCENES / "one_box.yaml")
+    rep = run_plan(s, RunOptions(figures=str(tmp_path)))
+    assert rep["status"] == "success" and rep["pushes"] == 1 and rep["replans"] == 0
+    assert rep["vehicle_reached_goal"] and not rep["vehicle_touched"]
+    final = s.with_poses(rep["final_poses"])
+    assert raster_ref.connected(final, s.vehicle.width) and not raster_ref.connected(s, s.vehicle.width)
+    moved = math.dist(final.obstacle("door").pose[:2], s.obstacle("door").pose[:2])
+    assert moved > 0.3 and final.obstacle("wall_lo").pose == s.obstacle("wall_lo").pose
+    assert (tmp_path / "ranked_gaps.png").stat().st_size > 10_000 and (tmp_path / "snapshots.png").exists()
