@@ -60,10 +60,14 @@ def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
 
 def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, steps=STEPS_M) -> float:
     """The shortest travel in `steps` after which `gap` is open at `width`; inf when it does not
-    open before the obstacle would touch something (or within the last step)."""
+    open before the obstacle would touch something (or within the last step). Open: the face beyond
+    joins the start's; for a gap whose far side is plugged by further obstacles (no face to join),
+    the two sides' distance reaches `width`."""
+    from pichs_drake.evalsim import gap_width
+
     samples = far_side_samples(scene, gap.beyond_side, scene.vehicle.width)
-    if samples is None or not len(samples):
-        return math.inf
+    names = gap.bridge.obstacles
+    pair = (obstacle, names[1] if names[0] == obstacle else names[0])
     o = scene.obstacle(obstacle)
     v = scene.vehicle
     others = [geo.footprint(p) for p in scene.obstacles if p.name != obstacle]
@@ -76,6 +80,10 @@ def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, st
         fp = geo.footprint(o, pose)
         if not room.contains(fp) or fp.intersects(block):
             return math.inf
-        if passage_open(scene.with_poses({obstacle: pose}), samples, width):
+        moved = scene.with_poses({obstacle: pose})
+        if samples is not None and len(samples):
+            if passage_open(moved, samples, width):
+                return d
+        elif gap_width(moved, pair) >= width:
             return d
     return math.inf
