@@ -23,6 +23,9 @@ METHODS = {
     "pichs": {},
     "pichs-no-presearch": {"presearch": False},
     "pichs-no-mode-table": {"mode_table": False},
+    "dfs-wccg": {"method": "dfs-wccg"},
+    "sl-push": {"method": "sl-push"},
+    "rec-namo": {"method": "rec-namo"},
 }
 DEFAULT_SCENES = {"nominal": 40, "dense30": 10, "density8x8": 10, "robots": 10, "mismatch": 10, "hardware": 10}
 
@@ -97,8 +100,18 @@ def make_executor(kind: str, workers: int, scheduler: str | None) -> Executor:
             raise InputError("--executor dask needs dask.distributed (pip install 'dask[distributed]')") from None
         if not scheduler:
             raise InputError("--executor dask needs --scheduler ADDRESS (for instance tcp://127.0.0.1:8786)")
-        return Client(scheduler).get_executor()
+        client = Client(scheduler)
+        ex = client.get_executor()
+        ex.pichs_client = client  # closed with the executor by close_executor
+        return ex
     raise InputError(f"unknown executor {kind!r} (process or dask)")
+
+
+def close_executor(ex: Executor) -> None:
+    ex.shutdown()
+    client = getattr(ex, "pichs_client", None)
+    if client is not None:
+        client.close()
 
 
 def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None) -> list[dict]:

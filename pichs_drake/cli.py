@@ -147,7 +147,7 @@ def cmd_bench(args) -> int:
             rows = bench.run_jobs(jobs, ex, progress)
         finally:
             if ex is not None:
-                ex.shutdown()
+                bench.close_executor(ex)
     bench.write_csv(rows, out / "results.csv")
     text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
                     with_paper=args.suite == "nominal")

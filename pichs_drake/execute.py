@@ -177,7 +177,7 @@ class Supervisor:
         t0 = self.ctx.get_time()
         self.controller.set_mode(self.ctx, o, contacts)
         self.reference.set(self.ctx, np.array(o.pose), np.asarray(task.twist_W, float), t0)
-        opened = None if task.beyond_side is None else self.planner.opened_test(obs, task.beyond_side)
+        opened = self.planner.task_opened(obs, task)
         _, _, reason, ok = push_phase(self.sim, self.ctx, self.station, self.controller, with_vehicle(obs),
                                       task.obstacle, task.gap, self.push_cfg, t0, opened)
         self.controller.set_mode(self.ctx, o, {})
@@ -193,9 +193,15 @@ class Supervisor:
             if math.dist(p[:2], q[:2]) > self.cfg.replan_dist_m or \
                     abs(math.remainder(p[2] - q[2], 2 * math.pi)) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(p[:2], q[:2]):.2f} m from its predicted pose"
-        want = min(task.predicted["gap_width_after"], obs.vehicle.width + self.push_cfg.safety_margin_m)
-        if gap_width(obs, task.gap) < want - self.cfg.gap_tol_m:
-            return "the gap did not open"
+        opened = self.planner.task_opened(obs, task)
+        if opened is not None and opened(obs):
+            return None
+        if task.predicted.get("gap_width_after") is not None and task.gap[0] != task.gap[1]:
+            want = min(task.predicted["gap_width_after"], obs.vehicle.width + self.push_cfg.safety_margin_m)
+            if gap_width(obs, task.gap) < want - self.cfg.gap_tol_m:
+                return "the gap did not open"
+        elif opened is not None:
+            return "the push did not open the way"
         return None
 
     # -------------------------------------------------------------------------------- the whole run

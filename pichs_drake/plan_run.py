@@ -11,7 +11,7 @@ from pathlib import Path
 from pichs_drake.config import CONTROLLERS_DIR, load_config
 from pichs_drake.execute import ExecConfig, Supervisor
 from pichs_drake.scene import Scene
-from pichs_drake.search import Pichs, SearchConfig
+from pichs_drake.search import SearchConfig
 
 OK_STATUSES = ("success", "already_clear")
 
@@ -33,13 +33,15 @@ class RunOptions:
 
 def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
     """The whole pipeline on one scene; returns the report (a JSON-ready dict)."""
-    if opt.method != "pichs":
+    from pichs_drake.baselines import PLANNERS
+
+    if opt.method not in PLANNERS:
         from pichs_drake.errors import InputError
 
-        raise InputError(f"unknown method {opt.method!r} (this version has: pichs)")
+        raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
     cfg = replace(load_config(SearchConfig, _config_file(opt.search_config, "search.yaml")), time_limit_s=opt.time_limit_s,
                   presearch=opt.presearch, mode_table=opt.mode_table)
-    planner = Pichs(scene, cfg)
+    planner = PLANNERS[opt.method](scene, cfg)
     say = progress or (lambda d: None)
     say({"phase": "planning"})
     res = planner.plan(progress=lambda d: say({"phase": "planning", **d}))

@@ -74,6 +74,7 @@ class PushTask:
     transit: dict[str, list[tuple[float, float]]]  # robot -> waypoints [m]
     predicted: dict  # gap_width_before/after [m], time_s, effort [J], poses {name: [x, y, theta]}
     beyond_side: tuple[float, float] | None = None  # a free point beyond the gap [m]
+    route: list[tuple[float, float]] | None = None  # sl-push: the route the obstacle must leave [m]
 
     def to_json(self) -> dict:
         return {"gap": list(self.gap), "obstacle": self.obstacle, "intent": self.intent,
@@ -81,7 +82,8 @@ class PushTask:
                 "contacts_B": [[list(map(float, p)), list(map(float, n))] for p, n in self.contacts_B],
                 "transit": {k: [list(map(float, q)) for q in v] for k, v in self.transit.items()},
                 "predicted": self.predicted,
-                "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side))}
+                "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side)),
+                "route": None if self.route is None else [list(map(float, q)) for q in self.route]}
 
 
 @dataclass
@@ -247,6 +249,19 @@ class Pichs:
         if len(batch) == 1 or self._pool is None:
             return [one(c) for c in batch]
         return list(self._pool.map(one, batch))
+
+    def task_opened(self, state: Scene, task: PushTask):
+        """The push-success test of a plan's task in `state` (used by execution): off the route for
+        a route task, the gap's far face joined otherwise; None: the gap width alone decides."""
+        if task.route is not None:
+            import shapely
+
+            from pichs_drake import geometry as geo
+
+            line = shapely.LineString(task.route)
+            clear = state.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
+            return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
+        return None if task.beyond_side is None else self.opened_test(state, task.beyond_side)
 
     def opened_test(self, state: Scene, beyond_side):
         """EvalSim's second success test for a gap of `state`: the face beyond it joins the start's

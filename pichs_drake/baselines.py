@@ -1,0 +1,294 @@
+"""The paper's baselines, each a real planner whose plan runs in the same world as PICHS (same
+EvalSim, success test, execution and vehicle drive: `plan_run.run_plan`).
+
+* `dfs-wccg`: simulation-in-the-loop depth-first search over the WCCG's frontier gaps, in the
+  order the WCCG lists them, with a fixed set of pushes per adjacent obstacle: one robot at the
+  middle of the face whose normal best matches each of four directions (away from the gap's other
+  side, +-90 degrees, towards it). No ranking, no optimised modes, no ModeTable.
+* `sl-push`: a route from start to goal ignoring the movable obstacles (the W-corridor among the
+  fixed ones, straight when nothing fixed is in the way); the movable obstacles that intrude on
+  its W-wide swept band are pushed out of it one by one, in order along the route, perpendicular
+  to the route (the side their centre is on first, then the other), each push validated by
+  EvalSim.
+* `rec-namo`: NAMO-style: repeatedly take the narrowest frontier gap, displace its lightest
+  movable obstacle geometrically away from the other side by the missing width (checking only that
+  it lands free and that the robots can reach it), until the WCCG connects; no physics
+  validation (0 simulation calls). The displacements become push tasks executed in the world.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import shapely
+
+from pichs_drake import contacts as ct
+from pichs_drake import geometry as geo
+from pichs_drake import mechanics as mech
+from pichs_drake.corridor import corridor_polyline
+from pichs_drake.errors import InfeasibleModeError, PichsError
+from pichs_drake.intents import Intent, opening_direction
+from pichs_drake.lookahead import moved_pose
+from pichs_drake.mode_report import assign_robots
+from pichs_drake.modes import Mode, solve_mode
+from pichs_drake.scene import Obstacle, Scene
+from pichs_drake.search import Pichs, PushTask, SearchResult, fixed_only_blocked
+from pichs_drake.transit import TransitPlanner, plan_team_transit
+from pichs_drake.wccg import WCCG
+
+
+def centred_mode(scene: Scene, o: Obstacle, d_W: np.ndarray, standoff_m: float) -> Mode:
+    """One robot at the middle of the face whose inward normal best matches direction d_W (a fixed
+    push primitive, no optimisation). Raises InfeasibleModeError when no such contact is reachable."""
+    cand = ct.boundary_candidates(o, 0.1, 100)
+    d_B = mech.twist_to_body(np.array([d_W[0], d_W[1], 0.0]), o.pose[2])[:2]
+    r = max(rb.radius for rb in scene.robots)
+    ok = ct.reachable_mask(scene, o, cand, r, standoff_m)
+    align = cand.n_B @ d_B
+    lateral = np.abs(cand.p_B @ np.array([-d_B[1], d_B[0]]))
+    score = np.where(ok & (align > 0.7), lateral - align, np.inf)
+    i = int(np.argmin(score))
+    if not np.isfinite(score[i]):
+        raise InfeasibleModeError(f"no reachable face of {o.name} pushes along {list(np.round(d_W, 2))}")
+    v_B = np.array([*(0.3 * d_B), 0.0])
+    return Mode(obstacle=o.name, twist_B=tuple(v_B), contacts=(i,), points_B=cand.p_B[[i]], normals_B=cand.n_B[[i]],
+                forces_B=np.zeros((1, 2)), J_F=0.0, J_MF=0.0, friction_B=np.zeros(3))
+
+
+def _task(name, gap, intent, mode, robots, res, beyond=None, route=None) -> PushTask:
+    return PushTask(
+        gap=gap, obstacle=name, intent=intent.label, twist_W=tuple(intent.twist_W), robots=list(robots),
+        contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
+        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()} if res is not None else {},
+        predicted=({} if res is None else
+                   {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
+                    "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
+                    "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
+        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route)
+
+
+def _intent(o: Obstacle, d_W: np.ndarray, label: str, speed: float = 0.3) -> Intent:
+    v = (float(speed * d_W[0]), float(speed * d_W[1]), 0.0)
+    return Intent(o.name, v, tuple(mech.twist_to_body(np.array(v), o.pose[2])), label)
+
+
+def _rot(d: np.ndarray, deg: float) -> np.ndarray:
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+
+
+class _Baseline(Pichs):
+    """Shares EvalSim, the success tests and the budgets with PICHS; overrides `plan`."""
+
+    def _result(self, status, plan, state, t0, sims, expansions, visited, reason="") -> SearchResult:
+        return SearchResult(status, plan, state, time.perf_counter() - t0, sims, expansions, visited, reason=reason)
+
+    def _trivial(self, root: Scene, t0: float) -> SearchResult | None:
+        q = WCCG(root).query(corridor=False)
+        if q.connected:
+            return self._result("already_clear", [], root, t0, 0, 0, 1, "the corridor exists")
+        if not (q.start_free and q.goal_free) or fixed_only_blocked(root):
+            return self._result("infeasible", [], root, t0, 0, 0, 1, "fixed obstacles or walls block every corridor")
+        return None
+
+
+class DfsWccg(_Baseline):
+    DIRECTIONS_DEG = (0.0, 90.0, -90.0, 180.0)  # relative to "away from the gap's other side"
+
+    def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        t0 = time.perf_counter()
+        root = state or self.scene
+        done = self._trivial(root, t0)
+        if done is not None:
+            return done
+        cfg = self.cfg
+        stats = {"sims": 0, "exp": 0}
+        seen: set = set()
+        from pichs_drake.search import state_key
+
+        def dfs(s: Scene, plan: list) -> list | None:
+            if time.perf_counter() - t0 > cfg.time_limit_s or stats["sims"] >= cfg.max_sim_calls:
+                raise TimeoutError
+            q = WCCG(s).query(corridor=False)
+            if q.connected:
+                return plan
+            if len(plan) >= cfg.max_depth:
+                return None
+            stats["exp"] += 1
+            for g in q.frontier_gaps:
+                opened = self.opened_test(s, g.beyond_side)
+                for name in g.movable:
+                    o = s.obstacle(name)
+                    other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
+                    away = opening_direction(g, name)
+                    for deg in self.DIRECTIONS_DEG:
+                        d = _rot(away, deg)
+                        try:
+                            mode = centred_mode(s, o, d, self.mode_cfg.standoff_m)
+                        except PichsError:
+                            continue
+                        it = _intent(o, d, f"fixed{deg:+.0f}deg")
+                        robots = assign_robots(s, ct.precontact_centres_W(
+                            o, ct.Candidates(mode.points_B, mode.normals_B), max(r.radius for r in s.robots),
+                            self.mode_cfg.standoff_m))
+                        res = self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
+                                                   state=s, opened=opened)
+                        stats["sims"] += res.simulated
+                        if not res.success:
+                            continue
+                        child = s.with_poses(res.final_poses)
+                        key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
+                        if key in seen or not WCCG(child).query(corridor=False).start_free:
+                            continue
+                        seen.add(key)
+                        out = dfs(child, plan + [_task(name, (name, other), it, mode, robots, res, g.beyond_side)])
+                        if out is not None:
+                            return out
+            return None
+
+        try:
+            plan = dfs(root, [])
+        except TimeoutError:
+            return self._result("budget_exhausted", [], root, t0, stats["sims"], stats["exp"], len(seen), "budget")
+        if plan is None:
+            return self._result("infeasible", [], root, t0, stats["sims"], stats["exp"], len(seen), "exhausted")
+        end = root.with_poses(plan[-1].predicted["poses"]) if plan else root
+        return self._result("success", plan, end, t0, stats["sims"], stats["exp"], len(seen), "corridor open")
+
+
+def swept_route(scene: Scene) -> list[tuple[float, float]]:
+    """The vehicle's route ignoring movable obstacles: the corridor among the fixed ones."""
+    fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
+    route = corridor_polyline(fixed, scene.vehicle.width)
+    return route if route else [tuple(scene.vehicle.start), tuple(scene.vehicle.goal)]
+
+
+class SlPush(_Baseline):
+    def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        t0 = time.perf_counter()
+        root = state or self.scene
+        done = self._trivial(root, t0)
+        if done is not None:
+            return done
+        route = swept_route(root)
+        line = shapely.LineString(route)
+        clear = root.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
+        s, plan, sims = root, [], 0
+        intruders = sorted((o for o in root.obstacles if o.movable and geo.footprint(o).distance(line) < clear),
+                           key=lambda o: line.project(shapely.Point(o.pose[:2])))
+        for o0 in intruders:
+            o = s.obstacle(o0.name)
+            if geo.footprint(o).distance(line) >= clear:
+                continue  # an earlier push moved it out already
+            if time.perf_counter() - t0 > self.cfg.time_limit_s or sims >= self.cfg.max_sim_calls:
+                return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + 1, "budget")
+            p = np.array(o.pose[:2])
+            foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
+            side = p - foot
+            if np.linalg.norm(side) < 1e-6:  # on the route: push to its left
+                a = np.array(route[min(1, len(route) - 1)]) - np.array(route[0])
+                side = np.array([-a[1], a[0]])
+            side = side / np.linalg.norm(side)
+
+            def off(sc: Scene, name=o.name) -> bool:
+                return geo.footprint(sc.obstacle(name)).distance(line) >= clear
+
+            ok = False
+            for d in (side, -side):
+                it = _intent(o, d, "out-of-route")
+                try:
+                    mode = solve_mode(s, o, np.array(it.twist_B), self.mode_cfg)
+                except PichsError:
+                    continue
+                robots = assign_robots(s, ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
+                                                                  max(r.radius for r in s.robots),
+                                                                  self.mode_cfg.standoff_m))
+                res = self.evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name),
+                                           state=s, opened=off)
+                sims += res.simulated
+                if res.success:
+                    plan.append(_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
+                    s = s.with_poses(res.final_poses)
+                    ok = True
+                    break
+            if not ok:
+                return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + 1,
+                                    f"{o.name} could not be pushed out of the route")
+        status = "success" if WCCG(s).query(corridor=False).connected else "infeasible"
+        return self._result(status, plan if status == "success" else [], s, t0, sims, len(plan), len(plan) + 1,
+                            "route cleared" if status == "success" else "route cleared, corridor still closed")
+
+
+class RecNamo(_Baseline):
+    def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        t0 = time.perf_counter()
+        root = state or self.scene
+        done = self._trivial(root, t0)
+        if done is not None:
+            return done
+        s, plan, tried = root, [], 0
+        margin = self.evalsim.cfg.safety_margin_m
+        while len(plan) < self.cfg.max_depth:
+            q = WCCG(s).query(corridor=False)
+            if q.connected:
+                end = s
+                return self._result("success", plan, end, t0, 0, tried, len(plan) + 1, "corridor open (geometric)")
+            if time.perf_counter() - t0 > self.cfg.time_limit_s:
+                return self._result("budget_exhausted", [], root, t0, 0, tried, len(plan) + 1, "time limit")
+            step = None
+            for g in sorted((g for g in q.frontier_gaps if g.movable), key=lambda g: g.width):
+                for name in sorted(g.movable, key=lambda n: s.obstacle(n).mass):
+                    tried += 1
+                    step = self._displace(s, g, name, s.vehicle.width + margin - g.width + 0.05)
+                    if step is not None:
+                        break
+                if step is not None:
+                    break
+            if step is None:
+                return self._result("infeasible", [], root, t0, 0, tried, len(plan) + 1, "no free displacement")
+            s, task = step
+            plan.append(task)
+        return self._result("budget_exhausted", [], root, t0, 0, tried, len(plan) + 1, "depth limit")
+
+    def _displace(self, s: Scene, g, name: str, dist_m: float):
+        """Move `name` away from the gap's other side by dist_m if it lands free and robots can
+        reach the push; returns (new state, task) or None."""
+        o = s.obstacle(name)
+        other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
+        d = opening_direction(g, name)
+        for deg in (0.0, 30.0, -30.0, 90.0, -90.0):
+            u = _rot(d, deg)
+            it = _intent(o, u, f"namo{deg:+.0f}deg")
+            pose = moved_pose(o.pose, it.twist_W, dist_m)
+            fp = geo.footprint(o, pose)
+            X, Y = s.workspace.size
+            if not shapely.box(0, 0, X, Y).contains(fp):
+                continue
+            if any(fp.intersects(geo.footprint(p)) for p in s.obstacles if p.name != name):
+                continue
+            v = s.vehicle
+            if fp.distance(shapely.Point(v.start)) < v.radius or fp.distance(shapely.Point(v.goal)) < v.radius:
+                continue
+            try:
+                mode = solve_mode(s, o, np.array(it.twist_B), self.mode_cfg)
+                robots = assign_robots(s, ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
+                                                                  max(r.radius for r in s.robots),
+                                                                  self.mode_cfg.standoff_m))
+                R = geo.rot2(o.pose[2])
+                pre = {rb: np.array(o.pose[:2]) + R @ (p - n * (s.robot(rb).radius + self.mode_cfg.standoff_m))
+                       for rb, p, n in zip(robots, mode.points_B, mode.normals_B)}
+                paths = plan_team_transit(s, pre, planner=TransitPlanner(s, self.evalsim.cfg.transit))
+            except PichsError:
+                continue
+            new = s.with_poses({name: pose})
+            task = _task(name, (name, other), it, mode, robots, None, g.beyond_side)
+            task.transit = {k: [tuple(map(float, q)) for q in p.points] for k, p in paths.items()}
+            task.predicted = {"gap_width_before": round(g.width, 4), "gap_width_after": None, "time_s": None,
+                              "effort": None, "poses": {name: [round(float(x), 4) for x in pose]}}
+            return new, task
+        return None
+
+
+PLANNERS = {"pichs": Pichs, "dfs-wccg": DfsWccg, "sl-push": SlPush, "rec-namo": RecNamo}

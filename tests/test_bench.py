@@ -1,0 +1,61 @@
+"""`pichs bench`: jobs, tables and a sweep on a Dask LocalCluster (loopback) equal to a local one."""
+import csv
+
+import pytest
+
+from pichs_drake import bench
+from pichs_drake.bench_report import table_md, wilson
+from pichs_drake.cli import main
+from pichs_drake.errors import InputError
+
+
+def test_wilson_interval():
+    lo, hi = wilson(40, 40)
+    assert hi == 1.0 and 0.90 < lo < 0.92  # 40 of 40: 91.2 % lower bound
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and 0.27 < hi < 0.29
+    lo, hi = wilson(5, 10)
+    assert lo == pytest.approx(1 - hi)
+
+
+def test_suites_expand_to_jobs():
+    j = bench.jobs_for("density8x8", 2, 5, ["pichs"], 100.0)
+    assert [x.obstacles for x in j] == [15, 15, 30, 30, 45, 45] and [x.seed for x in j[:2]] == [5, 6]
+    j = bench.jobs_for("mismatch", 1, 0, ["pichs", "rec-namo"], 50.0)
+    assert {(x.mismatch, x.method) for x in j} == {(0.2, "pichs"), (0.2, "rec-namo"), (0.4, "pichs"), (0.4, "rec-namo")}
+    assert {x.robots for x in bench.jobs_for("robots", 1, 0, ["pichs"], 1.0)} == {3, 4}
+    assert len(bench.parse_methods("all")) == 6
+    with pytest.raises(InputError):
+        bench.parse_methods("pichs,astar")
+    with pytest.raises(InputError):
+        bench.jobs_for("tiny", 1, 0, ["pichs"], 1.0)
+
+
+def test_table_has_the_papers_row():
+    rows = [{"method": "pichs", "success": True, "planning_time_s": 1.0, "execution_time_s": 20.0, "sim_calls": 5,
+             "pushes": 2}, {"method": "pichs", "success": False, "planning_time_s": 3.0, "execution_time_s": 0.0,
+                            "sim_calls": 9, "pushes": 0}]
+    t = table_md(rows, "x")
+    assert "| pichs | 50.0 % (9-91) | 2.00 | 20.0 | 7 | 2 | 2 |" in t and "*92.5 %*" in t
+
+
+def test_dask_local_cluster_gives_the_local_rows(tmp_path):
+    """The same two rec-namo jobs (no simulation in planning, so fast) in this process and on a
+    two-worker LocalCluster on loopback: the same rows, in job order."""
+    from dask.distributed import Client, LocalCluster
+
+    jobs = bench.jobs_for("hardware", 2, 0, ["rec-namo"], 20.0)
+    local = bench.run_jobs(jobs)
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        remote = bench.run_jobs(jobs, client.get_executor())
+        addr = cluster.scheduler_address
+        assert main(["bench", "--suite", "hardware", "--scenes", "1", "--methods", "rec-namo", "--executor", "dask",
+                     "--scheduler", addr, "--workers", "2", "--out", str(tmp_path), "--quiet"]) == 0
+    key = ("scene", "method", "status", "pushes", "sim_calls")
+    assert [tuple(r[k] for k in key) for r in local] == [tuple(r[k] for k in key) for r in remote]
+    with open(tmp_path / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 1 and set(bench.COLUMNS) <= set(rows[0])
+    assert (tmp_path / "table.md").read_text().startswith("### hardware")
+    assert (tmp_path / "planning_time.png").exists() and (tmp_path / "success_vs_obstacles.png").exists()
