@@ -1,5 +1,4 @@
 """`pichs show` and `pichs demo` write real files from real work."""
-import re
 
 import numpy as np
 from matplotlib.image import imread
