@@ -1,0 +1,36 @@
+"""Benchmark: PICHS planning only (no execution) on generated scenes.
+
+    python benchmarks/bench_search.py [--suite nominal] [--seeds 10] [--weight 2] [--time-limit 100]
+
+Prints one line per scene and the medians of planning time and simulation calls.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+
+from pichs_drake.generate import generate
+from pichs_drake.search import Pichs, SearchConfig
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--suite", default="nominal")
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--weight", type=float, default=SearchConfig().heuristic_weight)
+    ap.add_argument("--time-limit", type=float, default=100.0)
+    a = ap.parse_args()
+    rows = []
+    for seed in range(a.seeds):
+        s = generate(a.suite, seed)
+        r = Pichs(s, SearchConfig(time_limit_s=a.time_limit, heuristic_weight=a.weight)).plan()
+        rows.append(r)
+        print(f"{s.name}: {r.status}, {r.pushes} pushes, {r.sim_calls} sims, {r.expansions} expansions, "
+              f"{r.planning_time_s:.2f} s", flush=True)
+    ok = sum(r.status in ("success", "already_clear") for r in rows)
+    print(f"weight {a.weight:g}: {ok}/{len(rows)} planned; median {statistics.median(r.planning_time_s for r in rows):.2f} s,"
+          f" {statistics.median(r.sim_calls for r in rows):g} sims")
+
+
+if __name__ == "__main__":
+    main()
