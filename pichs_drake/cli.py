@@ -159,6 +159,80 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _faults(args):
+    from pichs_drake.hardware.standin import Faults
+
+    return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop,
+                  blackouts=[Faults.parse_blackout(b) for b in args.blackout or []]).check()
+
+
+def _lcm_url(url: str) -> str:
+    if not (url.startswith("memq://") or url.startswith("udpm://")):
+        raise InputError(f"--lcm-url must be memq://... or udpm://HOST:PORT?ttl=N, got {url!r}")
+    return url
+
+
+def cmd_hardware(args) -> int:
+    from pichs_drake.hardware.loop import run_hardware
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene)
+    faults = _faults(args) if args.standin else None
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_hardware(scene, _lcm_url(args.lcm_url), faults, log=args.log, time_limit_s=args.time_limit,
+                           progress=prog)
+    finally:
+        prog.close()
+    print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
+          f"{rep['sim_calls']} simulations; planning {rep['planning_time_s']:.2f} s, execution "
+          f"{rep['execution_time_s']:.1f} s; {rep['malformed_messages']} malformed messages ignored")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(rep, indent=1))
+        print(f"wrote {args.json}")
+    if args.log:
+        print(f"wrote {args.log}")
+    return 0 if rep["status"] in ("success", "already_clear") else 3
+
+
+def cmd_sim_hardware(args) -> int:
+    from pydrake.lcm import DrakeLcm
+    from pydrake.systems.analysis import Simulator
+
+    from pichs_drake.hardware.standin import standin_diagram
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene)
+    lcm = DrakeLcm(_lcm_url(args.lcm_url))
+    diagram, st = standin_diagram(scene, lcm, _faults(args))
+    ctx = diagram.CreateDefaultContext()
+    st.set_poses(ctx, scene.poses())
+    sim = Simulator(diagram, ctx)
+    sim.set_target_realtime_rate(1.0)
+    sim.Initialize()
+    print(f"stand-in for {scene.name} on {args.lcm_url}: poses on PICHS_POSE, commands from PICHS_CMD"
+          + (f" for {args.duration:g} s" if args.duration else " (Ctrl-C to stop)"), flush=True)
+    try:
+        sim.AdvanceTo(args.duration if args.duration else 1e9)
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from pichs_drake.hardware.replay import replay_log
+    from pichs_drake.scene import load_scene
+
+    scene = load_scene(args.scene) if args.scene else None
+    rep = replay_log(args.log, scene, html=args.html)
+    print(f"{args.log}: {rep['frames']} pose frames over {rep['duration_s']:.1f} s, {rep['commands']} commands "
+          f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}")
+    if args.html:
+        print(f"wrote {args.html}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from pichs_drake.plan_run import RunOptions, run_plan
     from pichs_drake.scene import load_scene
@@ -340,6 +414,36 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")
     pl.add_argument("--quiet", action="store_true", help="no progress display")
     pl.set_defaults(func=cmd_plan)
+
+    def fault_options(q):
+        q.add_argument("--noise", type=float, default=0.0, metavar="SIGMA", help="pose noise [m] (default 0)")
+        q.add_argument("--latency", type=float, default=0.0, metavar="S", help="motion-capture latency [s]")
+        q.add_argument("--drop", type=float, default=0.0, metavar="P", help="probability of a lost pose frame")
+        q.add_argument("--blackout", action="append", metavar="T:D", help="no pose frames from T for D seconds")
+
+    hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
+    hw.add_argument("scene", metavar="SCENE")
+    hw.add_argument("--lcm-url", required=True, metavar="URL", help="memq:// (one process) or udpm://239.255.76.67:7667?ttl=0")
+    hw.add_argument("--json", default=None, metavar="FILE", help="write the report (the fields of pichs plan)")
+    hw.add_argument("--log", default=None, metavar="FILE", help="record the LCM traffic (EventLog)")
+    hw.add_argument("--standin", action="store_true", help="simulate the robots and motion capture on the same bus")
+    hw.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit [s]")
+    hw.add_argument("--quiet", action="store_true")
+    fault_options(hw)
+    hw.set_defaults(func=cmd_hardware)
+
+    sh = sub.add_parser("sim-hardware", help="a Drake-simulated stand-in for the robots and the motion capture over LCM")
+    sh.add_argument("scene", metavar="SCENE")
+    sh.add_argument("--lcm-url", required=True, metavar="URL")
+    sh.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S simulated seconds")
+    fault_options(sh)
+    sh.set_defaults(func=cmd_sim_hardware)
+
+    rp = sub.add_parser("replay", help="replay a recorded LCM log into the estimator (and Meshcat)")
+    rp.add_argument("log", metavar="LOG")
+    rp.add_argument("--scene", default=None, help="the run's scenario (for the bodies' shapes in the recording)")
+    rp.add_argument("--html", default=None, metavar="FILE", help="save the replay as a Meshcat recording")
+    rp.set_defaults(func=cmd_replay)
 
     bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
     bn.add_argument("--suite", default="nominal", help="nominal | dense30 | density8x8 | robots | mismatch | hardware")

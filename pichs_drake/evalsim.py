@@ -294,7 +294,8 @@ def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, ga
     t, effort, reason, success = t_start, 0.0, "horizon reached", False
     history = [np.array(sc.obstacle(obstacle).pose[:2])]
     target = sc.vehicle.width + cfg.safety_margin_m
-    plant, pc = st.plant, st.plant_context(ctx)
+    plant = st.plant  # None on hardware: no effort measurement there
+    pc = st.plant_context(ctx) if plant is not None else None
     X, Y = sc.workspace.size
     k = int(round(cfg.stall_window_s / cfg.chunk_s))
     misses = 0
@@ -304,11 +305,12 @@ def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, ga
         now = sc.with_poses(st.scene_at(ctx).poses())  # bodies left out of the plant stay where they are
         if guard is not None and guard(now):
             break
-        x = plant.GetPositionsAndVelocities(pc)
-        cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
-        F = st.drive.forces(x, cmd.reshape(-1, 3))
-        v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
-        effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
+        if plant is not None:
+            x = plant.GetPositionsAndVelocities(pc)
+            cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
+            F = st.drive.forces(x, cmd.reshape(-1, 3))
+            v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
+            effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
         if any(not _inside(q, X, Y) for q in now.obstacles):
             reason = "an obstacle left the room"
             break

@@ -97,15 +97,25 @@ def with_vehicle(scene: Scene) -> Scene:
 class Supervisor:
     """Runs plans in the world and replans from observed poses (see the module docstring)."""
 
-    def __init__(self, scene: Scene, planner: Pichs, cfg: ExecConfig | None = None, meshcat=None):
+    def __init__(self, scene: Scene, planner: Pichs, cfg: ExecConfig | None = None, meshcat=None, hardware=None):
+        """`hardware`: None for the simulated world, else an object with `station` (the LCM
+        station: same ports) and `populate(builder)` (adds anything else that runs in the same
+        loop, e.g. the stand-in) and `realtime` (bool)."""
         self.scene, self.planner, self.cfg = scene, planner, cfg or ExecConfig()
-        self.world = with_vehicle(perturbed(scene, self.cfg.mismatch, self.cfg.seed))
         self.push_cfg = replace(planner.evalsim.cfg, horizon_s=self.cfg.push_horizon_s)
-        st = self.station = make_station(self.world, StationConfig(time_step_s=self.cfg.time_step_s), meshcat=meshcat)
-        n = len(self.world.robots)
+        self.hardware = hardware
         b = DiagramBuilder()
+        if hardware is None:
+            self.world = with_vehicle(perturbed(scene, self.cfg.mismatch, self.cfg.seed))
+            st = make_station(self.world, StationConfig(time_step_s=self.cfg.time_step_s), meshcat=meshcat)
+            ctrl_scene = with_vehicle(scene)  # the planner's physics
+        else:
+            self.world, st, ctrl_scene = scene, hardware.station, scene
+            hardware.populate(b)
+        self.station = st
+        n = len(self.world.robots)
         b.AddSystem(st.diagram)
-        self.controller = b.AddSystem(PushController(with_vehicle(scene), self.push_cfg.mpc))  # planner's physics
+        self.controller = b.AddSystem(PushController(ctrl_scene, self.push_cfg.mpc))
         self.reference = b.AddSystem(TwistReference())
         self.follower = b.AddSystem(TransitFollower(n))
         add = b.AddSystem(Adder(2, 3 * n))
@@ -119,8 +129,13 @@ class Supervisor:
         b.Connect(add.get_output_port(0), d.GetInputPort("robot_cmd_W"))
         self.diagram = b.Build()
         self.ctx = self.diagram.CreateDefaultContext()
-        st.set_poses(self.ctx, self.world.poses())
+        if hardware is None:
+            st.set_poses(self.ctx, self.world.poses())
+        else:
+            hardware.initialize(self.diagram, self.ctx)
         self.sim = Simulator(self.diagram, self.ctx)
+        if hardware is not None and hardware.realtime:
+            self.sim.set_target_realtime_rate(1.0)
         self.sim.Initialize()
         self._index = {r.name: i for i, r in enumerate(self.world.robots)}
 
@@ -244,6 +259,8 @@ class Supervisor:
         reached = touched = False
         obs = self.observed()
         corridor = WCCG(obs).query(corridor=True)
+        if self.hardware is not None:  # the vehicle is not ours to drive on hardware
+            drive = False
         if corridor.connected:  # drive with some room to spare where there is room
             roomy = WCCG(obs, obs.vehicle.width + 2 * self.cfg.drive_margin_m).query(corridor=True)
             if roomy.connected and roomy.corridor:
@@ -254,6 +271,8 @@ class Supervisor:
                 status, reason = "execution_failed", ("the vehicle touched an obstacle" if touched
                                                       else "the vehicle did not reach its goal")
         obs = self.observed()
+        if self.hardware is not None:
+            self.hardware.finish(self.diagram, self.ctx)
         return ExecResult(status, reason, self.ctx.get_time(), replans, executed,
                           {o.name: o.pose for o in obs.obstacles}, bool(corridor.connected), reached, touched,
                           sims, snapshots)

@@ -305,8 +305,10 @@ def _static_shape(o: Obstacle, h: float):
     return Convex(str(prism_obj(np.array(o.vertices), h)))
 
 
-def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None) -> Station:
-    """Build the Drake world of `scene` (optionally drawn in `meshcat`).
+def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None, hardware: bool = False,
+                 lcm_url: str = "memq://", lcm=None):
+    """Build the Drake world of `scene` (optionally drawn in `meshcat`); with `hardware=True`, the
+    LCM-backed station with the same ports on `lcm_url` (or the DrakeLcm `lcm`) instead.
 
     Exported ports of the diagram:
 
@@ -323,6 +325,12 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
         - contact_results
         - query_object
     """
+    if hardware:  # the same ports over LCM (pichs_drake.hardware.station)
+        from pydrake.lcm import DrakeLcm
+
+        from pichs_drake.hardware.station import make_hardware_station
+
+        return make_hardware_station(scene, lcm if lcm is not None else DrakeLcm(lcm_url))
     cfg = config or StationConfig()
     mu_floor, mu_obst, mu_robot, mu_obst_eff = friction_materials(scene.physics)
     builder = DiagramBuilder()

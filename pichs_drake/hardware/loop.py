@@ -1,0 +1,158 @@
+"""`pichs hardware`, `pichs sim-hardware` and `pichs replay`: the closed loop over LCM.
+
+The planner, supervisor, transit follower and push controller are those of `pichs plan`
+(`execute.Supervisor`), unchanged; only the station differs (`make_station(scene, hardware=True)`:
+poses from PICHS_POSE, commands to PICHS_CMD). With `--standin`, a Drake-simulated stand-in for
+the robots and the motion capture runs in the same process on the same bus (memq:// in tests).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.lcm import DrakeLcm
+
+from pichs_drake.hardware import lcm_io
+from pichs_drake.hardware.standin import Faults, add_standin
+from pichs_drake.hardware.station import HardwareConfig, make_hardware_station
+from pichs_drake.scene import Scene
+
+
+class TrafficLog:
+    """Every message on the bus, written as an LCM EventLog (readable by lcm-logplayer); event
+    times are the loop's clock in microseconds."""
+
+    def __init__(self, lcm: DrakeLcm, path: str, clock):
+        import lcm as lcm_py
+
+        self._log = lcm_py.EventLog(str(path), "w", overwrite=True)
+        self._clock = clock
+        lcm.SubscribeAllChannels(self._on)
+
+    def _on(self, channel: str, data: bytes) -> None:
+        self._log.write_event(int(self._clock() * 1e6), channel, data)
+
+    def close(self) -> None:
+        self._log.close()
+
+
+class HardwareSetup:
+    """What `Supervisor(..., hardware=...)` needs: the LCM station, extras in the same loop."""
+
+    def __init__(self, scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
+                 cfg: HardwareConfig | None = None, realtime: bool | None = None):
+        self.scene = scene
+        self.lcm = DrakeLcm(lcm_url)
+        self.station = make_hardware_station(scene, self.lcm, cfg)
+        self.standin = standin
+        self.realtime = (standin is None) if realtime is None else realtime
+        self._log_path, self.log, self._ctx = log, None, None
+        self.sim_station = None
+
+    def populate(self, builder) -> None:
+        if self.standin is not None:
+            self.sim_station = add_standin(builder, self.scene, self.lcm, self.standin)
+
+    def initialize(self, diagram, ctx) -> None:
+        self._ctx = ctx
+        if self.sim_station is not None:
+            self.sim_station.set_poses(ctx, self.scene.poses())
+        if self._log_path:
+            self.log = TrafficLog(self.lcm, self._log_path, lambda: self._ctx.get_time())
+
+    def tracking(self, ctx) -> bool:
+        """Every robot has a fresh pose."""
+        ages = self.station.estimator.GetOutputPort("robot_pose_age_s").Eval(
+            self.station.estimator.GetMyContextFromRoot(ctx))
+        return bool(np.all(ages <= 0.25))
+
+    def counters(self, ctx) -> dict:
+        return self.station.estimator.counters(ctx)
+
+    def publish_status(self, ctx, text: str, **kw) -> None:
+        self.lcm.Publish(lcm_io.STATUS_CHANNEL, lcm_io.status(int(ctx.get_time() * 1e6), text, **kw).encode())
+
+    def stop_all(self, ctx) -> None:
+        """Zero commands to every robot (Ctrl-C, end of run)."""
+        m = lcm_io.command(int(ctx.get_time() * 1e6), {r.name: (0.0, 0.0, 0.0, False) for r in self.scene.robots})
+        for _ in range(3):
+            self.lcm.Publish(lcm_io.CMD_CHANNEL, m.encode())
+
+    def finish(self, diagram, ctx) -> None:
+        self.stop_all(ctx)
+        self.lcm.HandleSubscriptions(0)
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
+                 time_limit_s: float = 100.0, progress=None) -> dict:
+    """Plan from the first observed poses, execute over LCM, replan as needed; the report has the
+    fields of `pichs plan` (the vehicle is not driven: `vehicle_reached_goal` is false, and
+    success means the corridor exists in the observed state)."""
+    from dataclasses import replace
+
+    from pichs_drake.config import load_config
+    from pichs_drake.execute import ExecConfig, Supervisor
+    from pichs_drake.plan_run import _config_file
+    from pichs_drake.search import Pichs, SearchConfig
+
+    hw = HardwareSetup(scene, lcm_url, standin, log)
+    cfg = replace(load_config(SearchConfig, _config_file(None, "search.yaml")), time_limit_s=time_limit_s)
+    planner = Pichs(scene, cfg)
+    sup = Supervisor(scene, planner, load_config(ExecConfig, _config_file(None, "execution.yaml")), hardware=hw)
+    say = progress or (lambda d: None)
+    t_wall = time.perf_counter()
+    try:
+        if not sup._advance_until(lambda: hw.tracking(sup.ctx), 5.0, step_s=0.05):
+            hw.finish(sup.diagram, sup.ctx)
+            return _report("execution_failed", "no poses on " + lcm_io.POSE_CHANNEL, None, None, hw, sup, t_wall)
+        obs = sup.observed()
+        hw.publish_status(sup.ctx, "planning")
+        res = planner.plan(state=obs, progress=lambda d: say({"phase": "planning", **d}))
+        if res.status not in ("success", "already_clear"):
+            hw.finish(sup.diagram, sup.ctx)
+            return _report(res.status, res.reason, res, None, hw, sup, t_wall)
+
+        def on_task(d):
+            hw.publish_status(sup.ctx, "executing", task=d["task"], obstacle=d["obstacle"], replans=d["replans"])
+            say({"phase": "executing", **d})
+
+        ex = sup.run(res, progress=on_task)
+        hw.publish_status(sup.ctx, ex.status, corridor=ex.corridor_exists, replans=ex.replans)
+        return _report(ex.status, ex.reason, res, ex, hw, sup, t_wall)
+    except KeyboardInterrupt:
+        hw.stop_all(sup.ctx)
+        raise
+
+
+def _report(status, reason, res, ex, hw: HardwareSetup, sup, t_wall: float) -> dict:
+    obs = sup.observed()
+    c = hw.counters(sup.ctx)
+    return {"status": status, "reason": reason,
+            "planning_time_s": round(res.planning_time_s, 3) if res else 0.0,
+            "execution_time_s": round(ex.execution_time_s, 3) if ex else 0.0,
+            "sim_calls": (res.sim_calls if res else 0) + (ex.sim_calls if ex else 0),
+            "pushes": len(ex.executed) if ex else 0, "expansions": res.expansions if res else 0,
+            "visited": res.visited if res else 0, "replans": ex.replans if ex else 0,
+            "plan": [t.to_json() for t in res.plan] if res else [],
+            "final_poses": {o.name: list(map(float, o.pose)) for o in obs.obstacles},
+            "vehicle_reached_goal": False, "corridor_exists": bool(ex.corridor_exists) if ex else False,
+            "malformed_messages": c["malformed"], "rejected_poses": c["rejected"],
+            "wall_time_s": round(time.perf_counter() - t_wall, 2)}
+
+
+def zero_commands_in_log(path: str, t0: float, t1: float) -> tuple[int, int]:
+    """(commands, non-zero commands) on PICHS_CMD between t0 and t1 [s] in an EventLog."""
+    import lcm as lcm_py
+
+    n = nonzero = 0
+    for ev in lcm_py.EventLog(str(path), "r"):
+        if ev.channel != lcm_io.CMD_CHANNEL or not t0 <= ev.timestamp * 1e-6 <= t1:
+            continue
+        m = lcm_io.SafeCommand.decode(ev.data)
+        n += 1
+        nonzero += any(r.enabled and math.hypot(r.vx, r.vy) > 1e-9 for r in m.robots)
+    return n, nonzero
