@@ -67,3 +67,14 @@ def load_config(schema: type[T], path: str | Path | None) -> T:
         raise InputError(f"{path}: {unknown[0]}: unknown setting (known: {', '.join(sorted(fields))})")
     values = {k: _coerce(v, getattr(base, k), f"{path}: {k}") for k, v in data.items()}
     return dataclasses.replace(base, **values)  # type: ignore[type-var]
+
+
+def save_config(cfg, path: str | Path, header: str = "") -> Path:
+    """Write a dataclass config as YAML (one `name: value` per field, loadable by load_config)."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    lines = [f"# {line}" for line in header.splitlines()] if header else []
+    for f in dataclasses.fields(cfg):
+        lines.append(yaml.safe_dump({f.name: getattr(cfg, f.name)}, default_flow_style=True).strip().strip("{}"))
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return out

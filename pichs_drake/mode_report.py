@@ -52,3 +52,25 @@ def mode_report(scene: Scene, name: str, twist_W: np.ndarray, cfg: ModeConfig | 
     drawing = (geo.transform_points(o.pose, cand.p_B),
                ct.reachable_mask(scene, o, cand, r_rob, cfg.standoff_m), ct.useful_mask(cand, v_B))
     return result, drawing
+
+
+def intent_sweep(scene: Scene, name: str, n: int = 12, speed_mps: float = 0.3, rotation_radps: float = 0.0,
+                 cfg: ModeConfig | None = None) -> list[dict]:
+    """Best modes for `n` translation directions (world frame, evenly over 360 deg) of obstacle
+    `name`: angle_deg, J_F, J_MF, contacts (None where no reachable contact can push)."""
+    import math
+
+    from pichs_drake.errors import InfeasibleModeError
+
+    cfg = cfg or ModeConfig()
+    o = scene.obstacle(name)
+    out = []
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        v_W = np.array([speed_mps * math.cos(a), speed_mps * math.sin(a), rotation_radps])
+        try:
+            m = solve_mode(scene, o, mech.twist_to_body(v_W, o.pose[2]), cfg)
+            out.append({"angle_deg": math.degrees(a), "J_F": m.J_F, "J_MF": m.J_MF, "contacts": len(m.contacts)})
+        except InfeasibleModeError:
+            out.append({"angle_deg": math.degrees(a), "J_F": None, "J_MF": None, "contacts": None})
+    return out

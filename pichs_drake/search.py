@@ -99,6 +99,7 @@ class SearchResult:
     table_hits: int = 0
     reason: str = ""
     ranked: list[tuple[FrontierGap, float, float]] = field(default_factory=list)  # root: (gap, C, C_pre)
+    trace: list[dict] = field(default_factory=list)  # every rollout: node, child, gap, obstacle, intent, outcome
 
     @property
     def pushes(self) -> int:
@@ -114,6 +115,7 @@ class _Node:
     plan: list = field(compare=False)
     gaps: list | None = field(compare=False)  # ranked (gap, C, C_pre); None: the corridor is open
     k: int = field(default=0, compare=False)  # the next gap of `gaps` to expand
+    nid: int = field(default=0, compare=False)  # the state's id (the same when it re-enters the queue)
 
 
 def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
@@ -180,7 +182,9 @@ class Pichs:
         def done(status, node_plan, st, reason="", ranked=()):
             return SearchResult(status, node_plan, st, time.perf_counter() - t0, sims, expansions, len(seen),
                                 self._mode_solves, (self.table.hits - hits0) if self.table is not None else 0,
-                                reason, list(ranked))
+                                reason, list(ranked), trace)
+
+        trace: list[dict] = []
 
         seen: set = {state_key(root, cfg.pose_res_m, cfg.pose_res_rad)}
         q = WCCG(root).query(corridor=False)
@@ -203,7 +207,7 @@ class Pichs:
             if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
                 _, c, p = node.gaps[node.k + 1]
                 heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
-                                           node.state, node.plan, node.gaps, node.k + 1))
+                                           node.state, node.plan, node.gaps, node.k + 1, node.nid))
             expansions += 1
             if progress is not None:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
@@ -218,10 +222,15 @@ class Pichs:
                     batch = cands[k:k + cfg.workers]  # rolled out in parallel threads, read in order
                     results = self._rollouts(node.state, name, batch, opened)
                     sims += sum(r.simulated for r in results)
-                    hit = next(((c, r) for c, r in zip(batch, results) if r.success), None)
+                    first = len(trace)
+                    for (it, _, robots, other), r in zip(batch, results):
+                        trace.append({"node": node.nid, "depth": len(node.plan), "gap": [name, other], "obstacle": name,
+                                      "intent": it.label, "robots": list(robots), "success": r.success,
+                                      "reason": r.reason, "simulated": r.simulated, "child": None})
+                    hit = next(((i, c, r) for i, (c, r) in enumerate(zip(batch, results)) if r.success), None)
                     if hit is None:
                         continue  # the next modes for this obstacle
-                    (it, mode, robots, other), res = hit
+                    i_hit, (it, mode, robots, other), res = hit
                     child = node.state.with_poses(res.final_poses)
                     key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                     if key not in seen:
@@ -230,13 +239,15 @@ class Pichs:
                         plan = node.plan + [_task(name, other, it, mode, robots, res, g.beyond_side)]
                         cq = WCCG(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
+                            cid = next(tie)
+                            trace[first + i_hit]["child"] = cid
                             if cq.connected:
-                                heapq.heappush(heap, _Node(chi, next(tie), chi, child, plan, None))
+                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid))
                             else:
                                 ranked = self.rank(child, cq.frontier_gaps)
                                 if ranked:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
-                                    heapq.heappush(heap, _Node(chi + h, next(tie), chi, child, plan, ranked))
+                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
                     break  # one validated push per obstacle and gap
         return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
 

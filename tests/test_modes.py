@@ -178,3 +178,13 @@ def test_controllers_yaml_matches_the_defaults():
     from pichs_drake.config import CONTROLLERS_DIR, load_config
 
     assert load_config(ModeConfig, CONTROLLERS_DIR / "modes.yaml") == ModeConfig()
+
+
+def test_intent_sweep_of_a_free_box_is_feasible_all_round():
+    from pichs_drake.control.tuning import box_scene
+    from pichs_drake.mode_report import intent_sweep
+
+    s = box_scene((0.6, 1.0), robots=2)
+    rows = intent_sweep(s, "b", n=8)
+    assert [round(r["angle_deg"]) for r in rows] == [0, 45, 90, 135, 180, 225, 270, 315]
+    assert all(r["J_F"] is not None and r["J_F"] < 1e-6 for r in rows)  # two robots can push it any way

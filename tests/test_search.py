@@ -110,3 +110,19 @@ def test_one_box_plan_executes_in_the_world(tmp_path):
     moved = math.dist(final.obstacle("door").pose[:2], s.obstacle("door").pose[:2])
     assert moved > 0.3 and final.obstacle("wall_lo").pose == s.obstacle("wall_lo").pose
     assert (tmp_path / "ranked_gaps.png").stat().st_size > 10_000 and (tmp_path / "snapshots.png").exists()
+
+
+def test_search_trace_is_a_tree_that_contains_the_plan(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from pichs_drake.viz.plan_plot import draw_search_tree
+
+    s = load_scene(SCENES / "two_doors.yaml")
+    r = Pichs(s).plan()
+    children = [t["child"] for t in r.trace if t["child"] is not None]
+    assert len(children) == len(set(children)) == r.visited - 1  # every visited state but the root, once
+    assert sum(t["simulated"] for t in r.trace) == r.sim_calls
+    fig, ax = plt.subplots()
+    draw_search_tree(ax, r)
+    assert "plan of 2 push(es)" in ax.get_title()
+    plt.close(fig)

@@ -48,3 +48,42 @@ def save_snapshot_strip_png(states, titles, path: str | Path) -> Path:
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
     return save_figure(fig, path)
+
+
+def draw_search_tree(ax, result) -> None:
+    """The search tree from `SearchResult.trace`: states as nodes (depth down), every rollout an
+    edge to its child (green) or a dead end (red x); the plan's path drawn thick."""
+    import networkx as nx
+
+    G = nx.DiGraph()
+    G.add_node(0, depth=0)
+    fails: dict[int, int] = {}
+    for t in result.trace:
+        if t["child"] is not None:
+            G.add_node(t["child"], depth=t["depth"] + 1)
+            G.add_edge(t["node"], t["child"], label=f"{t['obstacle']} {t['intent']}")
+        elif t["simulated"]:
+            fails[t["node"]] = fails.get(t["node"], 0) + 1
+    by_depth: dict[int, list[int]] = {}
+    for n, d in G.nodes(data="depth"):
+        by_depth.setdefault(d, []).append(n)
+    pos = {n: (i - 0.5 * (len(ns) - 1), -d) for d, ns in by_depth.items() for i, n in enumerate(sorted(ns))}
+    plan_nodes = [0]
+    for task in result.plan:  # follow the children whose push is the plan's next task
+        nxt = [v for v in G.successors(plan_nodes[-1]) if G.edges[plan_nodes[-1], v]["label"].startswith(task.obstacle)]
+        if not nxt:
+            break
+        plan_nodes.append(nxt[0])
+    nx.draw_networkx_edges(G, pos, ax=ax, edge_color="#2ca02c", arrows=True)
+    nx.draw_networkx_edges(G, pos, ax=ax, edgelist=list(zip(plan_nodes, plan_nodes[1:])), width=4,
+                           edge_color="#1f77b4")
+    nx.draw_networkx_nodes(G, pos, ax=ax, node_size=260, node_color="#dddddd", edgecolors="k")
+    nx.draw_networkx_labels(G, pos, ax=ax, font_size=7)
+    nx.draw_networkx_edge_labels(G, pos, ax=ax, edge_labels=nx.get_edge_attributes(G, "label"), font_size=6)
+    for n, k in fails.items():
+        if n in pos:
+            ax.annotate(f"{k} failed", pos[n], xytext=(10, -12), textcoords="offset points", fontsize=7,
+                        color="#d62728")
+    ax.set_title(f"search tree: {result.expansions} expansions, {result.sim_calls} simulations, "
+                 f"plan of {result.pushes} push(es) (thick)", fontsize=9)
+    ax.axis("off")
