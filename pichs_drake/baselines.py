@@ -95,9 +95,12 @@ class _Baseline(Pichs):
 
 
 class DfsWccg(_Baseline):
+    """dfs-wccg: depth-first over frontier gaps in WCCG order, fixed centred pushes, EvalSim-validated."""
+
     DIRECTIONS_DEG = (0.0, 90.0, -90.0, 180.0)  # relative to "away from the gap's other side"
 
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        """Depth-first search from `state` (the scene by default) within the time and sim budgets."""
         t0 = time.perf_counter()
         root = state or self.scene
         done = self._trivial(root, t0)
@@ -166,7 +169,10 @@ def swept_route(scene: Scene) -> list[tuple[float, float]]:
 
 
 class SlPush(_Baseline):
+    """sl-push: clear the route's W-wide band, obstacle by obstacle in route order."""
+
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        """Push each intruding obstacle out of the band (validated by EvalSim); infeasible on the first failure."""
         t0 = time.perf_counter()
         root = state or self.scene
         done = self._trivial(root, t0)
@@ -222,7 +228,10 @@ class SlPush(_Baseline):
 
 
 class RecNamo(_Baseline):
+    """rec-namo: geometric displacements of the narrowest gaps' lightest obstacles, no physics."""
+
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
+        """Displace obstacles geometrically until the WCCG connects (0 simulation calls)."""
         t0 = time.perf_counter()
         root = state or self.scene
         done = self._trivial(root, t0)

@@ -17,7 +17,8 @@ from pichs_drake.errors import InputError
 
 SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardware")
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
-           "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal")
+           "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
+           "clearing_time_s")
 # method -> RunOptions overrides
 METHODS = {
     "pichs": {},
@@ -43,6 +44,7 @@ class Job:
     mismatch: float = 0.0
 
     def scene(self):
+        """The job's generated scene."""
         from pichs_drake.generate import generate
 
         return generate(self.suite, self.seed, obstacles=self.obstacles, robots=self.robots)
@@ -64,6 +66,7 @@ def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_
 
 
 def parse_methods(text: str) -> list[str]:
+    """`all` or a comma list -> method names (InputError for unknown ones)."""
     names = list(METHODS) if text == "all" else [m.strip() for m in text.split(",") if m.strip()]
     bad = [m for m in names if m not in METHODS]
     if bad or not names:
@@ -91,6 +94,7 @@ def run_job(job: Job) -> dict:
 
 
 def make_executor(kind: str, workers: int, scheduler: str | None) -> Executor:
+    """A local process pool (`process`) or a Dask cluster's executor (`dask`, at `scheduler`)."""
     if kind == "process":
         return ProcessPoolExecutor(max_workers=workers)
     if kind == "dask":
@@ -108,6 +112,7 @@ def make_executor(kind: str, workers: int, scheduler: str | None) -> Executor:
 
 
 def close_executor(ex: Executor) -> None:
+    """Shut the executor down (and its Dask client, if any)."""
     ex.shutdown()
     client = getattr(ex, "pichs_client", None)
     if client is not None:
@@ -133,6 +138,7 @@ def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None) -
 
 
 def write_csv(rows: list[dict], path: Path) -> Path:
+    """results.csv: one row per job, the COLUMNS in order."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")

@@ -58,8 +58,26 @@ def table_md(rows: list[dict], title: str, with_paper: bool = True) -> str:
     return "\n".join(out) + "\n"
 
 
-def save_plots(rows: list[dict], out_dir: Path) -> list[Path]:
-    """success_vs_obstacles.png and planning_time.png."""
+def table_rows(rows: list[dict]) -> list[list[str]]:
+    """Table I's cells per method (ours, then the paper's where it reports one)."""
+    out = []
+    for m in dict.fromkeys(r["method"] for r in rows):
+        rs = [r for r in rows if r["method"] == m]
+        k, n = sum(bool(r["success"]) for r in rs), len(rs)
+        lo, hi = wilson(k, n)
+        out.append([m, f"{100 * k / n:.1f} % ({100 * lo:.0f}-{100 * hi:.0f})", f"{_med(rs, 'planning_time_s'):.2f}",
+                    f"{_med(rs, 'execution_time_s', True):.1f}", f"{_med(rs, 'sim_calls'):.0f}",
+                    f"{_med(rs, 'pushes', True):.0f}"])
+        if m in PAPER:
+            p = PAPER[m]
+            out.append([f"{m} (paper)", f"{100 * p['success']:.1f} %", f"{p['planning_time_s']:g}",
+                        f"{p['execution_time_s']:g}", f"{p['sim_calls']:g}", f"{p['pushes']:g}"])
+    return out
+
+
+def save_plots(rows: list[dict], out_dir: Path, with_paper: bool = True) -> list[Path]:
+    """success_vs_obstacles.png, planning_time.png, table.png (Table I) and counts.png (Fig. 5:
+    median expansions, visited nodes, simulation calls and pushes per method)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,4 +110,29 @@ def save_plots(rows: list[dict], out_dir: Path) -> list[Path]:
     ax.set_title("planning time per method (all trials)")
     ax.grid(alpha=0.3, axis="y")
     paths.append(save_figure(fig, out_dir / "planning_time.png"))
+    cells = table_rows(rows) if with_paper else [c for c in table_rows(rows) if not c[0].endswith("(paper)")]
+    fig, ax = plt.subplots(figsize=(9.0, 0.45 * len(cells) + 0.9))
+    ax.axis("off")
+    tab = ax.table(cellText=cells, colLabels=["method", "success (95 % CI)", "planning [s]", "execution [s]",
+                                              "sim calls", "pushes"], loc="center", cellLoc="center")
+    tab.auto_set_font_size(False)
+    tab.set_fontsize(8)
+    tab.scale(1.0, 1.3)
+    for (i, _), cell in tab.get_celld().items():
+        if i > 0 and cells[i - 1][0].endswith("(paper)"):
+            cell.set_facecolor("#eeeeee")
+    ax.set_title("Table I: medians (execution and pushes over successes); grey rows: the paper", fontsize=9)
+    paths.append(save_figure(fig, out_dir / "table.png"))
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    keys = ("expansions", "visited", "sim_calls", "pushes")
+    w = 0.8 / len(keys)
+    for j, key in enumerate(keys):
+        vals = [_med([r for r in rows if r["method"] == m], key) for m in methods]
+        ax.bar(np.arange(len(methods)) + j * w, vals, w, label=key.replace("_", " "))
+    ax.set_xticks(np.arange(len(methods)) + 0.4 - w / 2, methods, rotation=15, fontsize=8)
+    ax.set_ylabel("median count [-]")
+    ax.set_title("search effort per method (as in the paper's Fig. 5)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    paths.append(save_figure(fig, out_dir / "counts.png"))
     return paths

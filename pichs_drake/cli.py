@@ -21,6 +21,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises InputError (one line, exit 2) instead of printing usage and exiting."""
 
     def error(self, message: str):  # type: ignore[override]
+        """Raise InputError with argparse's message instead of printing usage and exiting."""
         raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
@@ -32,6 +33,7 @@ def _default_scene() -> str:
 
 
 def cmd_validate(args) -> int:
+    """`pichs validate`: load every file (a bad one raises ScenarioError) and print a one-line summary each."""
     from pichs_drake.scene import load_scene
 
     for f in args.files:
@@ -43,6 +45,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_show(args) -> int:
+    """`pichs show`: draw a scenario file top-down to a PNG."""
     from pichs_drake.scene import load_scene
     from pichs_drake.viz.scene_plot import save_scene_png
 
@@ -53,6 +56,7 @@ def cmd_show(args) -> int:
 
 
 def cmd_generate(args) -> int:
+    """`pichs generate`: write a seeded random scene of a benchmark suite to a scenario file."""
     from pichs_drake.generate import generate
     from pichs_drake.scene import save_scene
 
@@ -81,6 +85,7 @@ class _Progress:
         print(f"\r{msg:<78}", end="", file=sys.stderr, flush=True)
 
     def close(self) -> None:
+        """End the progress line (a newline on stderr) if the display was on."""
         if self.on:
             print(file=sys.stderr)
 
@@ -97,6 +102,7 @@ def _summary(scene, rep: dict) -> str:
 
 
 def cmd_plan(args) -> int:
+    """`pichs plan`: plan (and by default execute) on a scene; exit 0 on an OK status, 3 otherwise."""
     from pichs_drake.plan_run import OK_STATUSES, RunOptions, run_plan
     from pichs_drake.scene import load_scene
 
@@ -125,6 +131,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    """`pichs bench`: run methods on a suite's scenes; write results.csv, table.md and plots to --out."""
     from tqdm import tqdm
 
     from pichs_drake import bench
@@ -152,10 +159,9 @@ def cmd_bench(args) -> int:
     text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
                     with_paper=args.suite == "nominal")
     (out / "table.md").write_text(text)
-    save_plots(rows, out)
+    pngs = save_plots(rows, out, with_paper=args.suite == "nominal")
     print(text)
-    print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, {out / 'success_vs_obstacles.png'}, "
-          f"{out / 'planning_time.png'}")
+    print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, " + ", ".join(str(p) for p in pngs))
     return 0
 
 
@@ -173,6 +179,7 @@ def _lcm_url(url: str) -> str:
 
 
 def cmd_hardware(args) -> int:
+    """`pichs hardware`: plan and execute over LCM (optionally with the stand-in); 0 if cleared, 3 otherwise."""
     from pichs_drake.hardware.loop import run_hardware
     from pichs_drake.scene import load_scene
 
@@ -197,6 +204,9 @@ def cmd_hardware(args) -> int:
 
 
 def cmd_sim_hardware(args) -> int:
+    """`pichs sim-hardware`: run the simulated robots and motion capture on LCM in real time.
+
+    Runs for --duration simulated seconds, or until Ctrl-C when it is 0."""
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.analysis import Simulator
 
@@ -221,6 +231,7 @@ def cmd_sim_hardware(args) -> int:
 
 
 def cmd_replay(args) -> int:
+    """`pichs replay`: feed a recorded LCM log into the estimator, print a summary, optionally save Meshcat HTML."""
     from pichs_drake.hardware.replay import replay_log
     from pichs_drake.scene import load_scene
 
@@ -234,6 +245,7 @@ def cmd_replay(args) -> int:
 
 
 def cmd_demo(args) -> int:
+    """`pichs demo`: plan, execute and drive the vehicle on a scene, writing recording, figures, summary to --out."""
     from pichs_drake.plan_run import RunOptions, run_plan
     from pichs_drake.scene import load_scene
 
@@ -259,6 +271,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_wccg(args) -> int:
+    """`pichs wccg`: W-clearance connectivity of a scene: corridor or frontier gaps, as text or JSON, optional PNG."""
     from pichs_drake.scene import load_scene
     from pichs_drake.wccg import WCCG
 
@@ -311,6 +324,7 @@ def _scene_obstacle_twist(args):
 
 
 def cmd_modes(args) -> int:
+    """`pichs modes`: the best pushing mode for --obstacle and world --twist, as text or JSON, optional PNG."""
     import numpy as np
 
     from pichs_drake.mode_report import mode_report
@@ -340,6 +354,7 @@ def cmd_modes(args) -> int:
 
 
 def cmd_evalsim(args) -> int:
+    """`pichs evalsim`: simulate one candidate push in Drake and report whether it opens the gap."""
     from pichs_drake.errors import NoFrontierGapError
     from pichs_drake.evalsim_run import evalsim_candidate
 
@@ -372,6 +387,7 @@ def _push_parser(sub, name: str, help_text: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of `pichs` and all its subcommands (errors raise InputError)."""
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
@@ -475,6 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -500,6 +517,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def print_json(obj) -> None:
+    """Print `obj` as one line of JSON on stdout."""
     print(json.dumps(obj, indent=None, separators=(", ", ": ")))
 
 

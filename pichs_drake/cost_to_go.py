@@ -21,6 +21,8 @@ from pichs_drake.scene import Scene
 
 
 class CostToGo:
+    """Grid cost-to-go map [s] to the vehicle's goal: travel time plus alpha [s/J] x work to push obstacles away."""
+
     def __init__(self, scene: Scene, grid_m: float, alpha_s_per_J: float, vehicle_speed_mps: float,
                  push_speed_mps: float):
         X, Y = scene.workspace.size

@@ -40,6 +40,8 @@ from pichs_drake.wccg import SIDES
 
 @dataclass
 class EvalSimConfig:
+    """Rollout rules and numerics (defaults: the fast settings of DRAKE_NOTES and the paper's margin)."""
+
     time_step_s: float = 0.01  # [s] plant step of rollouts (fast setting, DRAKE_NOTES)
     horizon_s: float = 8.0  # [s] longest push
     chunk_s: float = 0.25  # [s] checks (gap, stall, contact) run this often
@@ -59,6 +61,8 @@ class EvalSimConfig:
 
 @dataclass
 class EvalResult:
+    """One rollout's outcome: (s', dT, dJ), success and why, the gap's width before and after."""
+
     success: bool
     reason: str
     between: tuple[str, str]
@@ -72,6 +76,7 @@ class EvalResult:
     transit: dict[str, np.ndarray] = field(default_factory=dict)  # robot -> (k, 2) waypoints [m]
 
     def to_json(self) -> dict:
+        """The `pichs evalsim --json` object."""
         return {"success": self.success, "reason": self.reason, "between": list(self.between),
                 "gap_width_before": round(self.gap_width_before, 6), "gap_width_after": round(self.gap_width_after, 6),
                 "time_s": round(self.time_s, 4), "effort": round(self.effort, 4),
@@ -97,6 +102,7 @@ class TwistReference(LeafSystem):
         self.DeclareVectorOutputPort("obstacle_ref_W", 6, self._calc)
 
     def set(self, root_context, pose0, twist_W, t0: float) -> None:
+        """Start the reference at pose0 [m, m, rad] at time t0 [s], moving at world twist twist_W."""
         ctx = self.GetMyMutableContextFromRoot(root_context)
         ctx.get_mutable_numeric_parameter(0).SetFromVector(np.concatenate([pose0, twist_W, [t0]]))
 
@@ -138,6 +144,7 @@ class _Rig:
 
     @staticmethod
     def build(scene: Scene, cfg: EvalSimConfig, meshcat=None) -> "_Rig":
+        """Station + controller + reference for `scene`, and a context at its poses."""
         st = make_station(scene, StationConfig(time_step_s=cfg.time_step_s), meshcat=meshcat)
         b = DiagramBuilder()
         b.AddSystem(st.diagram)

@@ -26,6 +26,9 @@ def gap_beside(scene: Scene, obstacle: str):
 
 def evalsim_candidate(scene: Scene, obstacle: str, twist_W: np.ndarray, html: str | None = None,
                       cfg: ModeConfig | None = None) -> EvalResult:
+    """Roll out pushing `obstacle` with world twist `twist_W` beside its narrowest frontier gap in EvalSim.
+
+    Solves the mode, assigns robots to its contacts; with `html`, also saves a meshcat recording there."""
     cfg = cfg or ModeConfig()
     gap = gap_beside(scene, obstacle)
     names = gap.bridge.obstacles

@@ -44,6 +44,8 @@ VEHICLE = "vehicle"
 
 @dataclass
 class ExecConfig:
+    """controllers/execution.yaml"""
+
     time_step_s: float = 0.005  # [s] world plant step (finer than EvalSim's 10 ms)
     push_horizon_s: float = 10.0  # [s] longest push
     transit_timeout_s: float = 60.0  # [s]
@@ -62,6 +64,8 @@ class ExecConfig:
 
 @dataclass
 class ExecResult:
+    """What the execution did and measured."""
+
     status: str  # success | execution_failed
     reason: str
     execution_time_s: float  # simulated time
@@ -73,6 +77,7 @@ class ExecResult:
     vehicle_touched: bool
     sim_calls: int = 0  # of the replans
     snapshots: list[Scene] = field(default_factory=list)  # observed after each push
+    clearing_time_s: float = 0.0  # simulated time until the corridor was open (before parking and the drive)
 
 
 def perturbed(scene: Scene, mismatch: float, seed: int) -> Scene:
@@ -222,6 +227,7 @@ class Supervisor:
     # -------------------------------------------------------------------------------- the whole run
 
     def run(self, result: SearchResult, progress=None) -> ExecResult:
+        """Execute `result.plan`, replanning from observed poses as needed; then the vehicle's drive."""
         cfg = self.cfg
         queue, executed, snapshots = list(result.plan), [], []
         replans = sims = 0
@@ -257,6 +263,7 @@ class Supervisor:
 
     def _finish(self, status, reason, replans, executed, sims, snapshots, drive: bool) -> ExecResult:
         reached = touched = False
+        clearing_s = self.ctx.get_time()
         obs = self.observed()
         corridor = WCCG(obs).query(corridor=True)
         if self.hardware is not None:  # the vehicle is not ours to drive on hardware
@@ -275,7 +282,7 @@ class Supervisor:
             self.hardware.finish(self.diagram, self.ctx)
         return ExecResult(status, reason, self.ctx.get_time(), replans, executed,
                           {o.name: o.pose for o in obs.obstacles}, bool(corridor.connected), reached, touched,
-                          sims, snapshots)
+                          sims, snapshots, clearing_s)
 
     # ------------------------------------------------------------------------------ vehicle drive
 

@@ -40,6 +40,8 @@ class Kind:
 
 @dataclass(frozen=True)
 class SuiteSpec:
+    """One benchmark suite's distribution: room size [m], obstacle counts and kinds, team size, W and robot limits."""
+
     room: tuple[float, float]  # [m]
     obstacles: tuple[int, ...]  # allowed counts; the seed picks one unless --obstacles is given
     kinds: tuple[Kind, ...]

@@ -59,10 +59,12 @@ def shape2d(o: Obstacle, pose: Sequence[float] | None = None) -> Shape2d:
 
 
 def disk(center: Sequence[float], radius: float) -> Shape2d:
+    """A disk of `radius` [m] at `center` (world frame), as a point core swept by the radius."""
     return Shape2d(np.array([[float(center[0]), float(center[1])]]), float(radius))
 
 
 def to_shapely(s: Shape2d, quad_segs: int = QUAD_SEGS) -> Polygon:
+    """A shapely polygon of the shape (round parts approximated with `quad_segs` segments per quarter circle)."""
     if len(s.core_W) == 1:
         return Point(s.core_W[0]).buffer(s.rho, quad_segs=quad_segs)
     poly = Polygon(s.core_W)

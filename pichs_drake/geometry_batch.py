@@ -37,6 +37,7 @@ class ShapeArrays:
 
     @staticmethod
     def from_scene(scene: Scene) -> "ShapeArrays":
+        """The padded arrays of every obstacle of `scene`, posed at its scene pose."""
         cores = [_core_B(o.shape, o.size, o.vertices, o.radius) for o in scene.obstacles]
         K = max([len(c) for c in cores] + [1])
         n = len(cores)

@@ -19,6 +19,8 @@ TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0)
 
 @dataclass(frozen=True)
 class Intent:
+    """A candidate motion of one obstacle: its twist at the pose origin in world and body frames, and a label."""
+
     obstacle: str
     twist_W: tuple[float, float, float]  # [m/s, m/s, rad/s] at the obstacle's pose origin
     twist_B: tuple[float, float, float]

@@ -39,6 +39,7 @@ class FrictionPatch:
 
     @property
     def centroid_B(self) -> np.ndarray:
+        """The mean of the footprint samples (body frame) [m]: the centroid under uniform pressure."""
         return self.p_B.mean(axis=0)
 
     @property
@@ -142,5 +143,6 @@ def twist_to_body(v_W: np.ndarray, theta: float) -> np.ndarray:
 
 
 def wrench_to_world(w_B: np.ndarray, theta: float) -> np.ndarray:
+    """A planar wrench (fx, fy, tau) about the body origin, body frame -> world frame (yaw theta [rad])."""
     c, s = math.cos(theta), math.sin(theta)
     return np.array([c * w_B[0] - s * w_B[1], s * w_B[0] + c * w_B[1], w_B[2]])

@@ -254,6 +254,7 @@ def select_by_enumeration(problem: ModeProblem, n_robots: int, overlaps: list[tu
 
 
 def betas_for(cfg: ModeConfig, n_robots: int) -> tuple[list[float], int]:
+    """The J_MF weights (desired twist first, then neighbours) and the neighbour count for a team of `n_robots`."""
     w = cfg.neighbour_weight_2_robots if n_robots <= 2 else cfg.neighbour_weight_3_plus
     if w <= 0:
         return [cfg.direction_weight], 0

@@ -31,6 +31,8 @@ FORMAT = "pichs-modetable-v1"
 
 @dataclass
 class Entry:
+    """One cached mode: body-frame twist (m/s, m/s, rad/s), its boundary-candidate contact indices, J_MF and hits."""
+
     twist_B: tuple[float, float, float]
     contacts: tuple[int, ...]
     J_MF: float
@@ -72,6 +74,8 @@ def _repair_problem(scene: Scene, o: Obstacle, e: Entry, v_B: np.ndarray, cfg: M
 
 
 class ModeTable:
+    """A bounded LRU cache of pushing modes keyed by local geometry, matched by nearest twist and repaired by LP."""
+
     def __init__(self, max_entries: int = 300, angle_tol_deg: float = 10.0, rate_tol: float = 0.1,
                  accept_ratio: float = 1.05):
         self.max_entries = max_entries
@@ -89,6 +93,7 @@ class ModeTable:
 
     @property
     def hit_rate(self) -> float:
+        """The fraction of `get_or_solve` calls answered from the table (0 before any call)."""
         n = self.hits + self.misses
         return self.hits / n if n else 0.0
 
@@ -182,16 +187,19 @@ class ModeTable:
     # ------------------------------------------------------------------------------------------
 
     def to_json(self) -> dict:
+        """A JSON-ready dict of the table (format tag, size bound and entries; repair LPs are not saved)."""
         return {"format": FORMAT, "max_entries": self.max_entries, "entries": [
             {"key": k[0], "twist_B": list(e.twist_B), "contacts": list(e.contacts), "J_MF": e.J_MF, "hits": e.hits}
             for k, e in self._entries.items()]}
 
     def save(self, path: str | Path) -> None:
+        """Write the table as JSON to `path`, creating parent directories as needed."""
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(json.dumps(self.to_json(), indent=1))
 
     @staticmethod
     def load(path: str | Path, **kw) -> "ModeTable":
+        """Read a table written by `save` (`kw`: ModeTable tolerances); raises InputError on a bad file."""
         try:
             data = json.loads(Path(path).read_text())
         except (OSError, json.JSONDecodeError) as e:

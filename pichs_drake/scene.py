@@ -21,11 +21,15 @@ SHAPES = ("box", "polygon", "cylinder")
 
 @dataclass(frozen=True)
 class Workspace:
+    """The rectangular room: its size [m] along x and y, with the origin at one corner."""
+
     size: tuple[float, float]  # [m] the room is [0, size[0]] x [0, size[1]]
 
 
 @dataclass(frozen=True)
 class Vehicle:
+    """The vehicle to route: a disk of diameter `width` [m] going from `start` to within `goal_radius` of `goal`."""
+
     width: float  # [m] W: the vehicle is a disk of diameter W
     start: tuple[float, float]  # [m]
     goal: tuple[float, float]  # [m]
@@ -33,11 +37,14 @@ class Vehicle:
 
     @property
     def radius(self) -> float:
+        """Half the vehicle's width [m]: the radius of its disk footprint."""
         return 0.5 * self.width
 
 
 @dataclass(frozen=True)
 class Robot:
+    """A pushing robot: name, disk radius [m], pose (x [m], y [m], theta [rad]), speed and force limits."""
+
     name: str
     radius: float  # [m] disk footprint
     pose: tuple[float, float, float]  # [m, m, rad]
@@ -47,6 +54,8 @@ class Robot:
 
 @dataclass(frozen=True)
 class Obstacle:
+    """An obstacle: name, shape (box, polygon or cylinder) with its dimensions, pose, mass [kg], movability."""
+
     name: str
     shape: str  # box | polygon | cylinder
     pose: tuple[float, float, float]  # [m, m, rad] body frame in the world
@@ -57,12 +66,15 @@ class Obstacle:
     radius: float | None = None  # [m] cylinder
 
     def with_pose(self, pose: Iterable[float]) -> "Obstacle":
+        """A copy of this obstacle moved to `pose` (x [m], y [m], theta [rad])."""
         x, y, th = (float(v) for v in pose)
         return dataclasses.replace(self, pose=(x, y, th))
 
 
 @dataclass(frozen=True)
 class Physics:
+    """Friction coefficients [-] of the scene's contacts and gravity [m/s^2]."""
+
     mu_ground: float = 0.4  # [-] obstacle-floor friction
     mu_contact: float = 0.5  # [-] robot-obstacle friction
     mu_obstacle: float = 0.3  # [-] obstacle-obstacle friction
@@ -71,6 +83,8 @@ class Physics:
 
 @dataclass(frozen=True)
 class Scene:
+    """One scenario: workspace, vehicle, robots, obstacles and physics, as read from a v1 scenario file."""
+
     name: str
     workspace: Workspace
     vehicle: Vehicle
@@ -79,12 +93,14 @@ class Scene:
     physics: Physics = field(default_factory=Physics)
 
     def obstacle(self, name: str) -> Obstacle:
+        """The obstacle called `name`; raises KeyError if there is none."""
         for o in self.obstacles:
             if o.name == name:
                 return o
         raise KeyError(f"no obstacle named {name!r} in scene {self.name!r}")
 
     def robot(self, name: str) -> Robot:
+        """The robot called `name`; raises KeyError if there is none."""
         for r in self.robots:
             if r.name == name:
                 return r
@@ -92,10 +108,12 @@ class Scene:
 
     @property
     def obstacle_names(self) -> list[str]:
+        """The obstacles' names, in file order."""
         return [o.name for o in self.obstacles]
 
     @property
     def robot_names(self) -> list[str]:
+        """The robots' names, in file order."""
         return [r.name for r in self.robots]
 
     def with_poses(self, poses: dict[str, Iterable[float]]) -> "Scene":
@@ -114,9 +132,11 @@ class Scene:
         return out
 
     def with_physics(self, **changes: float) -> "Scene":
+        """A copy with the given Physics fields (e.g. mu_ground=0.5) replaced."""
         return dataclasses.replace(self, physics=dataclasses.replace(self.physics, **changes))
 
     def to_dict(self) -> dict[str, Any]:
+        """The scenario-format mapping of this scene (see `scene_to_dict`)."""
         return scene_to_dict(self)
 
 
@@ -131,19 +151,23 @@ class _Reader:
         self.source = source
 
     def fail(self, path: str, msg: str) -> ScenarioError:
+        """A ScenarioError for field `path` of this file with message `msg` (returned, for the caller to raise)."""
         return ScenarioError(self.source, path, msg)
 
     def mapping(self, value: Any, path: str) -> dict:
+        """Return `value` if it is a mapping; otherwise raise ScenarioError at `path`."""
         if not isinstance(value, dict):
             raise self.fail(path, f"expected a mapping, got {_kind(value)}")
         return value
 
     def required(self, d: dict, key: str, path: str) -> Any:
+        """The value of `key` in `d`; raises ScenarioError if it is missing or null."""
         if key not in d or d[key] is None:
             raise self.fail(_join(path, key), "required field is missing")
         return d[key]
 
     def number(self, value: Any, path: str, positive: bool = False, nonneg: bool = False) -> float:
+        """`value` as a finite float, optionally checked positive or non-negative; raises ScenarioError otherwise."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(path, f"expected a number, got {_kind(value)}")
         v = float(value)
@@ -156,21 +180,25 @@ class _Reader:
         return v
 
     def vector(self, value: Any, path: str, n: int) -> tuple[float, ...]:
+        """`value` as a tuple of exactly `n` finite floats; raises ScenarioError otherwise."""
         if not isinstance(value, (list, tuple)) or len(value) != n:
             raise self.fail(path, f"expected a list of {n} numbers, got {_short(value)}")
         return tuple(self.number(v, f"{path}[{i}]") for i, v in enumerate(value))
 
     def string(self, value: Any, path: str) -> str:
+        """`value` if it is a non-empty string; raises ScenarioError otherwise."""
         if not isinstance(value, str) or not value.strip():
             raise self.fail(path, f"expected a non-empty string, got {_kind(value)}")
         return value
 
     def boolean(self, value: Any, path: str) -> bool:
+        """`value` if it is a bool (true/false); raises ScenarioError otherwise."""
         if not isinstance(value, bool):
             raise self.fail(path, f"expected true or false, got {_kind(value)}")
         return value
 
     def unknown_keys(self, d: dict, allowed: Iterable[str], path: str) -> None:
+        """Raise ScenarioError naming the first key of `d` not in `allowed`, so typos are not silently ignored."""
         extra = sorted(set(map(str, d)) - set(allowed))
         if extra:
             raise self.fail(_join(path, extra[0]), f"unknown field (allowed: {', '.join(sorted(allowed))})")
@@ -457,6 +485,7 @@ def _flow_leaves(obj: Any) -> Any:
 
 
 def dump_scene(scene: Scene) -> str:
+    """The scene as v1 scenario YAML text, with short numeric lists in flow style."""
     return yaml.dump(_flow_leaves(scene_to_dict(scene)), Dumper=_Dumper, sort_keys=False, width=100)
 
 

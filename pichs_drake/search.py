@@ -77,6 +77,7 @@ class PushTask:
     route: list[tuple[float, float]] | None = None  # sl-push: the route the obstacle must leave [m]
 
     def to_json(self) -> dict:
+        """JSON-ready dict (the `plan` entries of `pichs plan --json`)."""
         return {"gap": list(self.gap), "obstacle": self.obstacle, "intent": self.intent,
                 "twist_W": [float(x) for x in self.twist_W], "robots": list(self.robots),
                 "contacts_B": [[list(map(float, p)), list(map(float, n))] for p, n in self.contacts_B],
@@ -88,6 +89,8 @@ class PushTask:
 
 @dataclass
 class SearchResult:
+    """A search's outcome: status, the plan and its predicted end state, and the counts."""
+
     status: str  # success | already_clear | infeasible | budget_exhausted
     plan: list[PushTask]
     state: Scene  # the predicted state at the end of the plan (the start when none)
@@ -103,6 +106,7 @@ class SearchResult:
 
     @property
     def pushes(self) -> int:
+        """Pushes in the plan."""
         return len(self.plan)
 
 

@@ -119,6 +119,7 @@ class Station:
         return ctx
 
     def plant_context(self, ctx: Context) -> Context:
+        """The plant's subcontext of the diagram context `ctx`."""
         return self.plant.GetMyContextFromRoot(ctx)
 
     def set_poses(self, ctx: Context, poses: dict[str, tuple[float, float, float]], zero_velocity: bool = True) -> None:
@@ -144,10 +145,12 @@ class Station:
         self.plant.SetVelocities(pc, self.obstacle_models[name], [0.0, *v_W])
 
     def obstacle_poses(self, ctx: Context) -> dict[str, tuple[float, float, float]]:
+        """Every obstacle's planar pose (x [m], y [m], theta [rad]) in `ctx`, by name (fixed ones constant)."""
         arr = self.pose_outputs.get_output_port(0).Eval(self.pose_outputs.GetMyContextFromRoot(ctx))
         return {o.name: tuple(arr[3 * i:3 * i + 3]) for i, o in enumerate(self.scene.obstacles)}
 
     def robot_poses(self, ctx: Context) -> dict[str, tuple[float, float, float]]:
+        """Every robot's planar pose (x [m], y [m], theta [rad]) in `ctx`, by name."""
         arr = self.pose_outputs.get_output_port(1).Eval(self.pose_outputs.GetMyContextFromRoot(ctx))
         return {r.name: tuple(arr[3 * i:3 * i + 3]) for i, r in enumerate(self.scene.robots)}
 

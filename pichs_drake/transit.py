@@ -32,6 +32,8 @@ class TransitConfig:
 
 @dataclass(frozen=True)
 class TransitPath:
+    """A planned transit for one robot: its waypoints (k, 2) [m], path length [m] and travel time [s]."""
+
     robot: str
     points: np.ndarray  # (k, 2) waypoints, start to goal [m]
     length_m: float
@@ -62,6 +64,7 @@ class TransitPlanner:
         return ok
 
     def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, others=()) -> bool:
+        """Whether a disk of `radius` [m] fits at every check point (check_step_m apart) on segment a-b."""
         n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / self.cfg.check_step_m)) + 1)
         t = np.linspace(0.0, 1.0, n)[:, None]
         return bool(self.clear(a + t * (b - a), radius, others).all())

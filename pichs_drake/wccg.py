@@ -63,17 +63,21 @@ class FrontierGap:
 
     @property
     def between(self) -> tuple[str, str]:
+        """The two components the gap's bridge separates ("wall" for the room's boundary)."""
         return self.bridge.between
 
     @property
     def width(self) -> float:
+        """The gap's width [m]: the distance between the bridge's closest points."""
         return self.bridge.width
 
     @property
     def movable(self) -> tuple[str, ...]:
+        """The movable obstacles among the two that bound the gap."""
         return self.bridge.movable
 
     def to_json(self) -> dict:
+        """A JSON-ready dict of this gap (bridge fields, sides, beyond face and robots on each side)."""
         b = self.bridge
         return {"between": list(b.between), "obstacles": list(b.obstacles), "width": round(b.width, 6),
                 "points": [list(map(float, p)) for p in b.points], "movable": list(b.movable),
@@ -85,6 +89,8 @@ class FrontierGap:
 
 @dataclass
 class QueryResult:
+    """One WCCG query answer: start-goal connectivity at width W [m], corridor or frontier gaps, timings [ms]."""
+
     connected: bool
     width: float
     frontier_gaps: list[FrontierGap]
@@ -116,6 +122,7 @@ class QueryResult:
         return out
 
     def to_json(self) -> dict:
+        """A JSON-ready dict of the result (without the private loop and face data)."""
         return {"connected": self.connected, "width": self.width,
                 "corridor": None if self.corridor is None else [list(map(float, p)) for p in self.corridor],
                 "frontier_gaps": [g.to_json() for g in self.frontier_gaps],

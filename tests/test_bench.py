@@ -58,4 +58,5 @@ def test_dask_local_cluster_gives_the_local_rows(tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 1 and set(bench.COLUMNS) <= set(rows[0])
     assert (tmp_path / "table.md").read_text().startswith("### hardware")
-    assert (tmp_path / "planning_time.png").exists() and (tmp_path / "success_vs_obstacles.png").exists()
+    for png in ("planning_time.png", "success_vs_obstacles.png", "table.png", "counts.png"):
+        assert (tmp_path / png).stat().st_size > 5_000

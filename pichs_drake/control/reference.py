@@ -41,6 +41,7 @@ class TimedPath:
 
     @property
     def end_time_s(self) -> float:
+        """Time of the last knot [s]; the reference holds its end pose after it."""
         return float(self.t_s[-1])
 
 

@@ -39,6 +39,7 @@ class TransitFollower(LeafSystem):
         self.DeclareVectorOutputPort("robot_cmd_W", 3 * n_robots, self._calc)
 
     def set_paths(self, root_context, paths: dict[int, TimedPath]) -> None:
+        """Set the paths ({robot index: TimedPath}) in the follower's parameter of `root_context`; others stop."""
         ctx = self.GetMyMutableContextFromRoot(root_context)
         ctx.get_mutable_abstract_parameter(self._param).set_value(dict(paths))
 

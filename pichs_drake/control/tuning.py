@@ -48,6 +48,8 @@ def line(length_m: float = 1.2, speed_mps: float = 0.25) -> TimedPath:
 
 @dataclass
 class Response:
+    """A closed-loop push run sampled over time: position [m] and heading [deg] errors, box poses, final scene."""
+
     t_s: np.ndarray  # sample times [s]
     position_error_m: np.ndarray
     heading_error_deg: np.ndarray
@@ -56,6 +58,7 @@ class Response:
 
     @property
     def max_position_error_m(self) -> float:
+        """The largest position error [m] from the reference over the run."""
         return float(self.position_error_m.max())
 
 

@@ -42,6 +42,7 @@ SafeEstop = tolerant(estop_t)
 
 def pose_frame(utime: int, seq: int, poses: dict[str, tuple[float, float, float]], quality: float = 1.0
                ) -> pose_frame_t:
+    """A PICHS_POSE frame at `utime` [us] numbered `seq`: one body per pose (x [m], y [m], theta [rad])."""
     m = pose_frame_t()
     m.utime, m.seq = int(utime), int(seq)
     for name, (x, y, th) in poses.items():
@@ -53,6 +54,7 @@ def pose_frame(utime: int, seq: int, poses: dict[str, tuple[float, float, float]
 
 
 def command(utime: int, cmds: dict[str, tuple[float, float, float, bool]]) -> command_t:
+    """A PICHS_CMD message at `utime` [us]: per robot (vx [m/s], vy [m/s], omega [rad/s], enabled)."""
     m = command_t()
     m.utime = int(utime)
     for name, (vx, vy, w, on) in cmds.items():
@@ -65,6 +67,7 @@ def command(utime: int, cmds: dict[str, tuple[float, float, float, bool]]) -> co
 
 def status(utime: int, text: str, task: int = 0, obstacle: str = "", corridor: bool = False, gaps: int = 0,
            replans: int = 0) -> planner_status_t:
+    """A PICHS_STATUS message at `utime` [us]: status text, task number and obstacle, corridor, gaps, replans."""
     m = planner_status_t()
     m.utime, m.status, m.task, m.task_obstacle = int(utime), text, int(task), obstacle
     m.corridor, m.frontier_gaps, m.replans = bool(corridor), int(gaps), int(replans)
@@ -72,6 +75,7 @@ def status(utime: int, text: str, task: int = 0, obstacle: str = "", corridor: b
 
 
 def estop(utime: int, stop: bool, reason: str = "") -> estop_t:
+    """A PICHS_ESTOP message at `utime` [us]: stop (True) or release (False), with a reason."""
     m = estop_t()
     m.utime, m.stop, m.reason = int(utime), bool(stop), reason
     return m

@@ -34,6 +34,7 @@ class TrafficLog:
         self._log.write_event(int(self._clock() * 1e6), channel, data)
 
     def close(self) -> None:
+        """Close the event log file."""
         self._log.close()
 
 
@@ -51,10 +52,12 @@ class HardwareSetup:
         self.sim_station = None
 
     def populate(self, builder) -> None:
+        """Add the simulated stand-in (robots and motion capture) to `builder`, if one was asked for."""
         if self.standin is not None:
             self.sim_station = add_standin(builder, self.scene, self.lcm, self.standin)
 
     def initialize(self, diagram, ctx) -> None:
+        """Keep `ctx`, place the stand-in's bodies at the scene poses and start the traffic log, if asked for."""
         self._ctx = ctx
         if self.sim_station is not None:
             self.sim_station.set_poses(ctx, self.scene.poses())
@@ -68,9 +71,11 @@ class HardwareSetup:
         return bool(np.all(ages <= 0.25))
 
     def counters(self, ctx) -> dict:
+        """The pose estimator's counters in `ctx`: malformed messages, rejected poses, last frame seq."""
         return self.station.estimator.counters(ctx)
 
     def publish_status(self, ctx, text: str, **kw) -> None:
+        """Publish `text` on PICHS_STATUS at the context's time (`kw`: task, obstacle, corridor, gaps, replans)."""
         self.lcm.Publish(lcm_io.STATUS_CHANNEL, lcm_io.status(int(ctx.get_time() * 1e6), text, **kw).encode())
 
     def stop_all(self, ctx) -> None:
@@ -80,6 +85,7 @@ class HardwareSetup:
             self.lcm.Publish(lcm_io.CMD_CHANNEL, m.encode())
 
     def finish(self, diagram, ctx) -> None:
+        """End the run: zero commands to every robot, handle pending bus messages, close the traffic log."""
         self.stop_all(ctx)
         self.lcm.HandleSubscriptions(0)
         if self.log is not None:

@@ -16,6 +16,7 @@ from pichs_drake.scene import Obstacle, Robot, Scene, Vehicle, Workspace
 
 
 def read_log(path: str):
+    """Every event of an LCM EventLog as (time [s], channel, data); raises InputError if missing or unreadable."""
     import lcm as lcm_py
 
     if not Path(path).is_file():
@@ -44,6 +45,9 @@ def _scene_from_frames(events) -> Scene:
 
 
 def replay_log(path: str, scene: Scene | None = None, html: str | None = None, sample_s: float = 0.1) -> dict:
+    """Replay a log's pose frames into a hardware station's estimator at their recorded times; a summary dict.
+
+    Without `scene`, bodies are guessed from the frames; `html` saves a Meshcat animation (every sample_s [s])."""
     events = sorted(read_log(path), key=lambda e: e[0])
     scene = scene or _scene_from_frames(events)
     lcm = DrakeLcm("memq://")

@@ -24,6 +24,8 @@ from pichs_drake.station import StationConfig, make_station
 
 @dataclass
 class Faults:
+    """Faults of the stand-in's motion capture: pose noise, latency, frame drops, blackouts, frame rate [Hz], seed."""
+
     noise_m: float = 0.0  # [m] standard deviation of position noise (heading: a tenth of it, in rad)
     latency_s: float = 0.0  # [s] capture-to-publish delay
     drop: float = 0.0  # [-] probability that a frame is lost
@@ -33,6 +35,7 @@ class Faults:
 
     @staticmethod
     def parse_blackout(text: str) -> tuple[float, float]:
+        """Parse a `--blackout` value `T:D` into (start [s], duration [s]); raises InputError if malformed."""
         try:
             t, d = (float(x) for x in text.split(":"))
         except ValueError:
@@ -42,6 +45,7 @@ class Faults:
         return (t, d)
 
     def check(self) -> "Faults":
+        """Validate the fault values (raises InputError if out of range) and return self."""
         if self.noise_m < 0 or self.latency_s < 0 or not 0.0 <= self.drop < 1.0:
             raise InputError("--noise and --latency must be >= 0 and --drop in [0, 1)")
         return self

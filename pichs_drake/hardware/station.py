@@ -25,6 +25,8 @@ from pichs_drake.scene import Scene
 
 @dataclass
 class HardwareConfig:
+    """Safety and timing limits of the hardware station: pose staleness and jumps, command limits, periods."""
+
     stale_s: float = 0.25  # [s] a pose older than this is not trusted: its robot gets a zero command
     max_jump_mps: float = 3.0  # [m/s] a pose moving faster than this between frames is rejected
     max_speed_mps: float = 0.5  # [m/s] command speed limit
@@ -99,6 +101,7 @@ class PoseEstimator(LeafSystem):
         return context.get_abstract_state(int(self._state)).get_value()
 
     def counters(self, root_context) -> dict:
+        """The estimator's counters in `root_context`: malformed messages, rejected poses, last frame seq."""
         s = self._get(self.GetMyContextFromRoot(root_context))
         return {"malformed": s["malformed"], "rejected": s["rejected"], "seq": s["seq"]}
 
@@ -190,14 +193,17 @@ class HardwareStation:
     visualizer = None
 
     def obstacle_poses(self, ctx) -> dict[str, tuple[float, float, float]]:
+        """Every obstacle's estimated pose (x [m], y [m], theta [rad]) in `ctx`, by name."""
         arr = self.diagram.GetOutputPort("obstacle_poses_W").Eval(self.diagram.GetMyContextFromRoot(ctx))
         return {o.name: tuple(arr[3 * i:3 * i + 3]) for i, o in enumerate(self.scene.obstacles)}
 
     def robot_poses(self, ctx) -> dict[str, tuple[float, float, float]]:
+        """Every robot's estimated pose (x [m], y [m], theta [rad]) in `ctx`, by name."""
         arr = self.diagram.GetOutputPort("robot_poses_W").Eval(self.diagram.GetMyContextFromRoot(ctx))
         return {r.name: tuple(arr[3 * i:3 * i + 3]) for i, r in enumerate(self.scene.robots)}
 
     def scene_at(self, ctx) -> Scene:
+        """The scene with every body at its estimated pose in `ctx`."""
         poses = self.obstacle_poses(ctx)
         poses.update(self.robot_poses(ctx))
         return self.scene.with_poses(poses)

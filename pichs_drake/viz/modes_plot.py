@@ -17,6 +17,9 @@ from pichs_drake.viz.scene_plot import draw_scene, save_figure  # noqa: E402
 
 def save_mode_png(scene, obstacle, cand_W, reachable, useful, result: dict, path: str | Path,
                   robot_radius: float, dpi: int = 120) -> Path:
+    """Write a close-up PNG of a pushing mode on `obstacle` (`result`: the mode as JSON); returns the path.
+
+    Shows the candidates `cand_W` (reachable/useful masks), robots' pre-contact disks, forces [N] and the twist."""
     fig, ax = plt.subplots(figsize=(8, 6.5))
     draw_scene(ax, scene, labels=False, alpha=0.35)
     fp = geo.footprint(obstacle)

@@ -53,6 +53,7 @@ def draw_scene(ax, scene: Scene, labels: bool = True, alpha: float = 1.0) -> Non
 
 
 def legend_handles(width: float) -> list:
+    """Legend patches for scene pictures: movable/fixed obstacles, robots, vehicle start/goal of width [m]."""
     return [
         mpatches.Patch(fc=MOVABLE, ec="k", label="movable obstacle"),
         mpatches.Patch(fc=FIXED, ec="k", hatch="//", label="fixed obstacle"),
@@ -76,6 +77,7 @@ def scene_figure(scene: Scene, title: str | None = None):
 
 
 def save_scene_png(scene: Scene, path: str | Path, title: str | None = None, dpi: int = 120) -> Path:
+    """Write a picture of `scene` (with legend and title) to `path` as PNG; returns the path."""
     return save_figure(scene_figure(scene, title), path, dpi)
 
 

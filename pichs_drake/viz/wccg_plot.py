@@ -78,6 +78,7 @@ def draw_wccg(ax, w, q) -> None:
 
 
 def save_wccg_png(w, q, path: str | Path, dpi: int = 120) -> Path:
+    """Write the WCCG picture of `w` and its query result `q` to `path` as PNG; returns the path."""
     X, Y = w.scene.workspace.size
     fig, ax = plt.subplots(figsize=(min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
     draw_wccg(ax, w, q)
