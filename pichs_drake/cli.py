@@ -188,7 +188,7 @@ def cmd_hardware(args) -> int:
     prog = _Progress(args.quiet)
     try:
         rep = run_hardware(scene, _lcm_url(args.lcm_url), faults, log=args.log, time_limit_s=args.time_limit,
-                           progress=prog)
+                           progress=prog, html=args.html)
     finally:
         prog.close()
     print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
@@ -198,8 +198,9 @@ def cmd_hardware(args) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(rep, indent=1))
         print(f"wrote {args.json}")
-    if args.log:
-        print(f"wrote {args.log}")
+    for f in (args.log, args.html):
+        if f:
+            print(f"wrote {f}")
     return 0 if rep["status"] in ("success", "already_clear") else 3
 
 
@@ -443,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     hw.add_argument("--json", default=None, metavar="FILE", help="write the report (the fields of pichs plan)")
     hw.add_argument("--log", default=None, metavar="FILE", help="record the LCM traffic (EventLog)")
     hw.add_argument("--standin", action="store_true", help="simulate the robots and motion capture on the same bus")
+    hw.add_argument("--html", default=None, metavar="FILE",
+                    help="show the estimated poses in Meshcat (URL printed) and save them as a recording")
     hw.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit [s]")
     hw.add_argument("--quiet", action="store_true")
     fault_options(hw)

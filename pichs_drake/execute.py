@@ -116,10 +116,11 @@ class Supervisor:
             ctrl_scene = with_vehicle(scene)  # the planner's physics
         else:
             self.world, st, ctrl_scene = scene, hardware.station, scene
-            hardware.populate(b)
         self.station = st
         n = len(self.world.robots)
         b.AddSystem(st.diagram)
+        if hardware is not None:
+            hardware.populate(b)
         self.controller = b.AddSystem(PushController(ctrl_scene, self.push_cfg.mpc))
         self.reference = b.AddSystem(TwistReference())
         self.follower = b.AddSystem(TransitFollower(n))

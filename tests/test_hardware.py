@@ -93,7 +93,9 @@ def test_estop_stops_everything_and_speed_and_acceleration_are_limited():
 
 def test_standin_clears_the_hardware_scene(tmp_path):
     out = tmp_path / "hw.json"
-    assert main(["hardware", str(HW), "--lcm-url", "memq://", "--standin", "--json", str(out), "--quiet"]) == 0
+    assert main(["hardware", str(HW), "--lcm-url", "memq://", "--standin", "--json", str(out), "--quiet",
+                 "--html", str(tmp_path / "hw.html")]) == 0
+    assert (tmp_path / "hw.html").stat().st_size > 100_000  # Meshcat view of the estimated poses
     rep = json.loads(out.read_text())
     assert rep["status"] == "success" and rep["corridor_exists"] and rep["pushes"] >= 1
     keys = {"status", "planning_time_s", "execution_time_s", "sim_calls", "pushes", "expansions", "visited",

@@ -42,7 +42,7 @@ class HardwareSetup:
     """What `Supervisor(..., hardware=...)` needs: the LCM station, extras in the same loop."""
 
     def __init__(self, scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
-                 cfg: HardwareConfig | None = None, realtime: bool | None = None):
+                 cfg: HardwareConfig | None = None, realtime: bool | None = None, meshcat=None):
         self.scene = scene
         self.lcm = DrakeLcm(lcm_url)
         self.station = make_hardware_station(scene, self.lcm, cfg)
@@ -50,11 +50,19 @@ class HardwareSetup:
         self.realtime = (standin is None) if realtime is None else realtime
         self._log_path, self.log, self._ctx = log, None, None
         self.sim_station = None
+        self.meshcat, self.display = meshcat, None
 
     def populate(self, builder) -> None:
-        """Add the simulated stand-in (robots and motion capture) to `builder`, if one was asked for."""
+        """Add the stand-in (if any) and the Meshcat display of the estimated poses (if any)."""
         if self.standin is not None:
             self.sim_station = add_standin(builder, self.scene, self.lcm, self.standin)
+        if self.meshcat is not None:
+            from pichs_drake.viz.pose_display import PoseDisplay
+
+            d = self.station.diagram
+            self.display = builder.AddSystem(PoseDisplay(self.scene, self.meshcat))
+            builder.Connect(d.GetOutputPort("obstacle_poses_W"), self.display.GetInputPort("obstacle_poses_W"))
+            builder.Connect(d.GetOutputPort("robot_poses_W"), self.display.GetInputPort("robot_poses_W"))
 
     def initialize(self, diagram, ctx) -> None:
         """Keep `ctx`, place the stand-in's bodies at the scene poses and start the traffic log, if asked for."""
@@ -94,7 +102,7 @@ class HardwareSetup:
 
 
 def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
-                 time_limit_s: float = 100.0, progress=None) -> dict:
+                 time_limit_s: float = 100.0, progress=None, html: str | None = None) -> dict:
     """Plan from the first observed poses, execute over LCM, replan as needed; the report has the
     fields of `pichs plan` (the vehicle is not driven: `vehicle_reached_goal` is false, and
     success means the corridor exists in the observed state)."""
@@ -105,7 +113,13 @@ def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log:
     from pichs_drake.plan_run import _config_file
     from pichs_drake.search import Pichs, SearchConfig
 
-    hw = HardwareSetup(scene, lcm_url, standin, log)
+    meshcat = None
+    if html:
+        from pichs_drake.viz.meshcat_viz import set_top_camera, start_meshcat
+
+        meshcat = start_meshcat()
+        set_top_camera(meshcat, scene.workspace.size)
+    hw = HardwareSetup(scene, lcm_url, standin, log, meshcat=meshcat)
     cfg = replace(load_config(SearchConfig, _config_file(None, "search.yaml")), time_limit_s=time_limit_s)
     planner = Pichs(scene, cfg)
     sup = Supervisor(scene, planner, load_config(ExecConfig, _config_file(None, "execution.yaml")), hardware=hw)
@@ -128,6 +142,8 @@ def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log:
 
         ex = sup.run(res, progress=on_task)
         hw.publish_status(sup.ctx, ex.status, corridor=ex.corridor_exists, replans=ex.replans)
+        if hw.display is not None:
+            hw.display.save_html(html)
         return _report(ex.status, ex.reason, res, ex, hw, sup, t_wall)
     except KeyboardInterrupt:
         hw.stop_all(sup.ctx)

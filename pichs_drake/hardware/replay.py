@@ -83,32 +83,19 @@ def replay_log(path: str, scene: Scene | None = None, html: str | None = None, s
 
 def save_animation_html(scene: Scene, samples, path: str) -> Path:
     """A self-contained Meshcat page animating the bodies through `samples` [(t, poses)]."""
-    from pydrake.geometry import Box, Cylinder, MeshcatAnimation, Rgba
-    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.geometry import MeshcatAnimation
 
     from pichs_drake.viz.meshcat_viz import set_top_camera, start_meshcat
+    from pichs_drake.viz.pose_display import PREFIX, _X, add_body_shapes
 
     mc = start_meshcat()
     set_top_camera(mc, scene.workspace.size)
-    shapes = {}
-    for o in scene.obstacles:
-        if o.shape == "cylinder":
-            shapes[o.name] = (Cylinder(o.radius, 0.5), Rgba(0.8, 0.6, 0.35, 1))
-        else:
-            from pichs_drake import geometry as geo
-
-            v = geo.core_vertices_B(o)
-            ext = v.max(0) - v.min(0)
-            shapes[o.name] = (Box(float(ext[0]), float(ext[1]), 0.5), Rgba(0.8, 0.6, 0.35, 1))
-    for r in scene.robots:
-        shapes[r.name] = (Cylinder(r.radius, 0.3), Rgba(0.95, 0.55, 0.15, 1))
-    for name, (shape, rgba) in shapes.items():
-        mc.SetObject(f"replay/{name}", shape, rgba)
+    names = add_body_shapes(mc, scene)
     anim = MeshcatAnimation(10.0)
     for k, (_, poses) in enumerate(samples):
-        for name, (x, y, th) in poses.items():
-            if name in shapes:
-                anim.SetTransform(k, f"replay/{name}", RigidTransform(RotationMatrix.MakeZRotation(th), [x, y, 0.25]))
+        for name, pose in poses.items():
+            if name in names:
+                anim.SetTransform(k, f"{PREFIX}/{name}", _X(pose))
     mc.SetAnimation(anim)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
