@@ -58,14 +58,19 @@ def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
     return bool(len(samples) and (w.face_ids(samples) == 0).any())
 
 
-def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, steps=STEPS_M) -> float:
+UNSET = object()  # "not computed yet" (None means: the far side is plugged)
+
+
+def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, steps=STEPS_M,
+                     samples=UNSET) -> float:
     """The shortest travel in `steps` after which `gap` is open at `width`; inf when it does not
     open before the obstacle would touch something (or within the last step). Open: the face beyond
     joins the start's; for a gap whose far side is plugged by further obstacles (no face to join),
-    the two sides' distance reaches `width`."""
+    the two sides' distance reaches `width`. `samples`: far_side_samples of the gap, if known."""
     from pichs_drake.evalsim import gap_width
 
-    samples = far_side_samples(scene, gap.beyond_side, scene.vehicle.width)
+    if samples is UNSET:
+        samples = far_side_samples(scene, gap.beyond_side, scene.vehicle.width)
     names = gap.bridge.obstacles
     pair = (obstacle, names[1] if names[0] == obstacle else names[0])
     o = scene.obstacle(obstacle)

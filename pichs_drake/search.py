@@ -33,7 +33,7 @@ from pichs_drake.cost_to_go import CostToGo
 from pichs_drake.errors import PichsError
 from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
 from pichs_drake.intents import best_modes_for_gap, intents_for_gap
-from pichs_drake.lookahead import far_side_samples, opening_distance, passage_open
+from pichs_drake.lookahead import UNSET, far_side_samples, opening_distance, passage_open
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import ModeConfig
 from pichs_drake.modetable import ModeTable
@@ -216,9 +216,10 @@ class Pichs:
             if progress is not None:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                           "elapsed_s": time.perf_counter() - t0})
-            opened = self.opened_test(node.state, g.beyond_side)
+            samples = far_side_samples(node.state, g.beyond_side, node.state.vehicle.width)
+            opened = self.opened_test(node.state, g.beyond_side, samples)
             for name in g.movable:
-                cands = self._candidates(node.state, name, g)
+                cands = self._candidates(node.state, name, g, samples)
                 for k in range(0, len(cands), cfg.workers):
                     if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
                         return done("budget_exhausted", [], root,
@@ -278,16 +279,18 @@ class Pichs:
             return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
         return None if task.beyond_side is None else self.opened_test(state, task.beyond_side)
 
-    def opened_test(self, state: Scene, beyond_side):
+    def opened_test(self, state: Scene, beyond_side, samples=UNSET):
         """EvalSim's second success test for a gap of `state`: the face beyond it joins the start's
-        face at W + margin (None for a side plugged by further obstacles: the gap width decides)."""
-        samples = far_side_samples(state, beyond_side, state.vehicle.width)
+        face at W + margin (None for a side plugged by further obstacles: the gap width decides).
+        `samples`: far_side_samples of the gap, if already computed."""
+        if samples is UNSET:
+            samples = far_side_samples(state, beyond_side, state.vehicle.width)
         if samples is None or not len(samples):
             return None
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
         return lambda s: passage_open(s, samples, width)
 
-    def _candidates(self, state: Scene, name: str, g: FrontierGap):
+    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples=UNSET):
         """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
         (Part 3), ordered: modes that balance the friction first, then by the kinematic look-ahead
         (shortest travel that opens the gap at W + margin), then J_MF; the first
@@ -302,7 +305,9 @@ class Pichs:
             return []
         self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
-        dist = [opening_distance(state, name, g, it.twist_W, width) for it, _ in best]
+        if samples is UNSET:
+            samples = far_side_samples(state, g.beyond_side, state.vehicle.width)
+        dist = [opening_distance(state, name, g, it.twist_W, width, samples=samples) for it, _ in best]
         order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
         rmax = max(r.radius for r in state.robots)
         out = []
