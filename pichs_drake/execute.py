@@ -85,7 +85,7 @@ def perturbed(scene: Scene, mismatch: float, seed: int) -> Scene:
     if mismatch == 0.0:
         return scene
     s = np.random.default_rng(seed).choice([-1.0, 1.0], size=3)
-    k = 1.0 + mismatch * s
+    k = [float(1.0 + mismatch * x) for x in s]  # plain floats: they go into URDF text
     obs = tuple(replace(o, mass=o.mass * k[0]) for o in scene.obstacles)
     rob = tuple(replace(r, max_force=r.max_force * k[2]) for r in scene.robots)
     out = replace(scene, obstacles=obs, robots=rob)

@@ -126,3 +126,15 @@ def test_search_trace_is_a_tree_that_contains_the_plan(tmp_path):
     draw_search_tree(ax, r)
     assert "plan of 2 push(es)" in ax.get_title()
     plt.close(fig)
+
+
+def test_mismatch_perturbs_the_world_only_and_still_succeeds():
+    from pichs_drake.execute import perturbed
+
+    s = load_scene(SCENES / "one_box.yaml")
+    w = perturbed(s, 0.4, seed=3)
+    ratios = {w.obstacle("door").mass / s.obstacle("door").mass, w.physics.mu_ground / s.physics.mu_ground,
+              w.robots[0].max_force / s.robots[0].max_force}
+    assert all(min(abs(r - 0.6), abs(r - 1.4)) < 1e-9 for r in ratios) and all(type(x) is float for x in (w.obstacle("door").mass, w.robots[0].max_force))
+    rep = run_plan(s, RunOptions(mismatch=0.4, seed=3))
+    assert rep["status"] == "success" and rep["vehicle_reached_goal"]
