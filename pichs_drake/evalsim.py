@@ -168,7 +168,8 @@ class EvalSim:
     simulates only the obstacles within near_m of the pushed one or of the gap's other side (plus
     every robot): the others are left out of the plant (a diagram per such set, cached). If a
     simulated body comes within `guard_m` of a left-out obstacle, the rollout is discarded and run
-    again on the full scene, so leaving bodies out never changes a verdict silently."""
+    again with the approached obstacles added (then, if that trips too, on the whole scene), so
+    leaving bodies out never changes a verdict silently."""
 
     def __init__(self, scene: Scene, cfg: EvalSimConfig | None = None, meshcat=None):
         self.scene = scene
@@ -210,23 +211,28 @@ class EvalSim:
         test of success (the search passes "the gap's far side joined the start's face at W + margin",
         which also covers passages whose both sides are one component, such as a door in a doorway)."""
         sc = self.scene if state is None else state
-        rig = self._full
+        rig, names = self._full, frozenset(o.name for o in sc.obstacles)
         if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
             names = self._near_set(sc, obstacle, gap)
             if len(names) < len(sc.obstacles):
                 rig = self._rig_for(names)
         t_wall = time.perf_counter()
-        res = self._run(rig, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+        for attempt in range(3):  # a guard trip adds the approached obstacles; the third miss: whole scene
+            res = self._run(rig, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+            if isinstance(res, EvalResult):
+                break
+            with self._lock:
+                self.stats["fallbacks"] += 1
+            names = frozenset(names | res)
+            rig = self._rig_for(names) if attempt < 1 and len(names) < len(sc.obstacles) else self._full
         with self._lock:
-            key = "fallbacks" if res is None else ("reduced" if rig is not self._full else "full")
-            self.stats[key] += 1 if res is None else res.simulated
-        if res is None:  # a simulated body came near a left-out one: the whole scene decides
-            res = self._run(self._full, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+            self.stats["reduced" if rig is not self._full else "full"] += res.simulated
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
         return res
 
     def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, mode, robots, gap, on_context, opened):
-        """One rollout on `rig`; None when it must be redone on the full scene (guard)."""
+        """One rollout on `rig`; or, when it must be redone with more bodies (guard), the names of
+        the left-out obstacles that a moving body approached."""
         t_wall = time.perf_counter()
         cfg, st, ctrl = self.cfg, rig.station, rig.controller
         full = rig is self._full
@@ -254,7 +260,8 @@ class EvalSim:
             on_context(ctx)
         sim = Simulator(rig.diagram, ctx)
         sim.Initialize()
-        left_out = [geo.footprint(q) for q in sc.obstacles if q.name not in {p.name for p in rig.scene.obstacles}]
+        simulated = {p.name for p in rig.scene.obstacles}
+        left_out = {q.name: geo.footprint(q) for q in sc.obstacles if q.name not in simulated}
         guard = None if full or not left_out else _Guard(left_out, cfg.guard_m, st.scene_at(ctx))
         def held_now(now: Scene) -> bool:
             return _contact_held(now, obstacle, contacts, cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m,
@@ -263,7 +270,7 @@ class EvalSim:
         t, effort, reason, success = push_phase(sim, ctx, st, ctrl, sc, obstacle, gap, cfg, 0.0, opened, guard,
                                                 held_now)
         if guard is not None and guard.tripped:
-            return None
+            return frozenset(guard.near)
         push_s = t
         X, Y = sc.workspace.size
         target = sc.vehicle.width + cfg.safety_margin_m
@@ -273,7 +280,7 @@ class EvalSim:
         sim.AdvanceTo(t + cfg.settle_s)
         final = sc.with_poses(st.scene_at(ctx).poses())
         if guard is not None and guard(final):
-            return None
+            return frozenset(guard.near)
         after = gap_width(final, gap)
         if any(not _inside(q, X, Y) for q in final.obstacles):
             success, reason = False, "an obstacle left the room"
@@ -341,15 +348,18 @@ def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, ga
 
 class _Guard:
     """Trips when a simulated body that has moved (more than 1 cm) is within margin_m of an
-    obstacle left out of the plant: from then on the reduced rollout could differ from the full one."""
+    obstacle left out of the plant: from then on the reduced rollout could differ from the full one.
+    `near` collects the left-out obstacles that were approached (to be simulated on the retry)."""
 
-    def __init__(self, left_out: list, margin_m: float, start: Scene):
-        import shapely
-
-        self._union = shapely.union_all(left_out)
+    def __init__(self, left_out: dict, margin_m: float, start: Scene):
+        self._left = left_out  # name -> footprint
         self._margin = margin_m
         self._start = {**{o.name: o.pose for o in start.obstacles}, **{r.name: r.pose for r in start.robots}}
-        self.tripped = False
+        self.near: set[str] = set()
+
+    @property
+    def tripped(self) -> bool:
+        return bool(self.near)
 
     def _moved(self, name: str, pose) -> bool:
         p0 = self._start[name]
@@ -358,14 +368,12 @@ class _Guard:
     def __call__(self, now: Scene) -> bool:
         import shapely
 
-        for o in now.obstacles:
-            if o.name in self._start and self._moved(o.name, o.pose) and \
-                    geo.footprint(o).distance(self._union) < self._margin:
-                self.tripped = True
-        for r in now.robots:
-            if r.name in self._start and self._moved(r.name, r.pose) and \
-                    shapely.Point(r.pose[:2]).distance(self._union) < r.radius + self._margin:
-                self.tripped = True
+        moving = [geo.footprint(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
+        moving += [shapely.Point(r.pose[:2]).buffer(r.radius) for r in now.robots
+                   if r.name in self._start and self._moved(r.name, r.pose)]
+        for name, fp in self._left.items():
+            if any(m.distance(fp) < self._margin for m in moving):
+                self.near.add(name)
         return self.tripped
 
 

@@ -120,3 +120,29 @@ def test_evalsim_command(tmp_path, capsys):
     assert set(out["final_poses"]) == {"lo", "hi", "b", "r0", "r1"}
     assert main(["evalsim", str(f), "--obstacle", "lo", "--twist", "0.3", "0", "0"]) == 2  # fixed: no gap to open
     assert main(["evalsim", str(f), "--obstacle", "zz", "--twist", "0.3", "0", "0"]) == 2
+
+
+def test_leaving_far_bodies_out_never_changes_the_result():
+    """A box pushed along the slot runs into a second, movable box 0.6 m beyond it (left out of the
+    reduced plant at first): the guard adds it and the result equals the whole-scene rollout's. A
+    third box far away is never simulated and never moves."""
+    from dataclasses import replace
+
+    from pichs_drake.evalsim import EvalSimConfig
+    from pichs_drake.scene import Obstacle
+
+    s = slot_scene(8.0)
+    s = replace(s, obstacles=s.obstacles + (
+        Obstacle(name="c", shape="box", pose=(3.85, 2.0, 0.0), size=(0.3, 0.6), mass=4.0),
+        Obstacle(name="far", shape="box", pose=(5.5, 0.5, 0.0), size=(0.4, 0.4), mass=4.0)))
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    reduced = EvalSim(s)
+    whole = EvalSim(s, EvalSimConfig(near_m=0.0))
+    a = reduced.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    b = whole.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+    assert reduced.stats["fallbacks"] >= 1  # it did come near the left-out box
+    assert (a.success, a.reason) == (b.success, b.reason)
+    for name in ("b", "c"):
+        assert np.allclose(a.final_poses[name], b.final_poses[name], atol=0.01), name
+    assert a.final_poses["c"][0] > 3.86  # the second box was really pushed, in a plant that had it
+    assert a.final_poses["far"] == s.obstacle("far").pose
