@@ -78,6 +78,7 @@ class ExecResult:
     sim_calls: int = 0  # of the replans
     snapshots: list[Scene] = field(default_factory=list)  # observed after each push
     clearing_time_s: float = 0.0  # simulated time until the corridor was open (before parking and the drive)
+    replan_reasons: list[str] = field(default_factory=list)  # why each replan happened
 
 
 def perturbed(scene: Scene, mismatch: float, seed: int) -> Scene:
@@ -231,6 +232,7 @@ class Supervisor:
         """Execute `result.plan`, replanning from observed poses as needed; then the vehicle's drive."""
         cfg = self.cfg
         queue, executed, snapshots = list(result.plan), [], []
+        self.replan_reasons: list[str] = []
         replans = sims = 0
         reason = ""
         while True:
@@ -260,6 +262,7 @@ class Supervisor:
             why = why or self.deviated(task, obs)
             if why is not None and not WCCG(obs).query(corridor=False).connected:
                 queue = []  # replan from what is observed (next loop)
+                self.replan_reasons.append(f"after {task.obstacle}: {why}")
         return self._finish("success", "corridor open", replans, executed, sims, snapshots, drive=True)
 
     def _finish(self, status, reason, replans, executed, sims, snapshots, drive: bool) -> ExecResult:
@@ -283,7 +286,7 @@ class Supervisor:
             self.hardware.finish(self.diagram, self.ctx)
         return ExecResult(status, reason, self.ctx.get_time(), replans, executed,
                           {o.name: o.pose for o in obs.obstacles}, bool(corridor.connected), reached, touched,
-                          sims, snapshots, clearing_s)
+                          sims, snapshots, clearing_s, list(getattr(self, "replan_reasons", [])))
 
     # ------------------------------------------------------------------------------ vehicle drive
 

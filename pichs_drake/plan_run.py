@@ -84,7 +84,7 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
     report.update({
         "status": res.status if (ex.status == "success" and res.status == "already_clear") else ex.status,
         "execution_time_s": round(ex.execution_time_s, 3), "replans": ex.replans,
-        "clearing_time_s": round(ex.clearing_time_s, 3),
+        "clearing_time_s": round(ex.clearing_time_s, 3), "replan_reasons": ex.replan_reasons,
         "sim_calls": res.sim_calls + ex.sim_calls, "pushes": len(ex.executed),
         "executed": [t.to_json() for t in ex.executed], "execution_reason": ex.reason,
         "final_poses": {k: list(map(float, v)) for k, v in ex.final_poses.items()},
