@@ -145,6 +145,7 @@ class Supervisor:
             self.sim.set_target_realtime_rate(1.0)
         self.sim.Initialize()
         self._index = {r.name: i for i, r in enumerate(self.world.robots)}
+        self.replan_reasons: list[str] = []
 
     # -------------------------------------------------------------------------------- observing
 
@@ -232,7 +233,7 @@ class Supervisor:
         """Execute `result.plan`, replanning from observed poses as needed; then the vehicle's drive."""
         cfg = self.cfg
         queue, executed, snapshots = list(result.plan), [], []
-        self.replan_reasons: list[str] = []
+        self.replan_reasons = []
         replans = sims = 0
         reason = ""
         while True:
@@ -286,7 +287,7 @@ class Supervisor:
             self.hardware.finish(self.diagram, self.ctx)
         return ExecResult(status, reason, self.ctx.get_time(), replans, executed,
                           {o.name: o.pose for o in obs.obstacles}, bool(corridor.connected), reached, touched,
-                          sims, snapshots, clearing_s, list(getattr(self, "replan_reasons", [])))
+                          sims, snapshots, clearing_s, list(self.replan_reasons))
 
     # ------------------------------------------------------------------------------ vehicle drive
 
