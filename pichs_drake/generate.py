@@ -108,6 +108,18 @@ def passable(scene: Scene, width: float, grown: shapely.Geometry | None = None) 
     return None
 
 
+def robots_reach_start(scene: Scene, margin_m: float = 0.02) -> bool:
+    """Every robot can travel (its disk plus margin_m clear) to the vehicle's start region: a team
+    walled in elsewhere could never start clearing."""
+    from pichs_drake.wccg import WCCG
+
+    for r in scene.robots:
+        w = WCCG(scene, 2 * r.radius + margin_m)
+        if w.face_ids(np.array([r.pose[:2]]), ref=np.asarray(scene.vehicle.start))[0] != 0:
+            return False
+    return True
+
+
 def generate(suite: str, seed: int, obstacles: int | None = None, robots: int | None = None) -> Scene:
     """A valid, blocked scene of `suite` for `seed` (raises InputError for unknown suites/counts);
     `robots` overrides the suite's team size (the scene then differs from the one without it)."""
@@ -192,6 +204,8 @@ def _attempt(spec: SuiteSpec, rng: np.random.Generator, k: int, name: str) -> Sc
             return None
     scene = replace(base, obstacles=tuple(placed))
     if passable(scene, W - BLOCK_MARGIN_M, grown) is not None:
+        return None
+    if not robots_reach_start(scene):
         return None
     try:  # the scenario rules are the final word; re-parse what we would write
         return parse_scene(scene_to_dict(scene), name)

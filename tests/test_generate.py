@@ -68,3 +68,21 @@ def test_bad_suite_and_count():
         generate("moon", 0)
     with pytest.raises(InputError):
         generate("nominal", 0, obstacles=0)
+
+
+@pytest.mark.parametrize("suite,obstacles", [("density8x8", 30), ("density8x8", 45), ("nominal", None)])
+def test_every_robot_can_reach_the_start(suite, obstacles):
+    """Independent raster: at the robot's width (disk + 2 cm), each robot's cell is connected to the
+    vehicle's start cell (a team walled in elsewhere could never start clearing)."""
+    from scipy import ndimage
+
+    import raster_ref
+
+    for seed in range(4):
+        s = generate(suite, seed, obstacles=obstacles)
+        d, xs, ys = raster_ref.clearance(s)
+        for r in s.robots:
+            labels, _ = ndimage.label(d > r.radius + 0.02)
+            at = lambda p: labels[min(int(p[1] / raster_ref.CELL_M), labels.shape[0] - 1),  # noqa: E731
+                                  min(int(p[0] / raster_ref.CELL_M), labels.shape[1] - 1)]
+            assert at(r.pose) and at(r.pose) == at(s.vehicle.start), (s.name, r.name)
