@@ -85,6 +85,12 @@ class _Baseline(Pichs):
     def _result(self, status, plan, state, t0, sims, expansions, visited, reason="") -> SearchResult:
         return SearchResult(status, plan, state, time.perf_counter() - t0, sims, expansions, visited, reason=reason)
 
+    def _begin(self, state: Scene | None):
+        """(t0, root state, a finished result or None) for the start of a plan."""
+        t0 = time.perf_counter()
+        root = state or self.scene
+        return t0, root, self._trivial(root, t0)
+
     def _trivial(self, root: Scene, t0: float) -> SearchResult | None:
         q = WCCG(root).query(corridor=False)
         if q.connected:
@@ -101,9 +107,7 @@ class DfsWccg(_Baseline):
 
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
         """Depth-first search from `state` (the scene by default) within the time and sim budgets."""
-        t0 = time.perf_counter()
-        root = state or self.scene
-        done = self._trivial(root, t0)
+        t0, root, done = self._begin(state)
         if done is not None:
             return done
         cfg = self.cfg
@@ -173,9 +177,7 @@ class SlPush(_Baseline):
 
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
         """Push each intruding obstacle out of the band (validated by EvalSim); infeasible on the first failure."""
-        t0 = time.perf_counter()
-        root = state or self.scene
-        done = self._trivial(root, t0)
+        t0, root, done = self._begin(state)
         if done is not None:
             return done
         route = swept_route(root)
@@ -232,9 +234,7 @@ class RecNamo(_Baseline):
 
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
         """Displace obstacles geometrically until the WCCG connects (0 simulation calls)."""
-        t0 = time.perf_counter()
-        root = state or self.scene
-        done = self._trivial(root, t0)
+        t0, root, done = self._begin(state)
         if done is not None:
             return done
         s, plan, tried = root, [], 0

@@ -101,9 +101,22 @@ def _summary(scene, rep: dict) -> str:
     return s
 
 
+def _write_report(rep: dict, json_path: str | None, written=()) -> int:
+    """Write the report's JSON (if asked), name the files written, and give the exit status:
+    0 for success or already_clear, 3 otherwise."""
+    if json_path:
+        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_path).write_text(json.dumps(rep, indent=1))
+        print(f"wrote {json_path}")
+    for f in written:
+        if f:
+            print(f"wrote {f}")
+    return 0 if rep["status"] in ("success", "already_clear") else 3
+
+
 def cmd_plan(args) -> int:
     """`pichs plan`: plan (and by default execute) on a scene; exit 0 on an OK status, 3 otherwise."""
-    from pichs_drake.plan_run import OK_STATUSES, RunOptions, run_plan
+    from pichs_drake.plan_run import RunOptions, run_plan
     from pichs_drake.scene import load_scene
 
     if args.time_limit <= 0:
@@ -120,14 +133,7 @@ def cmd_plan(args) -> int:
     finally:
         prog.close()
     print(_summary(scene, rep))
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(rep, indent=1))
-        print(f"wrote {args.json}")
-    for f in (args.html, args.figures):
-        if f:
-            print(f"wrote {f}")
-    return 0 if rep["status"] in OK_STATUSES else 3
+    return _write_report(rep, args.json, (args.html, args.figures))
 
 
 def cmd_bench(args) -> int:
@@ -194,14 +200,7 @@ def cmd_hardware(args) -> int:
     print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
           f"{rep['sim_calls']} simulations; planning {rep['planning_time_s']:.2f} s, execution "
           f"{rep['execution_time_s']:.1f} s; {rep['malformed_messages']} malformed messages ignored")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(rep, indent=1))
-        print(f"wrote {args.json}")
-    for f in (args.log, args.html):
-        if f:
-            print(f"wrote {f}")
-    return 0 if rep["status"] in ("success", "already_clear") else 3
+    return _write_report(rep, args.json, (args.log, args.html))
 
 
 def cmd_sim_hardware(args) -> int:
