@@ -21,6 +21,8 @@ from pichs_drake.generate import generate
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", type=int, default=5)
+    ap.add_argument("--retries", type=int, default=EvalSimConfig().guard_retries,
+                    help="guard retries with the approached obstacles added before the whole scene")
     ap.add_argument("--near", type=float, default=EvalSimConfig().near_m,
                     help="simulate obstacles within this of the push [m]; 0: the whole scene")
     a = ap.parse_args()
@@ -28,7 +30,7 @@ def main() -> None:
     for seed in range(a.scenes):
         s = generate("nominal", seed, obstacles=15)
         t0 = time.perf_counter()
-        ev = EvalSim(s, EvalSimConfig(near_m=a.near))
+        ev = EvalSim(s, EvalSimConfig(near_m=a.near, guard_retries=a.retries))
         builds.append(time.perf_counter() - t0)
         for name, other, it, mode, robots in frontier_candidates(s, 3, 1):
             res = ev.rollout(name, it.twist_W, mode, robots, (name, other))

@@ -54,7 +54,8 @@ class EvalSimConfig:
     settle_s: float = 0.5  # [s]
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
-    guard_m: float = 0.05  # [m] ... and redo the rollout on the full scene if a body comes this close to a left-out one
+    guard_m: float = 0.05  # [m] ... and redo the rollout if a body comes this close to a left-out one:
+    guard_retries: int = 1  # [-] ... this many times with the approached obstacles added, then on the whole scene
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
 
@@ -217,14 +218,15 @@ class EvalSim:
             if len(names) < len(sc.obstacles):
                 rig = self._rig_for(names)
         t_wall = time.perf_counter()
-        for attempt in range(3):  # a guard trip adds the approached obstacles; the third miss: whole scene
+        for attempt in range(self.cfg.guard_retries + 2):  # a trip adds the approached obstacles, then: whole scene
             res = self._run(rig, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
             if isinstance(res, EvalResult):
                 break
             with self._lock:
                 self.stats["fallbacks"] += 1
             names = frozenset(names | res)
-            rig = self._rig_for(names) if attempt < 1 and len(names) < len(sc.obstacles) else self._full
+            grow = attempt < self.cfg.guard_retries and len(names) < len(sc.obstacles)
+            rig = self._rig_for(names) if grow else self._full
         with self._lock:
             self.stats["reduced" if rig is not self._full else "full"] += res.simulated
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
