@@ -29,8 +29,12 @@ class FrictionPatch:
     gravity: float = 9.81
 
     def __post_init__(self):
+        # derived once: the push controller evaluates the limit surface every control period
+        c = self.p_B.mean(axis=0)
         object.__setattr__(self, "px", np.ascontiguousarray(self.p_B[:, 0]))
         object.__setattr__(self, "py", np.ascontiguousarray(self.p_B[:, 1]))
+        object.__setattr__(self, "_centroid", c)
+        object.__setattr__(self, "_mean_arm", float(np.linalg.norm(self.p_B - c, axis=1).mean()))
 
     @property
     def f_max_N(self) -> float:
@@ -40,12 +44,12 @@ class FrictionPatch:
     @property
     def centroid_B(self) -> np.ndarray:
         """The mean of the footprint samples (body frame) [m]: the centroid under uniform pressure."""
-        return self.p_B.mean(axis=0)
+        return self._centroid.copy()
 
     @property
     def tau_max_Nm(self) -> float:
         """Friction torque of a pure rotation about the centroid: mu m g * mean |p - c|."""
-        return self.f_max_N * float(np.linalg.norm(self.p_B - self.centroid_B, axis=1).mean())
+        return self.f_max_N * self._mean_arm
 
 
 def friction_patch(o: Obstacle, mu: float, gravity: float = 9.81, n: int = GRID_N) -> FrictionPatch:
