@@ -30,7 +30,7 @@ from pichs_drake import mechanics as mech
 from pichs_drake.corridor import corridor_polyline
 from pichs_drake.errors import InfeasibleModeError, PichsError
 from pichs_drake.intents import Intent, opening_direction
-from pichs_drake.lookahead import moved_pose
+from pichs_drake.lookahead import far_side_samples, moved_pose
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import Mode, solve_mode
 from pichs_drake.scene import Obstacle, Scene
@@ -125,7 +125,7 @@ class DfsWccg(_Baseline):
                 return None
             stats["exp"] += 1
             for g in q.frontier_gaps:
-                opened = self.opened_test(s, g.beyond_side)
+                opened = self.opened_test(s, far_side_samples(s, g.beyond_side, s.vehicle.width))
                 for name in g.movable:
                     o = s.obstacle(name)
                     other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]

@@ -58,19 +58,15 @@ def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
     return bool(len(samples) and (w.face_ids(samples) == 0).any())
 
 
-UNSET = object()  # "not computed yet" (None means: the far side is plugged)
-
-
-def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, steps=STEPS_M,
-                     samples=UNSET) -> float:
-    """The shortest travel in `steps` after which `gap` is open at `width`; inf when it does not
-    open before the obstacle would touch something (or within the last step). Open: the face beyond
-    joins the start's; for a gap whose far side is plugged by further obstacles (no face to join),
-    the two sides' distance reaches `width`. `samples`: far_side_samples of the gap, if known."""
+def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, samples: np.ndarray | None,
+                      steps=STEPS_M) -> list[float]:
+    """For each intent twist, the shortest travel in `steps` after which `gap` is open at `width`;
+    inf when it does not open before the obstacle would touch something (or within the last step).
+    Open: the face beyond (`samples`, from far_side_samples) joins the start's; for a gap whose far
+    side is plugged by further obstacles (`samples` None: no face to join), the two sides' distance
+    reaches `width`."""
     from pichs_drake.evalsim import gap_width
 
-    if samples is UNSET:
-        samples = far_side_samples(scene, gap.beyond_side, scene.vehicle.width)
     names = gap.bridge.obstacles
     pair = (obstacle, names[1] if names[0] == obstacle else names[0])
     o = scene.obstacle(obstacle)
@@ -80,15 +76,19 @@ def opening_distance(scene: Scene, obstacle: str, gap, twist_W, width: float, st
     block = shapely.union_all(others)
     X, Y = scene.workspace.size
     room = shapely.box(0.0, 0.0, X, Y)
-    for d in steps:
-        pose = moved_pose(o.pose, twist_W, d)
-        fp = geo.footprint(o, pose)
-        if not room.contains(fp) or fp.intersects(block):
-            return math.inf
-        moved = scene.with_poses({obstacle: pose})
-        if samples is not None and len(samples):
-            if passage_open(moved, samples, width):
+
+    def one(twist_W) -> float:
+        for d in steps:
+            pose = moved_pose(o.pose, twist_W, d)
+            fp = geo.footprint(o, pose)
+            if not room.contains(fp) or fp.intersects(block):
+                return math.inf
+            moved = scene.with_poses({obstacle: pose})
+            if samples is not None and len(samples):
+                if passage_open(moved, samples, width):
+                    return d
+            elif gap_width(moved, pair) >= width:
                 return d
-        elif gap_width(moved, pair) >= width:
-            return d
-    return math.inf
+        return math.inf
+
+    return [one(t) for t in twists_W]

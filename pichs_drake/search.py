@@ -33,7 +33,7 @@ from pichs_drake.cost_to_go import CostToGo
 from pichs_drake.errors import PichsError
 from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
 from pichs_drake.intents import best_modes_for_gap, intents_for_gap
-from pichs_drake.lookahead import UNSET, far_side_samples, opening_distance, passage_open
+from pichs_drake.lookahead import far_side_samples, opening_distances, passage_open
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import ModeConfig
 from pichs_drake.modetable import ModeTable
@@ -217,7 +217,7 @@ class Pichs:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                           "elapsed_s": time.perf_counter() - t0})
             samples = far_side_samples(node.state, g.beyond_side, node.state.vehicle.width)
-            opened = self.opened_test(node.state, g.beyond_side, samples)
+            opened = self.opened_test(node.state, samples)
             for name in g.movable:
                 cands = self._candidates(node.state, name, g, samples)
                 for k in range(0, len(cands), cfg.workers):
@@ -277,20 +277,20 @@ class Pichs:
             line = shapely.LineString(task.route)
             clear = state.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
             return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
-        return None if task.beyond_side is None else self.opened_test(state, task.beyond_side)
+        if task.beyond_side is None:
+            return None
+        return self.opened_test(state, far_side_samples(state, task.beyond_side, state.vehicle.width))
 
-    def opened_test(self, state: Scene, beyond_side, samples=UNSET):
-        """EvalSim's second success test for a gap of `state`: the face beyond it joins the start's
-        face at W + margin (None for a side plugged by further obstacles: the gap width decides).
-        `samples`: far_side_samples of the gap, if already computed."""
-        if samples is UNSET:
-            samples = far_side_samples(state, beyond_side, state.vehicle.width)
+    def opened_test(self, state: Scene, samples: np.ndarray | None):
+        """EvalSim's second success test for a gap of `state`: the face beyond it (`samples`, from
+        far_side_samples) joins the start's face at W + margin; None for a side plugged by further
+        obstacles (`samples` None: the gap width decides)."""
         if samples is None or not len(samples):
             return None
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
         return lambda s: passage_open(s, samples, width)
 
-    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples=UNSET):
+    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
         """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
         (Part 3), ordered: modes that balance the friction first, then by the kinematic look-ahead
         (shortest travel that opens the gap at W + margin), then J_MF; the first
@@ -305,9 +305,7 @@ class Pichs:
             return []
         self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
-        if samples is UNSET:
-            samples = far_side_samples(state, g.beyond_side, state.vehicle.width)
-        dist = [opening_distance(state, name, g, it.twist_W, width, samples=samples) for it, _ in best]
+        dist = opening_distances(state, name, g, [it.twist_W for it, _ in best], width, samples)
         order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
         rmax = max(r.radius for r in state.robots)
         out = []

@@ -138,3 +138,19 @@ def test_mismatch_perturbs_the_world_only_and_still_succeeds():
     assert all(min(abs(r - 0.6), abs(r - 1.4)) < 1e-9 for r in ratios) and all(type(x) is float for x in (w.obstacle("door").mass, w.robots[0].max_force))
     rep = run_plan(s, RunOptions(mismatch=0.4, seed=3))
     assert rep["status"] == "success" and rep["vehicle_reached_goal"]
+
+
+def test_look_ahead_on_the_doorway():
+    """The 0.6 m door in one_box's 1.6 m doorway (y 2.4-4.0), W + 0.1 = 0.9 m: sliding it out along x
+    opens the passage once it has left the wall (steps of 0.25 m: 1.25 m); pushed up 0.4 m it rests on
+    the room wall with 1.0 m free below it (open); pushed down it would touch the fixed wall at 0.6 m
+    while the passage above is only 0.8 m at 0.4 m (never open)."""
+    from pichs_drake.lookahead import far_side_samples, opening_distances
+    from pichs_drake.wccg import WCCG
+
+    s = load_scene(SCENES / "one_box.yaml")
+    g = WCCG(s).query(corridor=False).frontier_gaps[0]
+    samples = far_side_samples(s, g.beyond_side, s.vehicle.width)
+    d = opening_distances(s, "door", g, [(0.3, 0, 0), (-0.3, 0, 0), (0, 0.3, 0), (0, -0.3, 0)],
+                          s.vehicle.width + 0.1, samples)
+    assert d == [1.25, 1.25, 0.4, math.inf]
