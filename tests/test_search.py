@@ -142,8 +142,8 @@ def test_mismatch_perturbs_the_world_only_and_still_succeeds():
 
 def test_look_ahead_on_the_doorway():
     """The 0.6 m door in one_box's 1.6 m doorway (y 2.4-4.0), W + 0.1 = 0.9 m: sliding it out along x
-    opens the passage at the 1.25 m step (not yet at 1.0 m: a 0.9 m disk cannot get round it); pushed up 0.4 m it rests on
-    the room wall with 1.0 m free below it (open); pushed down it would touch the fixed wall at 0.6 m
+    opens the passage at the 1.25 m step (not yet at 1.0 m: a 0.9 m disk cannot get round it);
+    pushed up 0.4 m it rests on the room wall with 1.0 m free below it (open); pushed down it would touch the fixed wall at 0.6 m
     while the passage above is only 0.8 m at 0.4 m (never open)."""
     from pichs_drake.lookahead import far_side_samples, opening_distances
     from pichs_drake.wccg import WCCG
