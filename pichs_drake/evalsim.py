@@ -218,8 +218,14 @@ class EvalSim:
             if len(names) < len(sc.obstacles):
                 rig = self._rig_for(names)
         t_wall = time.perf_counter()
+        try:
+            pre, contacts, paths = self._transit(sc, obstacle, mode, robots)
+        except UnreachableError as e:
+            before = gap_width(sc, gap)
+            return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
+                              1e3 * (time.perf_counter() - t_wall), simulated=False)
         for attempt in range(self.cfg.guard_retries + 2):  # a trip adds the approached obstacles, then: whole scene
-            res = self._run(rig, sc, obstacle, twist_W, mode, robots, gap, on_context, opened)
+            res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened)
             if isinstance(res, EvalResult):
                 break
             with self._lock:
@@ -232,26 +238,26 @@ class EvalSim:
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
         return res
 
-    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, mode, robots, gap, on_context, opened):
-        """One rollout on `rig`; or, when it must be redone with more bodies (guard), the names of
-        the left-out obstacles that a moving body approached."""
-        t_wall = time.perf_counter()
-        cfg, st, ctrl = self.cfg, rig.station, rig.controller
-        full = rig is self._full
+    def _transit(self, sc: Scene, obstacle: str, mode: Mode, robots: list[str]):
+        """Pre-contact poses, contacts (body frame) and the team's transit paths to them (raises
+        UnreachableError): planned once per rollout, whatever body set simulates it."""
         o = sc.obstacle(obstacle)
-        before = gap_width(sc, gap)
         R = geo.rot2(o.pose[2])
         contacts, pre = {}, {}
         for name, p_B, n_B in zip(robots, mode.points_B, mode.normals_B):
             r = sc.robot(name).radius
-            pre[name] = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + cfg.standoff_m))
+            pre[name] = np.array(o.pose[:2]) + R @ (p_B - n_B * (r + self.cfg.standoff_m))
             contacts[name] = (np.asarray(p_B), np.asarray(n_B))
-        try:
-            planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
-            paths = plan_team_transit(sc, pre, planner=planner)
-        except UnreachableError as e:
-            return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
-                              1e3 * (time.perf_counter() - t_wall), simulated=False)
+        planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
+        return pre, contacts, plan_team_transit(sc, pre, planner=planner)
+
+    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened):
+        """One rollout on `rig`; or, when it must be redone with more bodies (guard), the names of
+        the left-out obstacles that a moving body approached."""
+        cfg, st, ctrl = self.cfg, rig.station, rig.controller
+        full = rig is self._full
+        o = sc.obstacle(obstacle)
+        before = gap_width(sc, gap)
         transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
         ctx = rig.base.Clone()
         st.set_poses(ctx, sc.poses())
@@ -295,7 +301,7 @@ class EvalSim:
         if success and after - before < cfg.min_widening_m and after < target and not (opened and opened(final)):
             success, reason = False, "the gap did not widen"
         return EvalResult(success, reason, gap, before, after, transit_s + push_s + cfg.settle_s, effort,
-                          final.poses(), 1e3 * (time.perf_counter() - t_wall),
+                          final.poses(), 0.0,  # wall_ms: set by rollout
                           transit={k: p.points for k, p in paths.items()})
 
 
