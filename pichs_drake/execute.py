@@ -209,10 +209,11 @@ class Supervisor:
 
     def deviated(self, task: PushTask, obs: Scene) -> str | None:
         """Why the world departs from the task's prediction, or None."""
+        now = {o.name: o.pose for o in obs.obstacles}
         for name, p in task.predicted["poses"].items():
-            if name not in {o.name for o in obs.obstacles}:
-                continue
-            q = obs.obstacle(name).pose
+            if name not in now:
+                continue  # a robot
+            q = now[name]
             if math.dist(p[:2], q[:2]) > self.cfg.replan_dist_m or \
                     abs(math.remainder(p[2] - q[2], 2 * math.pi)) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(p[:2], q[:2]):.2f} m from its predicted pose"
