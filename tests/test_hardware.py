@@ -137,3 +137,24 @@ def test_make_station_hardware_has_the_simulation_ports():
     for port in ("obstacle_poses_W", "robot_poses_W"):
         assert hw_st.diagram.GetOutputPort(port).size() == sim_st.diagram.GetOutputPort(port).size()
     assert hw_st.diagram.GetInputPort("robot_cmd_W").size() == sim_st.diagram.GetInputPort("robot_cmd_W").size()
+
+
+def test_standin_faults_drop_and_delay_frames():
+    """At 50 Hz for 2 s: with drop 0.5 about half of the 100 frames arrive, each published 0.1 s after
+    its capture time; noise 1 cm moves the poses by about that much."""
+    from pichs_drake.hardware.standin import Faults, standin_diagram
+
+    s = load_scene(HW)
+    lcm = DrakeLcm("memq://")
+    got = []
+    diagram, st = standin_diagram(s, lcm, Faults(drop=0.5, latency_s=0.1, noise_m=0.01))
+    ctx = diagram.CreateDefaultContext()
+    st.set_poses(ctx, s.poses())
+    sim = Simulator(diagram, ctx)
+    lcm.Subscribe(lcm_io.POSE_CHANNEL, lambda d: got.append((ctx.get_time(), lcm_io.pose_frame_t.decode(d))))
+    sim.AdvanceTo(2.0)
+    assert 30 <= len(got) <= 70
+    assert all(t - m.utime * 1e-6 >= 0.1 - 1e-6 for t, m in got)
+    err = [math.hypot(b.x - s.obstacle(b.name).pose[0], b.y - s.obstacle(b.name).pose[1])
+           for _, m in got for b in m.bodies if b.name.startswith("o")]
+    assert 0.005 < float(np.median(err)) < 0.03

@@ -27,6 +27,6 @@ def test_notebook_runs(name, tmp_path):
     assert not errors
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     checks = {"01_wccg.ipynb": "connected = False", "02_pushing_modes.ipynb": "hits 1",
-              "03_pichs_search.ipynb": "success vehicle reached goal: True", "04_push_controller_tuning.ipynb": "q_heading",
+              "03_pichs_search.ipynb": "success vehicle reached goal: True", "04_push_controller_tuning.ipynb": "# tuned in notebooks/04_push_controller_tuning.ipynb",
               "05_hardware_loop.ipynb": "'status': 'success'"}
     assert checks[name] in text
