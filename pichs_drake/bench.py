@@ -8,6 +8,7 @@ a Dask cluster with `--executor dask --scheduler ADDRESS`.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -48,6 +49,10 @@ class Job:
         from pichs_drake.generate import generate
 
         return generate(self.suite, self.seed, obstacles=self.obstacles, robots=self.robots)
+
+    def key(self) -> str:
+        """The job's identity in a sweep journal (same command, same keys)."""
+        return f"{self.suite}/{self.seed}/{self.method}/{self.obstacles}/{self.robots}/{self.mismatch:g}/{self.time_limit_s:g}"
 
 
 def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_s: float) -> list[Job]:
@@ -119,21 +124,49 @@ def close_executor(ex: Executor) -> None:
         client.close()
 
 
-def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None) -> list[dict]:
+def read_journal(path: Path) -> dict[str, dict]:
+    """Finished rows of an earlier (interrupted) sweep by job key; {} if there is no journal."""
+    done: dict[str, dict] = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+                done[rec["key"]] = rec["row"]
+            except (ValueError, KeyError, TypeError):
+                continue  # a line cut short by the interruption
+    return done
+
+
+def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None,
+             journal: Path | None = None) -> list[dict]:
     """Rows for `jobs` in job order; `executor` is any concurrent.futures-style executor (None: in
-    this process, one after another)."""
-    rows: list[dict | None] = [None] * len(jobs)
-    if executor is None:
-        for i, j in enumerate(jobs):
-            rows[i] = run_job(j)
-            if progress:
-                progress(rows[i])
-        return rows  # type: ignore[return-value]
-    futs = {executor.submit(run_job, j): i for i, j in enumerate(jobs)}
-    for f in as_completed(futs):
-        rows[futs[f]] = f.result()
+    this process, one after another). With `journal`, each finished row is appended to it at once
+    and jobs already there are not run again (an interrupted sweep resumes)."""
+    done = read_journal(journal) if journal else {}
+    rows: list[dict | None] = [done.get(j.key()) for j in jobs]
+    todo = [i for i, r in enumerate(rows) if r is None]
+
+    def finish(i: int, row: dict) -> None:
+        rows[i] = row
+        if journal:
+            journal.parent.mkdir(parents=True, exist_ok=True)
+            with open(journal, "a+") as fh:
+                fh.seek(0, 2)
+                if fh.tell():  # after a line cut short by an interruption, start a new one
+                    fh.seek(fh.tell() - 1)
+                    if fh.read(1) != "\n":
+                        fh.write("\n")
+                fh.write(json.dumps({"key": jobs[i].key(), "row": row}) + "\n")
         if progress:
-            progress(rows[futs[f]])
+            progress(row)
+
+    if executor is None:
+        for i in todo:
+            finish(i, run_job(jobs[i]))
+        return rows  # type: ignore[return-value]
+    futs = {executor.submit(run_job, jobs[i]): i for i in todo}
+    for f in as_completed(futs):
+        finish(futs[f], f.result())
     return rows  # type: ignore[return-value]
 
 

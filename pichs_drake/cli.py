@@ -151,13 +151,17 @@ def cmd_bench(args) -> int:
     ex = None if args.workers == 1 and args.executor == "process" else \
         bench.make_executor(args.executor, args.workers, args.scheduler)
     out = Path(args.out)
-    with tqdm(total=len(jobs), desc=f"bench {args.suite}", unit="run", disable=args.quiet) as bar:
+    journal = out / "journal.jsonl"
+    if not args.resume and journal.exists():
+        journal.unlink()
+    done = len(bench.read_journal(journal).keys() & {j.key() for j in jobs})
+    with tqdm(total=len(jobs), initial=done, desc=f"bench {args.suite}", unit="run", disable=args.quiet) as bar:
         def progress(row: dict) -> None:
             bar.set_postfix_str(f"{row['scene']} {row['method']}: {row['status']}")
             bar.update(1)
 
         try:
-            rows = bench.run_jobs(jobs, ex, progress)
+            rows = bench.run_jobs(jobs, ex, progress, journal)
         finally:
             if ex is not None:
                 bench.close_executor(ex)
@@ -474,6 +478,8 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--executor", default="process", help="process (default) or dask")
     bn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address")
     bn.add_argument("--quiet", action="store_true", help="no progress bar")
+    bn.add_argument("--resume", action="store_true",
+                    help="keep the runs already in OUT/journal.jsonl (an interrupted sweep) and run the rest")
     bn.set_defaults(func=cmd_bench)
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")

@@ -1,5 +1,6 @@
 """`pichs bench`: jobs, tables and a sweep on a Dask LocalCluster (loopback) equal to a local one."""
 import csv
+import json
 
 import pytest
 
@@ -60,3 +61,18 @@ def test_dask_local_cluster_gives_the_local_rows(tmp_path):
     assert (tmp_path / "table.md").read_text().startswith("### hardware")
     for png in ("planning_time.png", "success_vs_obstacles.png", "table.png", "counts.png"):
         assert (tmp_path / png).stat().st_size > 5_000
+
+
+def test_journal_resumes_an_interrupted_sweep(tmp_path):
+    """A job already in the journal is not run again (its recorded row comes back unchanged, even a
+    row no run could give); the others run and are appended; a line cut short is ignored."""
+    jobs = bench.jobs_for("hardware", 2, 0, ["rec-namo"], 20.0)
+    journal = tmp_path / "journal.jsonl"
+    fake = {"scene": "recorded", "method": "rec-namo", "status": "from the journal", "sim_calls": 0}
+    journal.write_text(json.dumps({"key": jobs[0].key(), "row": fake}) + "\n" + '{"key": "cut sh')
+    calls = []
+    rows = bench.run_jobs(jobs, progress=calls.append, journal=journal)
+    assert rows[0] == fake and rows[1]["scene"] == jobs[1].scene().name
+    assert len(calls) == 1  # only the second job ran
+    again = bench.run_jobs(jobs, progress=calls.append, journal=journal)
+    assert len(calls) == 1 and again[1] == json.loads(json.dumps(rows[1]))
