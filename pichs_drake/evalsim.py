@@ -12,8 +12,10 @@
    safety margin (success), progress stalls, or the horizon ends;
 3. settle: the robots stop and the scene comes to rest.
 
-Success needs the gap widened by `min_widening_m`, contact held to the end of the push, every
-obstacle still inside the room, and the robots' forces within their limits (the drive caps them).
+Success needs the gap at W + margin (or the passage open), or widened by `min_widening_m` in a push
+that held its contacts to the horizon, or by `partial_widening_m` in one cut short (contact lost in
+clutter, stalled: the pushes stop there in execution too, and the state is what the simulation
+left); every obstacle still inside the room; the robots' forces within their limits (the drive caps them).
 dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampled at every check
 (every `chunk_s`, rectangle rule; F_i the drive's capped force, v_i the robot's velocity).
 """
@@ -50,12 +52,14 @@ class EvalSimConfig:
     safety_margin_m: float = 0.1  # [m] the gap must reach W + this
     min_widening_m: float = 0.05  # [m] success needs at least this much widening otherwise
     contact_tol_m: float = 0.03  # [m] a robot this far off its face (or slipped this much beyond the
-    # controller's slip dead band along it) has lost its contact
+    # controller's slip dead band along it) has lost its contact: the push stops there
+    partial_widening_m: float = 0.1  # [m] a push cut short (contact lost, stalled) still succeeds if the
+    # gap widened this much: the state it leaves is a real, simulated step toward the corridor
     settle_s: float = 0.5  # [s]
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
     guard_m: float = 0.05  # [m] ... and redo the rollout if a body comes this close to a left-out one:
-    guard_retries: int = 1  # [-] ... this many times with the approached obstacles added, then on the whole scene
+    guard_retries: int = 8  # [-] ... this many times with the approached obstacles added, then on the whole scene
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
 
@@ -179,6 +183,7 @@ class EvalSim:
         self._full = _Rig.build(scene, self.cfg, meshcat)
         self.station, self.controller = self._full.station, self._full.controller
         self._rigs: dict[frozenset, _Rig] = {}
+        self._grown: dict[frozenset, frozenset] = {}  # near set -> the set its guard grew it to
         self._lock = threading.Lock()  # rollouts run in parallel threads
         self.planner = TransitPlanner(scene, self.cfg.transit)
         self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
@@ -213,8 +218,10 @@ class EvalSim:
         which also covers passages whose both sides are one component, such as a door in a doorway)."""
         sc = self.scene if state is None else state
         rig, names = self._full, frozenset(o.name for o in sc.obstacles)
+        first = names
         if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
-            names = self._near_set(sc, obstacle, gap)
+            first = self._near_set(sc, obstacle, gap)
+            names = self._grown.get(first, first)  # what the guard added last time from this set
             if len(names) < len(sc.obstacles):
                 rig = self._rig_for(names)
         t_wall = time.perf_counter()
@@ -233,6 +240,9 @@ class EvalSim:
             names = frozenset(names | res)
             grow = attempt < self.cfg.guard_retries and len(names) < len(sc.obstacles)
             rig = self._rig_for(names) if grow else self._full
+            if grow:
+                with self._lock:
+                    self._grown[first] = names
         with self._lock:
             self.stats["reduced" if rig is not self._full else "full"] += res.simulated
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
@@ -290,19 +300,33 @@ class EvalSim:
         if guard is not None and guard(final):
             return frozenset(guard.near)
         after = gap_width(final, gap)
-        if any(not _inside(q, X, Y) for q in final.obstacles):
-            success, reason = False, "an obstacle left the room"
-        elif not success and after - before >= cfg.min_widening_m and reason == "horizon reached":
-            success, reason = True, f"gap widened by {after - before:.3f} m"
-        elif not success and opened is not None and opened(final):
-            success, reason = True, f"passage open at W + {cfg.safety_margin_m:g} m"
-        if success and not held:
-            success, reason = False, "contact lost during the push"
-        if success and after - before < cfg.min_widening_m and after < target and not (opened and opened(final)):
-            success, reason = False, "the gap did not widen"
+        inside = all(_inside(q, X, Y) for q in final.obstacles)
+        is_open = opened is not None and opened(final)
+        success, reason = verdict(success, reason, held, before, after, target, inside, is_open, cfg)
         return EvalResult(success, reason, gap, before, after, transit_s + push_s + cfg.settle_s, effort,
                           final.poses(), 0.0,  # wall_ms: set by rollout
                           transit={k: p.points for k, p in paths.items()})
+
+
+def verdict(reached: bool, reason: str, held: bool, before: float, after: float, target: float,
+            inside: bool, is_open: bool, cfg: EvalSimConfig) -> tuple[bool, str]:
+    """A rollout's success and why, from how its push ended (`reached`: the gap got to `target`
+    during the push; `reason`: push_phase's) and the settled scene (gap width `after`, every
+    obstacle `inside` the room, the passage `is_open`). A push cut short (contact lost, stalled)
+    counts if it widened the gap by cfg.partial_widening_m; one held to the horizon by min_widening_m."""
+    widened = after - before
+    whole = reason == "horizon reached" and held  # pushed to the end with the contacts held
+    if not inside:
+        return False, "an obstacle left the room"
+    if not reached and is_open:
+        return True, f"passage open at W + {cfg.safety_margin_m:g} m"
+    if not reached:
+        if widened >= (cfg.min_widening_m if whole else cfg.partial_widening_m):
+            return True, f"gap widened by {widened:.3f} m" + ("" if whole else f" ({reason})")
+        return False, reason if reason != "horizon reached" or held else "contact lost during the push"
+    if widened < cfg.min_widening_m and after < target and not is_open:
+        return False, "the gap did not widen"
+    return True, reason
 
 
 def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],

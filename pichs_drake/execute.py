@@ -260,8 +260,8 @@ class Supervisor:
             executed.append(task)
             obs = self.observed()
             snapshots.append(obs)
-            why = None if ok else reason
-            why = why or self.deviated(task, obs)
+            # a push cut short is judged by its result against the prediction (EvalSim accepts partial pushes)
+            why = reason if not ok and reason.startswith("transit") else self.deviated(task, obs)
             if why is not None and not WCCG(obs).query(corridor=False).connected:
                 queue = []  # replan from what is observed (next loop)
                 self.replan_reasons.append(f"after {task.obstacle}: {why}")

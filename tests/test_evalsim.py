@@ -7,7 +7,7 @@ import pytest
 from conftest import base_scene_dict
 from pichs_drake import contacts as ct
 from pichs_drake import mechanics as mech
-from pichs_drake.evalsim import EvalSim, gap_width
+from pichs_drake.evalsim import EvalSim, EvalSimConfig, gap_width, verdict
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import solve_mode
 from pichs_drake.scene import parse_scene
@@ -146,3 +146,27 @@ def test_leaving_far_bodies_out_never_changes_the_result():
         assert np.allclose(a.final_poses[name], b.final_poses[name], atol=0.01), name
     assert a.final_poses["c"][0] > 3.86  # the second box was really pushed, in a plant that had it
     assert a.final_poses["far"] == s.obstacle("far").pose
+
+
+def test_verdict_accepts_a_push_cut_short_only_with_real_widening():
+    """The success rule, case by case: a push stopped by lost contact or a stall counts only with
+    partial_widening_m of widening; one held to the horizon with min_widening_m; an obstacle
+    outside the room always fails; reaching the target needs some widening unless already wide."""
+    cfg = EvalSimConfig(min_widening_m=0.05, partial_widening_m=0.1)
+    T = 1.2  # target width
+
+    def v(reached=False, reason="horizon reached", held=True, before=0.5, after=0.5, inside=True, is_open=False):
+        return verdict(reached, reason, held, before, after, T, inside, is_open, cfg)
+
+    assert v(reason="contact lost during the push", held=False, after=0.65) == (
+        True, "gap widened by 0.150 m (contact lost during the push)")
+    assert v(reason="contact lost during the push", held=False, after=0.58)[0] is False
+    assert v(reason="stalled: the obstacle stopped moving", after=0.62)[0] is True
+    assert v(reason="stalled: the obstacle stopped moving", after=0.55)[0] is False
+    assert v(after=0.56) == (True, "gap widened by 0.060 m")  # held to the horizon
+    assert v(after=0.56, held=False) == (False, "contact lost during the push")
+    assert v(after=0.9, inside=False) == (False, "an obstacle left the room")
+    assert v(is_open=True)[0] is True and v(is_open=True)[1].startswith("passage open")
+    assert v(reached=True, reason="gap reached W + 0.1 m", before=0.7, after=1.25) == (True, "gap reached W + 0.1 m")
+    assert v(reached=True, reason="gap reached W + 0.1 m", before=1.18, after=1.19) == (False, "the gap did not widen")
+    assert v(reached=True, reason="gap reached W + 0.1 m", before=1.22, after=1.23)[0] is True  # already wide
