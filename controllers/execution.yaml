@@ -11,5 +11,8 @@ vehicle_speed_mps: 0.4         # [m/s]
 drive_timeout_s: 120.0         # [s]
 drive_margin_m: 0.02           # [m] the vehicle drives a corridor this much wider on each side when one exists
 park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor
+adapt_stuck_fraction: 0.5      # [-] a pushed obstacle that moved less than this fraction of its predicted displacement ...
+adapt_mass_factor: 1.5         # [-] ... is believed this much heavier in the replans,
+adapt_max_factor: 3.0          # [-] ... up to this multiple of its modelled mass
 mismatch: 0.0                  # [-] relative perturbation of mass, floor friction and force limit
 seed: 0                        # [-] draws the perturbation's signs

@@ -12,7 +12,9 @@ The Supervisor holds the plan and its progress and runs each task: transit (path
 the observed poses, robots one after another), push (the same push controller and stop rules as
 EvalSim), settle. After each push it rebuilds the WCCG from the observed poses; when the world
 departs from the prediction (an obstacle more than 0.3 m or pi/4 away, or the gap did not open)
-it replans from the observed state. When the corridor exists, idle robots in the way park aside
+it replans from the observed state; a pushed obstacle that barely moved (under half its predicted
+displacement) is believed heavier from then on (x1.5 a time, at most x3: the replans then choose
+pushes with more margin, more robots or another obstacle, instead of the same failing one). When the corridor exists, idle robots in the way park aside
 and the vehicle (a disk of diameter W, a body in the same plant, waiting outside the room until
 then) drives the corridor to its goal disk. Success: corridor open and the vehicle reached the goal
 without touching an obstacle.
@@ -58,6 +60,10 @@ class ExecConfig:
     drive_timeout_s: float = 120.0  # [s]
     drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor this much wider on each side when one exists
     park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
+    adapt_stuck_fraction: float = 0.5  # [-] a pushed obstacle that moved less than this fraction of its
+    # predicted displacement is harder to push than the planner believes: ...
+    adapt_mass_factor: float = 1.5  # [-] ... replans assume it this much heavier,
+    adapt_max_factor: float = 3.0  # [-] ... up to this multiple of its modelled mass
     mismatch: float = 0.0  # [-] relative perturbation of mass, floor friction and force limit
     seed: int = 0  # [-] draws the perturbation's signs
 
@@ -100,6 +106,25 @@ def with_vehicle(scene: Scene) -> Scene:
     return replace(scene, robots=scene.robots + (Robot(VEHICLE, R, park, max_speed=1.0, max_force=400.0),))
 
 
+def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, after: Scene,
+                 cfg: ExecConfig) -> tuple[Scene, str | None]:
+    """The planner's belief after one push: its obstacle made adapt_mass_factor heavier (at most
+    adapt_max_factor times its mass in `model`) when it moved less than adapt_stuck_fraction of the
+    displacement EvalSim predicted: the world resists more than the model. Returns (belief, why or None)."""
+    name = task.obstacle
+    pred = task.predicted.get("poses", {}).get(name)
+    if pred is None:
+        return belief, None
+    p0, p1 = before.obstacle(name).pose, after.obstacle(name).pose
+    want, got = math.dist(pred[:2], p0[:2]), math.dist(p1[:2], p0[:2])
+    m0, m = model.obstacle(name).mass, belief.obstacle(name).mass
+    if want < 0.05 or got >= cfg.adapt_stuck_fraction * want or m >= cfg.adapt_max_factor * m0 - 1e-9:
+        return belief, None
+    m_new = min(m * cfg.adapt_mass_factor, cfg.adapt_max_factor * m0)
+    belief = replace(belief, obstacles=tuple(replace(o, mass=m_new) if o.name == name else o for o in belief.obstacles))
+    return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass"
+
+
 class Supervisor:
     """Runs plans in the world and replans from observed poses (see the module docstring)."""
 
@@ -108,6 +133,8 @@ class Supervisor:
         station: same ports) and `populate(builder)` (adds anything else that runs in the same
         loop, e.g. the stand-in) and `realtime` (bool)."""
         self.scene, self.planner, self.cfg = scene, planner, cfg or ExecConfig()
+        self.belief = scene  # the planner's model: masses adapted from what the pushes did
+        self._belief_changed = False
         self.push_cfg = replace(planner.evalsim.cfg, horizon_s=self.cfg.push_horizon_s)
         self.hardware = hardware
         b = DiagramBuilder()
@@ -152,7 +179,13 @@ class Supervisor:
     def observed(self) -> Scene:
         """The planner's scene at the poses measured in the world (the vehicle left out)."""
         now = self.station.scene_at(self.ctx).poses()
-        return self.scene.with_poses({k: v for k, v in now.items() if k != VEHICLE})
+        return self.belief.with_poses({k: v for k, v in now.items() if k != VEHICLE})
+
+    def adapt(self, task: PushTask, before: Scene, after: Scene) -> str | None:
+        """Update the belief from one executed push (see adapt_belief); why it changed, or None."""
+        self.belief, why = adapt_belief(self.scene, self.belief, task, before, after, self.cfg)
+        self._belief_changed |= why is not None
+        return why
 
     def _advance_until(self, cond, timeout_s: float, step_s: float = 0.1) -> bool:
         t_end = self.ctx.get_time() + timeout_s
@@ -246,6 +279,8 @@ class Supervisor:
                     return self._finish("execution_failed", "the corridor is still closed", replans, executed,
                                         sims, snapshots, drive=False)
                 replans += 1
+                if self._belief_changed:
+                    self.planner, self._belief_changed = self.planner.with_scene(self.belief), False
                 new = self.planner.plan(state=obs)
                 sims += new.sim_calls
                 if new.status not in ("success", "already_clear"):
@@ -256,15 +291,17 @@ class Supervisor:
             task = queue.pop(0)
             if progress is not None:
                 progress({"task": len(executed) + 1, "obstacle": task.obstacle, "replans": replans})
+            before = self.observed()
             ok, reason = self.run_task(task)
             executed.append(task)
             obs = self.observed()
             snapshots.append(obs)
+            learned = self.adapt(task, before, obs)
             # a push cut short is judged by its result against the prediction (EvalSim accepts partial pushes)
             why = reason if not ok and reason.startswith("transit") else self.deviated(task, obs)
             if why is not None and not WCCG(obs).query(corridor=False).connected:
                 queue = []  # replan from what is observed (next loop)
-                self.replan_reasons.append(f"after {task.obstacle}: {why}")
+                self.replan_reasons.append(f"after {task.obstacle}: {why}" + (f"; {learned}" if learned else ""))
         return self._finish("success", "corridor open", replans, executed, sims, snapshots, drive=True)
 
     def _finish(self, status, reason, replans, executed, sims, snapshots, drive: bool) -> ExecResult:

@@ -172,6 +172,11 @@ class Pichs:
         out.sort(key=lambda t: t[1] + t[2])
         return out
 
+    def with_scene(self, scene: Scene) -> Pichs:
+        """The same planner (class, configurations) for a scene with other physics (its own
+        EvalSim and ModeTable: both depend on the masses)."""
+        return type(self)(scene, self.cfg, self.mode_cfg, self.evalsim.cfg)
+
     # ------------------------------------------------------------------------------------- search
 
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:

@@ -154,3 +154,33 @@ def test_look_ahead_on_the_doorway():
     d = opening_distances(s, "door", g, [(0.3, 0, 0), (-0.3, 0, 0), (0, 0.3, 0), (0, -0.3, 0)],
                           s.vehicle.width + 0.1, samples)
     assert d == [1.25, 1.25, 0.4, math.inf]
+
+
+def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
+    """adapt_belief: moved 0.02 of a predicted 0.3 m -> x1.5, again -> x2.25, then capped at x3;
+    a push that moved half its prediction or more, or one predicted to move under 5 cm, changes nothing."""
+    from dataclasses import replace
+
+    from pichs_drake.execute import ExecConfig, adapt_belief
+    from pichs_drake.search import PushTask
+
+    model = load_scene(SCENES / "one_box.yaml")
+    o = model.obstacles[0]
+    x, y, th = o.pose
+
+    def task(dx):
+        return PushTask((o.name, "wall:top"), o.name, "away+0deg", (0.3, 0.0, 0.0), [], [], {},
+                        {"poses": {o.name: [x + dx, y, th]}})
+
+    def moved(dx):
+        return replace(model, obstacles=tuple(replace(q, pose=(x + dx, y, th)) if q.name == o.name else q
+                                              for q in model.obstacles))
+
+    cfg, belief, masses = ExecConfig(), model, []
+    for _ in range(4):
+        belief, why = adapt_belief(model, belief, task(0.3), model, moved(0.02), cfg)
+        masses.append(belief.obstacle(o.name).mass / o.mass)
+    assert masses == pytest.approx([1.5, 2.25, 3.0, 3.0]) and why is None
+    assert adapt_belief(model, model, task(0.3), model, moved(0.16), cfg) == (model, None)
+    assert adapt_belief(model, model, task(0.04), model, moved(0.0), cfg) == (model, None)
+    assert "moved 0.02 m of 0.30 m" in adapt_belief(model, model, task(0.3), model, moved(0.02), cfg)[1]
