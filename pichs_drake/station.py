@@ -18,6 +18,7 @@ per-material values so that box-floor, robot-box and box-box pairs get the scene
 from __future__ import annotations
 
 import hashlib
+import logging
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
@@ -48,6 +49,16 @@ from pichs_drake import geometry as geo
 from pichs_drake.config import MODELS_DIR
 from pichs_drake.scene import Obstacle, Physics, Scene
 from pichs_drake.station_systems import PoseOutputs, RobotDrive
+
+class _NoDeformableHalfSpaceNotice(logging.Filter):
+    """Drops Drake's notice that rigid half spaces do not take part in deformable contact: this
+    world has no deformable bodies, and the notice was printed once per process, on every command."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "half spaces are not currently supported for deformable contact" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceNotice())
 
 MOVABLE_RGBA = (0.80, 0.62, 0.38, 1.0)
 FIXED_RGBA = (0.35, 0.35, 0.40, 1.0)
