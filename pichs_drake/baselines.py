@@ -175,58 +175,75 @@ def swept_route(scene: Scene) -> list[tuple[float, float]]:
 class SlPush(_Baseline):
     """sl-push: clear the route's W-wide band, obstacle by obstacle in route order."""
 
+    #: push directions tried per intruder, relative to "straight away from the route" (degrees);
+    #: then the other side. An intruder none of them clears waits for a later pass.
+    SIDE_ANGLES_DEG = (0.0, 45.0, -45.0)
+
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
-        """Push each intruding obstacle out of the band (validated by EvalSim); infeasible on the first failure."""
+        """Push each intruding obstacle out of the band (validated by EvalSim), in route order; one
+        that cannot be pushed out now is retried after the others moved; infeasible when a whole
+        pass clears none."""
         t0, root, done = self._begin(state)
         if done is not None:
             return done
         route = swept_route(root)
         line = shapely.LineString(route)
         clear = root.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
-        s, plan, sims = root, [], 0
-        intruders = sorted((o for o in root.obstacles if o.movable and geo.footprint(o).distance(line) < clear),
-                           key=lambda o: line.project(shapely.Point(o.pose[:2])))
-        for o0 in intruders:
-            o = s.obstacle(o0.name)
-            if geo.footprint(o).distance(line) >= clear:
-                continue  # an earlier push moved it out already
-            if time.perf_counter() - t0 > self.cfg.time_limit_s or sims >= self.cfg.max_sim_calls:
-                return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + 1, "budget")
-            p = np.array(o.pose[:2])
-            foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
-            side = p - foot
-            if np.linalg.norm(side) < 1e-6:  # on the route: push to its left
-                a = np.array(route[min(1, len(route) - 1)]) - np.array(route[0])
-                side = np.array([-a[1], a[0]])
-            side = side / np.linalg.norm(side)
-
-            def off(sc: Scene, name=o.name) -> bool:
-                return geo.footprint(sc.obstacle(name)).distance(line) >= clear
-
-            ok = False
-            for d in (side, -side):
-                it = _intent(o, d, "out-of-route")
-                try:
-                    mode = solve_mode(s, o, np.array(it.twist_B), self.mode_cfg)
-                except PichsError:
-                    continue
-                robots = assign_robots(s, ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
-                                                                  max(r.radius for r in s.robots),
-                                                                  self.mode_cfg.standoff_m))
-                res = self.evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name),
-                                           state=s, opened=off)
-                sims += res.simulated
-                if res.success:
-                    plan.append(_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
-                    s = s.with_poses(res.final_poses)
-                    ok = True
-                    break
-            if not ok:
-                return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + 1,
-                                    f"{o.name} could not be pushed out of the route")
+        s, plan, sims, passes = root, [], 0, 0
+        waiting = [o.name for o in sorted((o for o in root.obstacles if o.movable and
+                                           geo.footprint(o).distance(line) < clear),
+                                          key=lambda o: line.project(shapely.Point(o.pose[:2])))]
+        while waiting:
+            passes += 1
+            left = []
+            for name in waiting:
+                o = s.obstacle(name)
+                if geo.footprint(o).distance(line) >= clear:
+                    continue  # an earlier push moved it out already
+                if time.perf_counter() - t0 > self.cfg.time_limit_s or sims >= self.cfg.max_sim_calls:
+                    return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
+                res, n = self._push_out(s, o, line, route, clear)
+                sims += n
+                if res is None:
+                    left.append(name)
+                else:
+                    plan.append(res[0])
+                    s = res[1]
+            if len(left) == len(waiting):
+                return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + passes,
+                                    f"{', '.join(left)} could not be pushed out of the route")
+            waiting = left
         status = "success" if WCCG(s).query(corridor=False).connected else "infeasible"
-        return self._result(status, plan if status == "success" else [], s, t0, sims, len(plan), len(plan) + 1,
+        return self._result(status, plan if status == "success" else [], s, t0, sims, len(plan), len(plan) + passes,
                             "route cleared" if status == "success" else "route cleared, corridor still closed")
+
+    def _push_out(self, s: Scene, o, line, route, clear: float):
+        """((task, next state) or None, rollouts made) for pushing `o` out of the band around `line`."""
+        p = np.array(o.pose[:2])
+        foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
+        side = p - foot
+        if np.linalg.norm(side) < 1e-6:  # on the route: push to its left first
+            a = np.array(route[min(1, len(route) - 1)]) - np.array(route[0])
+            side = np.array([-a[1], a[0]])
+        side = side / np.linalg.norm(side)
+
+        def off(sc: Scene, name=o.name) -> bool:
+            return geo.footprint(sc.obstacle(name)).distance(line) >= clear
+
+        sims = 0
+        for d in [_rot(sgn * side, a) for sgn in (1.0, -1.0) for a in self.SIDE_ANGLES_DEG]:
+            it = _intent(o, d, "out-of-route")
+            try:
+                mode = solve_mode(s, o, np.array(it.twist_B), self.mode_cfg)
+            except PichsError:
+                continue
+            robots = assign_robots(s, ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
+                                                              max(r.radius for r in s.robots), self.mode_cfg.standoff_m))
+            res = self.evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name), state=s, opened=off)
+            sims += res.simulated
+            if res.success:
+                return (_task(o.name, (o.name, o.name), it, mode, robots, res, route=route), s.with_poses(res.final_poses)), sims
+        return None, sims
 
 
 class RecNamo(_Baseline):
