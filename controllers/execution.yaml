@@ -9,7 +9,8 @@ gap_tol_m: 0.05                # [m] the gap "did not open" when this much short
 max_replans: 3                 # [-]
 vehicle_speed_mps: 0.4         # [m/s]
 drive_timeout_s: 120.0         # [s]
-drive_margin_m: 0.02           # [m] the vehicle drives a corridor this much wider on each side when one exists
+drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
+drive_margin_max_m: 0.25       # [m] ... and as wide as one exists up to this (room at the corners)
 park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor
 adapt_stuck_fraction: 0.5      # [-] a pushed obstacle that moved less than this fraction of its predicted displacement ...
 adapt_mass_factor: 1.5         # [-] ... is believed this much heavier in the replans,

@@ -17,7 +17,6 @@ EvalSim, success test, execution and vehicle drive: `plan_run.run_plan`).
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -29,12 +28,13 @@ from pichs_drake import geometry as geo
 from pichs_drake import mechanics as mech
 from pichs_drake.corridor import corridor_polyline
 from pichs_drake.errors import InfeasibleModeError, PichsError
-from pichs_drake.intents import Intent, opening_direction
+from pichs_drake.intents import opening_direction
 from pichs_drake.lookahead import far_side_samples, moved_pose
 from pichs_drake.mode_report import assign_robots
 from pichs_drake.modes import Mode, solve_mode
 from pichs_drake.scene import Obstacle, Scene
-from pichs_drake.search import Pichs, PushTask, SearchResult, fixed_only_blocked
+from pichs_drake.push_out import intent_along, push_out, rot2d
+from pichs_drake.search import Pichs, SearchResult, fixed_only_blocked, make_task
 from pichs_drake.transit import TransitPlanner, plan_team_transit
 from pichs_drake.wccg import WCCG
 
@@ -57,28 +57,6 @@ def centred_mode(scene: Scene, o: Obstacle, d_W: np.ndarray, standoff_m: float) 
                 forces_B=np.zeros((1, 2)), J_F=0.0, J_MF=0.0, friction_B=np.zeros(3))
 
 
-def _task(name, gap, intent, mode, robots, res, beyond=None, route=None) -> PushTask:
-    return PushTask(
-        gap=gap, obstacle=name, intent=intent.label, twist_W=tuple(intent.twist_W), robots=list(robots),
-        contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
-        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()} if res is not None else {},
-        predicted=({} if res is None else
-                   {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
-                    "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
-                    "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
-        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route)
-
-
-def _intent(o: Obstacle, d_W: np.ndarray, label: str, speed: float = 0.3) -> Intent:
-    v = (float(speed * d_W[0]), float(speed * d_W[1]), 0.0)
-    return Intent(o.name, v, tuple(mech.twist_to_body(np.array(v), o.pose[2])), label)
-
-
-def _rot(d: np.ndarray, deg: float) -> np.ndarray:
-    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
-    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
-
-
 class _Baseline(Pichs):
     """Shares EvalSim, the success tests and the budgets with PICHS; overrides `plan`."""
 
@@ -95,8 +73,10 @@ class _Baseline(Pichs):
         q = WCCG(root).query(corridor=False)
         if q.connected:
             return self._result("already_clear", [], root, t0, 0, 0, 1, "the corridor exists")
-        if not (q.start_free and q.goal_free) or fixed_only_blocked(root):
+        if fixed_only_blocked(root):
             return self._result("infeasible", [], root, t0, 0, 0, 1, "fixed obstacles or walls block every corridor")
+        if not (q.start_free and q.goal_free):  # the same first pushes as PICHS's, then this planner
+            return self._clear_ends(root, t0, None)
         return None
 
 
@@ -131,12 +111,12 @@ class DfsWccg(_Baseline):
                     other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
                     away = opening_direction(g, name)
                     for deg in self.DIRECTIONS_DEG:
-                        d = _rot(away, deg)
+                        d = rot2d(away, deg)
                         try:
                             mode = centred_mode(s, o, d, self.mode_cfg.standoff_m)
                         except PichsError:
                             continue
-                        it = _intent(o, d, f"fixed{deg:+.0f}deg")
+                        it = intent_along(o, d, f"fixed{deg:+.0f}deg")
                         robots = assign_robots(s, ct.precontact_centres_W(
                             o, ct.Candidates(mode.points_B, mode.normals_B), max(r.radius for r in s.robots),
                             self.mode_cfg.standoff_m))
@@ -150,7 +130,7 @@ class DfsWccg(_Baseline):
                         if key in seen or not WCCG(child).query(corridor=False).start_free:
                             continue
                         seen.add(key)
-                        out = dfs(child, plan + [_task(name, (name, other), it, mode, robots, res, g.beyond_side)])
+                        out = dfs(child, plan + [make_task(name, (name, other), it, mode, robots, res, g.beyond_side)])
                         if out is not None:
                             return out
             return None
@@ -202,13 +182,14 @@ class SlPush(_Baseline):
                     continue  # an earlier push moved it out already
                 if time.perf_counter() - t0 > self.cfg.time_limit_s or sims >= self.cfg.max_sim_calls:
                     return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
-                res, n = self._push_out(s, o, line, route, clear)
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, self.SIDE_ANGLES_DEG)
                 sims += n
-                if res is None:
+                if out is None:
                     left.append(name)
                 else:
-                    plan.append(res[0])
-                    s = res[1]
+                    it, mode, robots, res = out
+                    plan.append(make_task(name, (name, name), it, mode, robots, res, route=route))
+                    s = s.with_poses(res.final_poses)
             if len(left) == len(waiting):
                 return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + passes,
                                     f"{', '.join(left)} could not be pushed out of the route")
@@ -216,34 +197,6 @@ class SlPush(_Baseline):
         status = "success" if WCCG(s).query(corridor=False).connected else "infeasible"
         return self._result(status, plan if status == "success" else [], s, t0, sims, len(plan), len(plan) + passes,
                             "route cleared" if status == "success" else "route cleared, corridor still closed")
-
-    def _push_out(self, s: Scene, o, line, route, clear: float):
-        """((task, next state) or None, rollouts made) for pushing `o` out of the band around `line`."""
-        p = np.array(o.pose[:2])
-        foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
-        side = p - foot
-        if np.linalg.norm(side) < 1e-6:  # on the route: push to its left first
-            a = np.array(route[min(1, len(route) - 1)]) - np.array(route[0])
-            side = np.array([-a[1], a[0]])
-        side = side / np.linalg.norm(side)
-
-        def off(sc: Scene, name=o.name) -> bool:
-            return geo.footprint(sc.obstacle(name)).distance(line) >= clear
-
-        sims = 0
-        for d in [_rot(sgn * side, a) for sgn in (1.0, -1.0) for a in self.SIDE_ANGLES_DEG]:
-            it = _intent(o, d, "out-of-route")
-            try:
-                mode = solve_mode(s, o, np.array(it.twist_B), self.mode_cfg)
-            except PichsError:
-                continue
-            robots = assign_robots(s, ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
-                                                              max(r.radius for r in s.robots), self.mode_cfg.standoff_m))
-            res = self.evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name), state=s, opened=off)
-            sims += res.simulated
-            if res.success:
-                return (_task(o.name, (o.name, o.name), it, mode, robots, res, route=route), s.with_poses(res.final_poses)), sims
-        return None, sims
 
 
 class RecNamo(_Baseline):
@@ -285,8 +238,8 @@ class RecNamo(_Baseline):
         other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]
         d = opening_direction(g, name)
         for deg in (0.0, 30.0, -30.0, 90.0, -90.0):
-            u = _rot(d, deg)
-            it = _intent(o, u, f"namo{deg:+.0f}deg")
+            u = rot2d(d, deg)
+            it = intent_along(o, u, f"namo{deg:+.0f}deg")
             pose = moved_pose(o.pose, it.twist_W, dist_m)
             fp = geo.footprint(o, pose)
             X, Y = s.workspace.size
@@ -309,7 +262,7 @@ class RecNamo(_Baseline):
             except PichsError:
                 continue
             new = s.with_poses({name: pose})
-            task = _task(name, (name, other), it, mode, robots, None, g.beyond_side)
+            task = make_task(name, (name, other), it, mode, robots, None, g.beyond_side)
             task.transit = {k: [tuple(map(float, q)) for q in p.points] for k, p in paths.items()}
             task.predicted = {"gap_width_before": round(g.width, 4), "gap_width_after": None, "time_s": None,
                               "effort": None, "poses": {name: [round(float(x), 4) for x in pose]}}

@@ -58,7 +58,8 @@ class ExecConfig:
     max_replans: int = 3  # [-]
     vehicle_speed_mps: float = 0.4  # [m/s]
     drive_timeout_s: float = 120.0  # [s]
-    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor this much wider on each side when one exists
+    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
+    drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
     park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
     adapt_stuck_fraction: float = 0.5  # [-] a pushed obstacle that moved less than this fraction of its
     # predicted displacement is harder to push than the planner believes: ...
@@ -104,6 +105,31 @@ def with_vehicle(scene: Scene) -> Scene:
     R = scene.vehicle.radius
     park = (-R - 1.0, 0.5 * scene.workspace.size[1], 0.0)
     return replace(scene, robots=scene.robots + (Robot(VEHICLE, R, park, max_speed=1.0, max_force=400.0),))
+
+
+def widest_corridor(scene: Scene, lo_m: float, hi_m: float, tol_m: float = 0.01):
+    """(margin, corridor query) for the widest corridor W + 2 margin with lo_m <= margin <= hi_m
+    (bisection to tol_m over the WCCG's connectivity), or (0, None) when even lo_m has none. A
+    shortest corridor hugs the obstacles it passes; its margin is the vehicle's room at the corners."""
+    def query(m):
+        q = WCCG(scene, scene.vehicle.width + 2 * m).query(corridor=True)
+        return q if q.connected and q.corridor else None
+
+    best = query(lo_m)
+    if best is None:
+        return 0.0, None
+    top = query(hi_m)
+    if top is not None:
+        return hi_m, top
+    a, b = lo_m, hi_m  # connected at a, not at b
+    while b - a > tol_m:
+        m = 0.5 * (a + b)
+        q = query(m)
+        if q is not None:
+            a, best = m, q
+        else:
+            b = m
+    return a, best
 
 
 def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, after: Scene,
@@ -311,9 +337,9 @@ class Supervisor:
         corridor = WCCG(obs).query(corridor=True)
         if self.hardware is not None:  # the vehicle is not ours to drive on hardware
             drive = False
-        if corridor.connected:  # drive with some room to spare where there is room
-            roomy = WCCG(obs, obs.vehicle.width + 2 * self.cfg.drive_margin_m).query(corridor=True)
-            if roomy.connected and roomy.corridor:
+        if corridor.connected:  # drive with as much room to spare as there is
+            margin, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
+            if roomy is not None:
                 corridor = roomy
         if drive and corridor.connected and corridor.corridor:
             reached, touched = self.drive_vehicle(corridor.corridor)

@@ -199,8 +199,10 @@ class Pichs:
         q = WCCG(root).query(corridor=False)
         if q.connected:
             return done("already_clear", [], root, "the corridor exists")
-        if not (q.start_free and q.goal_free) or fixed_only_blocked(root):
+        if fixed_only_blocked(root):
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
+        if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
+            return self._clear_ends(root, t0, progress)
         tie = itertools.count()
         ranked0 = self.rank(root, q.frontier_gaps)
         heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
@@ -246,7 +248,7 @@ class Pichs:
                     if key not in seen:
                         seen.add(key)
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
-                        plan = node.plan + [_task(name, other, it, mode, robots, res, g.beyond_side)]
+                        plan = node.plan + [make_task(name, (name, other), it, mode, robots, res, g.beyond_side)]
                         cq = WCCG(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
@@ -270,6 +272,43 @@ class Pichs:
         if len(batch) == 1 or self._pool is None:
             return [one(c) for c in batch]
         return list(self._pool.map(one, batch))
+
+    def _clear_ends(self, root: Scene, t0: float, progress) -> SearchResult:
+        """Push the movable obstacles off the vehicle's start and goal disks first (they may land
+        there in execution; the WCCG has no start face then), each out to W/2 + margin/2 of the
+        disk's centre, validated by EvalSim; then search from there. The plan starts with those pushes."""
+        import shapely
+
+        from pichs_drake import geometry as geo
+        from pichs_drake.push_out import push_out
+
+        R = root.vehicle.radius
+        clear = R + self.evalsim.cfg.safety_margin_m / 2
+        s, tasks, sims = root, [], 0
+        for end in (root.vehicle.start, root.vehicle.goal):
+            route = [tuple(end), (end[0] + 1e-3, end[1])]
+            for o in root.obstacles:
+                o = s.obstacle(o.name)
+                if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
+                    continue
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear)
+                sims += n
+                if out is None:
+                    return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
+                                        reason=f"{o.name} sits on the vehicle's start or goal disk and could not be "
+                                               "pushed off")
+                it, mode, robots, res = out
+                tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
+                s = s.with_poses(res.final_poses)
+        if not all(geo.footprint(o).distance(shapely.Point(e)) >= R for o in s.obstacles
+                   for e in (s.vehicle.start, s.vehicle.goal)):
+            return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
+                                reason="pushing one obstacle off the start or goal disk put another on it")
+        rest = self.plan(state=s, progress=progress)
+        return replace(rest, plan=tasks + rest.plan if rest.status in ("success", "already_clear") else [],
+                       status="success" if rest.status == "already_clear" else rest.status,
+                       planning_time_s=time.perf_counter() - t0, sim_calls=rest.sim_calls + sims,
+                       expansions=rest.expansions + len(tasks), visited=rest.visited + len(tasks))
 
     def task_opened(self, state: Scene, task: PushTask):
         """The push-success test of a plan's task in `state` (used by execution): off the route for
@@ -323,11 +362,16 @@ class Pichs:
         return out
 
 
-def _task(name: str, other: str, it, mode, robots: list[str], res: EvalResult, beyond) -> PushTask:
-    return PushTask(beyond_side=tuple(map(float, beyond)),
-        gap=(name, other), obstacle=name, intent=it.label, twist_W=tuple(it.twist_W), robots=list(robots),
+def make_task(name: str, gap: tuple[str, str], intent, mode, robots: list[str], res: EvalResult | None,
+              beyond=None, route=None) -> PushTask:
+    """The plan entry for pushing `name` with `mode` along `intent`, as rollout `res` validated it
+    (None: not simulated, rec-namo)."""
+    return PushTask(
+        gap=gap, obstacle=name, intent=intent.label, twist_W=tuple(intent.twist_W), robots=list(robots),
         contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
-        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()},
-        predicted={"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
-                   "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
-                   "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}})
+        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()} if res is not None else {},
+        predicted=({} if res is None else
+                   {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
+                    "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
+                    "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
+        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route)

@@ -184,3 +184,40 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     assert adapt_belief(model, model, task(0.3), model, moved(0.16), cfg) == (model, None)
     assert adapt_belief(model, model, task(0.04), model, moved(0.0), cfg) == (model, None)
     assert "moved 0.02 m of 0.30 m" in adapt_belief(model, model, task(0.3), model, moved(0.02), cfg)[1]
+
+
+def test_the_vehicle_drives_the_widest_corridor_there_is():
+    """widest_corridor's margin agrees with a brute force over a 5 mm grid of margins to the
+    bisection's 1 cm; the upper bound when even that is connected; nothing when the lower bound is closed."""
+    from pichs_drake.execute import widest_corridor
+    from pichs_drake.wccg import WCCG
+
+    s = load_scene(SCENES / "already_clear.yaml")
+    ok = [m for m in np.arange(0.0, 2.0, 0.005) if WCCG(s, s.vehicle.width + 2 * m).query(corridor=False).connected]
+    assert 0.0 < max(ok) < 1.99  # connected at W, closed before W + 4 m
+    m, q = widest_corridor(s, 0.0, 2.0)
+    assert max(ok) - 0.011 <= m <= max(ok) + 0.005 and q.connected
+    big, _ = widest_corridor(s, 0.0, max(ok) - 0.02)
+    assert big == pytest.approx(max(ok) - 0.02)
+    assert widest_corridor(s, max(ok) + 0.02, max(ok) + 0.1) == (0.0, None)
+
+
+@pytest.mark.parametrize("method", ["pichs", "sl-push"])
+def test_an_obstacle_on_the_goal_disk_is_pushed_off_first(method):
+    """A box left on the vehicle's goal disk (as execution can leave one): the plan's first push
+    takes it off, validated in Drake, and the predicted state has both disks free (shapely check)
+    and a corridor (the raster reference)."""
+    import shapely
+
+    from pichs_drake import geometry as geo
+    from pichs_drake.baselines import PLANNERS
+
+    s = load_scene(SCENES / "already_clear.yaml")
+    s = s.with_poses({"b": (6.8, 2.3, 0.3)})  # overlaps the goal disk (goal (7, 2), W/2 = 0.4)
+    assert geo.footprint(s.obstacle("b")).distance(shapely.Point(s.vehicle.goal)) < s.vehicle.radius
+    r = PLANNERS[method](s, SearchConfig(time_limit_s=60)).plan()
+    assert r.status == "success" and r.plan[0].obstacle == "b" and r.sim_calls >= 1
+    end = r.state
+    for p in (end.vehicle.start, end.vehicle.goal):
+        assert all(geo.footprint(o).distance(shapely.Point(p)) >= end.vehicle.radius for o in end.obstacles)
+    assert raster_ref.connected(end, end.vehicle.width)
