@@ -183,7 +183,6 @@ class EvalSim:
         self._full = _Rig.build(scene, self.cfg, meshcat)
         self.station, self.controller = self._full.station, self._full.controller
         self._rigs: dict[frozenset, _Rig] = {}
-        self._grown: dict[frozenset, frozenset] = {}  # near set -> the set its guard grew it to
         self._lock = threading.Lock()  # rollouts run in parallel threads
         self.planner = TransitPlanner(scene, self.cfg.transit)
         self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
@@ -218,10 +217,8 @@ class EvalSim:
         which also covers passages whose both sides are one component, such as a door in a doorway)."""
         sc = self.scene if state is None else state
         rig, names = self._full, frozenset(o.name for o in sc.obstacles)
-        first = names
         if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
-            first = self._near_set(sc, obstacle, gap)
-            names = self._grown.get(first, first)  # what the guard added last time from this set
+            names = self._near_set(sc, obstacle, gap)
             if len(names) < len(sc.obstacles):
                 rig = self._rig_for(names)
         t_wall = time.perf_counter()
@@ -240,9 +237,6 @@ class EvalSim:
             names = frozenset(names | res)
             grow = attempt < self.cfg.guard_retries and len(names) < len(sc.obstacles)
             rig = self._rig_for(names) if grow else self._full
-            if grow:
-                with self._lock:
-                    self._grown[first] = names
         with self._lock:
             self.stats["reduced" if rig is not self._full else "full"] += res.simulated
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)

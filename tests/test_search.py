@@ -54,6 +54,8 @@ def test_two_doors_need_two_pushes_in_order():
     assert raster_ref.connected(res.state, s.vehicle.width)
     for t in res.plan:
         assert t.predicted["time_s"] > 0 and t.predicted["effort"] > 0 and t.robots and t.transit
+    again = Pichs(s).plan()  # parallel rollouts, yet the same search: the same calls and predictions
+    assert again.sim_calls == res.sim_calls and [t.predicted for t in again.plan] == [t.predicted for t in res.plan]
     rep = run_plan(s, RunOptions())  # and in the world
     assert rep["status"] == "success" and rep["pushes"] == 2 and rep["vehicle_reached_goal"]
     assert raster_ref.connected(s.with_poses(rep["final_poses"]), s.vehicle.width)
