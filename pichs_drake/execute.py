@@ -14,10 +14,10 @@ EvalSim), settle. After each push it rebuilds the WCCG from the observed poses; 
 departs from the prediction (an obstacle more than 0.3 m or pi/4 away, or the gap did not open)
 it replans from the observed state; a pushed obstacle that barely moved (under half its predicted
 displacement) is believed heavier from then on (x1.5 a time, at most x3: the replans then choose
-pushes with more margin, more robots or another obstacle, instead of the same failing one). When the corridor exists, idle robots in the way park aside
-and the vehicle (a disk of diameter W, a body in the same plant, waiting outside the room until
-then) drives the corridor to its goal disk. Success: corridor open and the vehicle reached the goal
-without touching an obstacle.
+pushes with more margin, more robots or another obstacle, instead of the same failing one). When
+the corridor exists, idle robots in the way park aside and the vehicle (a disk of diameter W, a
+body in the same plant, waiting outside the room until then) drives the widest corridor there is
+to its goal disk. Success: corridor open and the vehicle reached the goal without touching an obstacle.
 """
 from __future__ import annotations
 
