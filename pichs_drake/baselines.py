@@ -202,6 +202,10 @@ class SlPush(_Baseline):
 class RecNamo(_Baseline):
     """rec-namo: geometric displacements of the narrowest gaps' lightest obstacles, no physics."""
 
+    def _clear_ends(self, root: Scene, t0: float, progress) -> SearchResult:
+        """No physics here, so no validated push off the start or goal disk: infeasible."""
+        return self._result("infeasible", [], root, t0, 0, 0, 1, "an obstacle sits on the vehicle's start or goal disk")
+
     def plan(self, state: Scene | None = None, progress=None) -> SearchResult:
         """Displace obstacles geometrically until the WCCG connects (0 simulation calls)."""
         t0, root, done = self._begin(state)
