@@ -76,3 +76,23 @@ def test_journal_resumes_an_interrupted_sweep(tmp_path):
     assert len(calls) == 1  # only the second job ran
     again = bench.run_jobs(jobs, progress=calls.append, journal=journal)
     assert len(calls) == 1 and again[1] == json.loads(json.dumps(rows[1]))
+
+
+def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
+    """`pichs bench --suite nominal --scenes 2 --methods all` with a short time limit: a row per
+    scene and method, statuses from the contract, every planner within its time limit (plus one
+    rollout's grace), rec-namo without simulations, success exactly for success/already_clear."""
+    limit = 3.0
+    assert main(["bench", "--suite", "nominal", "--scenes", "2", "--methods", "all", "--time-limit", str(limit),
+                 "--out", str(tmp_path), "--quiet"]) == 0
+    with open(tmp_path / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {(r["scene"], r["method"]) for r in rows} == {(f"nominal-00{i}", m) for i in range(2) for m in bench.METHODS}
+    ok = {"success", "already_clear", "infeasible", "budget_exhausted", "execution_failed"}
+    for r in rows:
+        assert r["status"] in ok, r
+        assert float(r["planning_time_s"]) <= limit + 3.0, r  # a rollout or mode batch may finish past the limit
+        assert (r["success"] == "True") == (r["status"] in ("success", "already_clear"))
+        if r["method"] == "rec-namo":
+            assert r["sim_calls"] == "0"
+    assert (tmp_path / "table.md").read_text().count("| pichs") >= 1
