@@ -300,11 +300,17 @@ class Pichs:
                 it, mode, robots, res = out
                 tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
                 s = s.with_poses(res.final_poses)
-        if not all(geo.footprint(o).distance(shapely.Point(e)) >= R for o in s.obstacles
-                   for e in (s.vehicle.start, s.vehicle.goal)):
+        q = WCCG(s).query(corridor=False)
+        if not (q.start_free and q.goal_free):
             return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
                                 reason="pushing one obstacle off the start or goal disk put another on it")
-        rest = self.plan(state=s, progress=progress)
+        cfg = self.cfg  # the rest of the search gets what is left of the budgets
+        self.cfg = replace(cfg, time_limit_s=max(0.0, cfg.time_limit_s - (time.perf_counter() - t0)),
+                           max_sim_calls=max(0, cfg.max_sim_calls - sims))
+        try:
+            rest = self.plan(state=s, progress=progress)
+        finally:
+            self.cfg = cfg
         return replace(rest, plan=tasks + rest.plan if rest.status in ("success", "already_clear") else [],
                        status="success" if rest.status == "already_clear" else rest.status,
                        planning_time_s=time.perf_counter() - t0, sim_calls=rest.sim_calls + sims,
