@@ -338,7 +338,7 @@ class Supervisor:
         if self.hardware is not None:  # the vehicle is not ours to drive on hardware
             drive = False
         if corridor.connected:  # drive with as much room to spare as there is
-            margin, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
+            _, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
             if roomy is not None:
                 corridor = roomy
         if drive and corridor.connected and corridor.corridor:
