@@ -182,7 +182,8 @@ class SlPush(_Baseline):
                     continue  # an earlier push moved it out already
                 if time.perf_counter() - t0 > self.cfg.time_limit_s or sims >= self.cfg.max_sim_calls:
                     return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
-                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, self.SIDE_ANGLES_DEG)
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, self.SIDE_ANGLES_DEG,
+                                  stop=lambda: time.perf_counter() - t0 > self.cfg.time_limit_s)
                 sims += n
                 if out is None:
                     left.append(name)
@@ -190,6 +191,8 @@ class SlPush(_Baseline):
                     it, mode, robots, res = out
                     plan.append(make_task(name, (name, name), it, mode, robots, res, route=route))
                     s = s.with_poses(res.final_poses)
+            if time.perf_counter() - t0 > self.cfg.time_limit_s:  # a push_out cut short by the limit
+                return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
             if len(left) == len(waiting):
                 return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + passes,
                                     f"{', '.join(left)} could not be pushed out of the route")

@@ -30,11 +30,12 @@ def rot2d(d: np.ndarray, deg: float) -> np.ndarray:
 
 
 def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_m: float,
-             angles_deg=(0.0, 45.0, -45.0)):
+             angles_deg=(0.0, 45.0, -45.0), stop=None):
     """((intent, mode, robots, rollout) or None, rollouts made): push `o` until its footprint is
     clear_m from the polyline `route` (two points or more; a tiny segment for a disk). Directions:
     straight away from the route's nearest point, turned by each of `angles_deg`, then the same on
-    the other side; the first EvalSim success wins."""
+    the other side; the first EvalSim success wins. `stop() -> bool` (the caller's budgets) is
+    asked before each rollout: True ends the attempt as a failure."""
     line = shapely.LineString(route)
     p = np.array(o.pose[:2])
     foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
@@ -49,6 +50,8 @@ def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_
 
     sims = 0
     for d in [rot2d(sgn * side, a) for sgn in (1.0, -1.0) for a in angles_deg]:
+        if stop is not None and stop():
+            break
         it = intent_along(o, d, "out-of-route")
         try:
             mode = solve_mode(s, o, np.array(it.twist_B), mode_cfg)

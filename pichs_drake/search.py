@@ -291,7 +291,8 @@ class Pichs:
                 o = s.obstacle(o.name)
                 if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
                     continue
-                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear)
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear,
+                                  stop=lambda: time.perf_counter() - t0 > self.cfg.time_limit_s)
                 sims += n
                 if out is None:
                     return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
