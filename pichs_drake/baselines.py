@@ -36,7 +36,6 @@ from pichs_drake.scene import Obstacle, Scene
 from pichs_drake.push_out import intent_along, push_out, rot2d
 from pichs_drake.search import Pichs, SearchResult, fixed_only_blocked, make_task
 from pichs_drake.transit import TransitPlanner, plan_team_transit
-from pichs_drake.wccg import WCCG
 
 
 def centred_mode(scene: Scene, o: Obstacle, d_W: np.ndarray, standoff_m: float) -> Mode:
@@ -70,10 +69,10 @@ class _Baseline(Pichs):
         return t0, root, self._trivial(root, t0)
 
     def _trivial(self, root: Scene, t0: float) -> SearchResult | None:
-        q = WCCG(root).query(corridor=False)
+        q = self.goal_wccg(root).query(corridor=False)
         if q.connected:
             return self._result("already_clear", [], root, t0, 0, 0, 1, "the corridor exists")
-        if fixed_only_blocked(root):
+        if fixed_only_blocked(root, self.goal_width(root)):
             return self._result("infeasible", [], root, t0, 0, 0, 1, "fixed obstacles or walls block every corridor")
         if not (q.start_free and q.goal_free):  # the same first pushes as PICHS's, then this planner
             return self._clear_ends(root, t0, None)
@@ -95,10 +94,13 @@ class DfsWccg(_Baseline):
         seen: set = set()
         from pichs_drake.search import state_key
 
-        def dfs(s: Scene, plan: list) -> list | None:
+        def check_budget() -> None:
             if time.perf_counter() - t0 > cfg.time_limit_s or stats["sims"] >= cfg.max_sim_calls:
                 raise TimeoutError
-            q = WCCG(s).query(corridor=False)
+
+        def dfs(s: Scene, plan: list) -> list | None:
+            check_budget()
+            q = self.goal_wccg(s).query(corridor=False)
             if q.connected:
                 return plan
             if len(plan) >= cfg.max_depth:
@@ -117,6 +119,7 @@ class DfsWccg(_Baseline):
                         except PichsError:
                             continue
                         it = intent_along(o, d, f"fixed{deg:+.0f}deg")
+                        check_budget()  # before each rollout: a node has up to 4 per obstacle and gap
                         robots = assign_robots(s, ct.precontact_centres_W(
                             o, ct.Candidates(mode.points_B, mode.normals_B), max(r.radius for r in s.robots),
                             self.mode_cfg.standoff_m))
@@ -127,7 +130,7 @@ class DfsWccg(_Baseline):
                             continue
                         child = s.with_poses(res.final_poses)
                         key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
-                        if key in seen or not WCCG(child).query(corridor=False).start_free:
+                        if key in seen or not self.goal_wccg(child).query(corridor=False).start_free:
                             continue
                         seen.add(key)
                         out = dfs(child, plan + [make_task(name, (name, other), it, mode, robots, res, g.beyond_side)])
@@ -197,7 +200,7 @@ class SlPush(_Baseline):
                 return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + passes,
                                     f"{', '.join(left)} could not be pushed out of the route")
             waiting = left
-        status = "success" if WCCG(s).query(corridor=False).connected else "infeasible"
+        status = "success" if self.goal_wccg(s).query(corridor=False).connected else "infeasible"
         return self._result(status, plan if status == "success" else [], s, t0, sims, len(plan), len(plan) + passes,
                             "route cleared" if status == "success" else "route cleared, corridor still closed")
 
@@ -217,7 +220,7 @@ class RecNamo(_Baseline):
         s, plan, tried = root, [], 0
         margin = self.evalsim.cfg.safety_margin_m
         while len(plan) < self.cfg.max_depth:
-            q = WCCG(s).query(corridor=False)
+            q = self.goal_wccg(s).query(corridor=False)
             if q.connected:
                 end = s
                 return self._result("success", plan, end, t0, 0, tried, len(plan) + 1, "corridor open (geometric)")

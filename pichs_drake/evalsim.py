@@ -92,27 +92,34 @@ class EvalResult:
 class TwistReference(LeafSystem):
     """The pushed obstacle's reference: its start pose moved at a constant world twist from t0.
 
-    Parameters (Context): x0, y0, theta0, vx, vy, w, t0.
+    Input `reference_params`: x0, y0, theta0 [m, m, rad], vx, vy, w [m/s, m/s, rad/s], t0 [s]
+    (EvalSim fixes it per rollout with `set`; the execution connects the PlanSupervisor to it).
 
     .. pydrake_system::
 
         name: TwistReference
+        input_ports:
+        - reference_params  (x0, y0, theta0, vx, vy, w, t0)
         output_ports:
         - obstacle_ref_W  (x, y, theta, vx, vy, w)
     """
 
     def __init__(self):
         super().__init__()
-        self.DeclareNumericParameter(BasicVector(np.zeros(7)))
+        self._params = self.DeclareVectorInputPort("reference_params", 7)
         self.DeclareVectorOutputPort("obstacle_ref_W", 6, self._calc)
 
+    @staticmethod
+    def params(pose0, twist_W, t0: float) -> np.ndarray:
+        """The `reference_params` input: start at pose0 [m, m, rad] at t0 [s], move at world twist twist_W."""
+        return np.concatenate([np.asarray(pose0, float), np.asarray(twist_W, float), [float(t0)]])
+
     def set(self, root_context, pose0, twist_W, t0: float) -> None:
-        """Start the reference at pose0 [m, m, rad] at time t0 [s], moving at world twist twist_W."""
-        ctx = self.GetMyMutableContextFromRoot(root_context)
-        ctx.get_mutable_numeric_parameter(0).SetFromVector(np.concatenate([pose0, twist_W, [t0]]))
+        """Fix the (unconnected) `reference_params` input of `root_context` (see `params`)."""
+        self._params.FixValue(self.GetMyMutableContextFromRoot(root_context), self.params(pose0, twist_W, t0))
 
     def _calc(self, context, out: BasicVector) -> None:
-        p = context.get_numeric_parameter(0).get_value()
+        p = self._params.Eval(context) if self._params.HasValue(context) else np.zeros(7)
         dt = max(0.0, context.get_time() - p[6])
         x0, y0, th0, vx, vy, w = p[:6]
         if abs(w) < 1e-9:
@@ -323,53 +330,76 @@ def verdict(reached: bool, reason: str, held: bool, before: float, after: float,
     return True, reason
 
 
+class PushMonitor:
+    """The stop rules of a running push, checked every cfg.chunk_s (EvalSim and the execution
+    supervisor share them): the gap reached W + margin or `opened` holds (success), an obstacle
+    left the room, `guard(scene)` tripped (EvalSim: a body came near one left out of the plant),
+    `held(scene)` failed two checks in a row (contact lost), or the obstacle stalled (moved under
+    stall_move_m in stall_window_s). The horizon is the caller's. A value object: it lives in the
+    supervisor's state, so `copy` copies its history."""
+
+    def __init__(self, sc: Scene, obstacle: str, gap: tuple[str, str], cfg: EvalSimConfig, opened=None,
+                 guard=None, held=None):
+        self.obstacle, self.gap, self.opened, self.guard, self.held = obstacle, gap, opened, guard, held
+        self.target_m = sc.vehicle.width + cfg.safety_margin_m
+        self.margin_m, self.stall_move_m = cfg.safety_margin_m, cfg.stall_move_m
+        self.k = int(round(cfg.stall_window_s / cfg.chunk_s))
+        self.size = sc.workspace.size
+        self.history = [np.array(sc.obstacle(obstacle).pose[:2])]
+        self.misses = 0
+
+    def __copy__(self):
+        out = object.__new__(PushMonitor)
+        out.__dict__.update(self.__dict__)
+        out.history = list(self.history)
+        return out
+
+    def check(self, now: Scene) -> tuple[bool, bool, str]:
+        """(stop, success, reason) at one check; `now` holds every body's observed pose."""
+        if self.guard is not None and self.guard(now):
+            return True, False, "a body came near one left out of the plant"
+        X, Y = self.size
+        if any(not _inside(q, X, Y) for q in now.obstacles):
+            return True, False, "an obstacle left the room"
+        if gap_width(now, self.gap) >= self.target_m:
+            return True, True, f"gap reached W + {self.margin_m:g} m"
+        if self.opened is not None and self.opened(now):
+            return True, True, f"passage open at W + {self.margin_m:g} m"
+        if self.held is not None:
+            self.misses = 0 if self.held(now) else self.misses + 1
+            if self.misses >= 2:
+                return True, False, "contact lost during the push"
+        self.history.append(np.array(now.obstacle(self.obstacle).pose[:2]))
+        h, k = self.history, self.k
+        if len(h) > k and np.linalg.norm(h[-1] - h[-1 - k]) < self.stall_move_m:
+            return True, False, "stalled: the obstacle stopped moving"
+        return False, False, ""
+
+
 def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],
                cfg: EvalSimConfig, t_start: float, opened=None, guard=None, held=None
                ) -> tuple[float, float, str, bool]:
-    """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until the
-    gap reaches W + margin, the obstacle stalls or leaves the room, or the horizon ends. Shared by
-    EvalSim and the execution supervisor. `guard(scene) -> bool` stops it early (EvalSim: a body
-    came near one left out of the plant); `held(scene) -> bool` says whether the contacts hold: two
-    checks in a row without them end the push as failed. Returns (end time, effort [J], reason, reached)."""
-    t, effort, reason, success = t_start, 0.0, "horizon reached", False
-    history = [np.array(sc.obstacle(obstacle).pose[:2])]
-    target = sc.vehicle.width + cfg.safety_margin_m
+    """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until a
+    PushMonitor rule stops it or the horizon ends, measuring the effort. Returns (end time,
+    effort [J], reason, reached)."""
+    t, effort = t_start, 0.0
+    monitor = PushMonitor(sc, obstacle, gap, cfg, opened, guard, held)
     plant = st.plant  # None on hardware: no effort measurement there
     pc = st.plant_context(ctx) if plant is not None else None
-    X, Y = sc.workspace.size
-    k = int(round(cfg.stall_window_s / cfg.chunk_s))
-    misses = 0
     while t < t_start + cfg.horizon_s - 1e-9:
         t = round(t + cfg.chunk_s, 9)
         sim.AdvanceTo(t)
         now = sc.with_poses(st.scene_at(ctx).poses())  # bodies left out of the plant stay where they are
-        if guard is not None and guard(now):
-            break
         if plant is not None:
             x = plant.GetPositionsAndVelocities(pc)
             cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
             F = st.drive.forces(x, cmd.reshape(-1, 3))
             v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
             effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
-        if any(not _inside(q, X, Y) for q in now.obstacles):
-            reason = "an obstacle left the room"
-            break
-        if gap_width(now, gap) >= target:
-            success, reason = True, f"gap reached W + {cfg.safety_margin_m:g} m"
-            break
-        if opened is not None and opened(now):
-            success, reason = True, f"passage open at W + {cfg.safety_margin_m:g} m"
-            break
-        if held is not None:
-            misses = 0 if held(now) else misses + 1
-            if misses >= 2:
-                reason = "contact lost during the push"
-                break
-        history.append(np.array(now.obstacle(obstacle).pose[:2]))
-        if len(history) > k and np.linalg.norm(history[-1] - history[-1 - k]) < cfg.stall_move_m:
-            reason = "stalled: the obstacle stopped moving"
-            break
-    return t, effort, reason, success
+        stop, success, reason = monitor.check(now)
+        if stop:
+            return t, effort, reason, success
+    return t, effort, "horizon reached", False
 
 
 class _Guard:

@@ -59,6 +59,8 @@ class SearchConfig:
     modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
+    corridor_margin_m: float = 0.02  # [m] the goal: a corridor this much wider than W on each side
+    # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W)
 
 
 @dataclass
@@ -128,10 +130,11 @@ def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
                   round(math.remainder(o.pose[2], 2 * math.pi) / res_rad)) for o in scene.obstacles if o.movable)
 
 
-def fixed_only_blocked(scene: Scene) -> bool:
-    """True when no corridor exists even with every movable obstacle removed: nothing can help."""
+def fixed_only_blocked(scene: Scene, width_m: float | None = None) -> bool:
+    """True when no corridor `width_m` wide (W by default) exists even with every movable obstacle
+    removed: nothing can help."""
     fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
-    return not WCCG(fixed).query(corridor=False).connected
+    return not WCCG(fixed, width_m).query(corridor=False).connected
 
 
 class Pichs:
@@ -172,6 +175,14 @@ class Pichs:
         out.sort(key=lambda t: t[1] + t[2])
         return out
 
+    def goal_width(self, scene: Scene) -> float:
+        """The corridor width a plan opens: W + 2 corridor_margin_m."""
+        return scene.vehicle.width + 2 * self.cfg.corridor_margin_m
+
+    def goal_wccg(self, scene: Scene) -> WCCG:
+        """The WCCG of the goal test and the frontier: at `goal_width`."""
+        return WCCG(scene, self.goal_width(scene))
+
     def with_scene(self, scene: Scene) -> Pichs:
         """The same planner (class, configurations) for a scene with other physics (its own
         EvalSim and ModeTable: both depend on the masses)."""
@@ -196,10 +207,10 @@ class Pichs:
         trace: list[dict] = []
 
         seen: set = {state_key(root, cfg.pose_res_m, cfg.pose_res_rad)}
-        q = WCCG(root).query(corridor=False)
+        q = self.goal_wccg(root).query(corridor=False)
         if q.connected:
             return done("already_clear", [], root, "the corridor exists")
-        if fixed_only_blocked(root):
+        if fixed_only_blocked(root, self.goal_width(root)):
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
         if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
             return self._clear_ends(root, t0, progress)
@@ -249,7 +260,7 @@ class Pichs:
                         seen.add(key)
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
                         plan = node.plan + [make_task(name, (name, other), it, mode, robots, res, g.beyond_side)]
-                        cq = WCCG(child).query(corridor=False)
+                        cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
                             trace[first + i_hit]["child"] = cid
@@ -301,7 +312,7 @@ class Pichs:
                 it, mode, robots, res = out
                 tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
                 s = s.with_poses(res.final_poses)
-        q = WCCG(s).query(corridor=False)
+        q = self.goal_wccg(s).query(corridor=False)
         if not (q.start_free and q.goal_free):
             return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
                                 reason="pushing one obstacle off the start or goal disk put another on it")

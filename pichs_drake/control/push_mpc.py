@@ -79,9 +79,11 @@ def _wrap(a: float) -> float:
 class PushController(LeafSystem):
     """Pushes one obstacle along a reference with the robots of a mode.
 
-    Parameters (in the Context, so one diagram serves every rollout): obstacle index, and per robot
-    an active flag, its contact point p_B and inward normal n_B on the obstacle (body frame), and
-    the motion-cone generators (3 x 2 per robot). Set them with `set_mode`.
+    The mode is an input (`push_mode`, a vector from `mode_vector`: obstacle index, and per robot
+    an active flag, its contact point p_B and inward normal n_B on the obstacle (body frame) and the
+    face's extent), so one diagram serves every rollout and a supervisor can drive it: EvalSim fixes
+    the port per rollout (`set_mode`), the execution connects it to the PlanSupervisor. Unconnected
+    and unfixed, no robot pushes.
 
     .. pydrake_system::
 
@@ -90,6 +92,7 @@ class PushController(LeafSystem):
         - obstacle_poses_W   (3 per obstacle)
         - robot_poses_W      (3 per robot)
         - obstacle_ref_W     (x, y, theta, vx, vy, w of the pushed obstacle now; see ReferenceSource)
+        - push_mode          (mode_vector: which obstacle, which robots on which contacts)
         output_ports:
         - robot_cmd_W        (3 per robot; zero for robots not in the mode)
 
@@ -109,7 +112,7 @@ class PushController(LeafSystem):
         n = self._n_rob
         # [obstacle index, (active, px, py, nx, ny, face start, face end) per robot]
         self._np = 1 + n * _BLK
-        self._param = self.DeclareNumericParameter(BasicVector(np.zeros(self._np)))
+        self._mode_in = self.DeclareVectorInputPort("push_mode", self._np)
         self._state = self.DeclareDiscreteState(3 * n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("robot_cmd_W", self._state)
@@ -121,18 +124,25 @@ class PushController(LeafSystem):
 
     # ------------------------------------------------------------------------------------------
 
-    def set_mode(self, context, obstacle: Obstacle, contacts: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Push `obstacle` with robots {name: (p_B, n_B)} (body-frame contact and inward normal)."""
+    def mode_vector(self, obstacle: Obstacle, contacts: dict[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+        """The `push_mode` input that pushes `obstacle` with robots {name: (p_B, n_B)} (body-frame
+        contact and inward normal); `contacts` empty: nobody pushes."""
         vec = np.zeros(self._np)
         vec[0] = [o.name for o in self._scene.obstacles].index(obstacle.name)
         for i, r in enumerate(self._scene.robots):
             if r.name in contacts:
                 p, nrm = (np.asarray(x, float) for x in contacts[r.name])
                 vec[1 + _BLK * i:1 + _BLK * (i + 1)] = [1.0, *p, *nrm, *face_extent_B(obstacle, p, nrm)]
-        self.GetMyMutableContextFromRoot(context).get_mutable_numeric_parameter(0).SetFromVector(vec)
+        return vec
+
+    def set_mode(self, context, obstacle: Obstacle, contacts: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Fix the (unconnected) `push_mode` input of `context` (a root context) to this mode."""
+        self._mode_in.FixValue(self.GetMyMutableContextFromRoot(context), self.mode_vector(obstacle, contacts))
 
     def _unpack(self, context):
-        vec = context.get_numeric_parameter(0).get_value()
+        if not self._mode_in.HasValue(context):
+            return 0, []
+        vec = self._mode_in.Eval(context)
         j = int(round(vec[0]))
         robots = []
         for i in range(self._n_rob):

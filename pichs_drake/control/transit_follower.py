@@ -1,6 +1,6 @@
 """The transit follower: drives robots along their planned transit paths (and the vehicle along
-its corridor). The paths live in the Context (an abstract parameter), so one diagram serves every
-task of a plan."""
+its corridor). The paths are an input (abstract), so one diagram serves every task of a plan: the
+PlanSupervisor drives it in the execution; `set_paths` fixes it where nothing is connected."""
 from __future__ import annotations
 
 import numpy as np
@@ -16,17 +16,21 @@ def timed_path(points: np.ndarray, speed_mps: float, t0_s: float) -> TimedPath:
     return TimedPath.through([(float(x), float(y), 0.0) for x, y in P], speed_mps, t0_s=t0_s)
 
 
+def paths_done(paths: dict[int, TimedPath], q: np.ndarray, t_s: float, tol_m: float) -> bool:
+    """Every path has ended at time t_s and its robot (row of poses q, (n, 3)) is within tol_m of its end."""
+    return all(t_s >= p.end_time_s and np.hypot(*(q[i, :2] - p.poses[-1, :2])) <= tol_m for i, p in paths.items())
+
+
 class TransitFollower(LeafSystem):
     """Velocity commands that move each robot with a path along it (feed-forward plus proportional
     correction, capped at `max_speed_mps`); robots without a path get zero.
-
-    Parameter (Context): {robot index: TimedPath}; set it with `set_paths`.
 
     .. pydrake_system::
 
         name: TransitFollower
         input_ports:
         - robot_poses_W  (3 per robot)
+        - paths          (abstract: {robot index: TimedPath}; unconnected and unfixed: none)
         output_ports:
         - robot_cmd_W    (3 per robot)
     """
@@ -35,24 +39,15 @@ class TransitFollower(LeafSystem):
         super().__init__()
         self._n, self._kp, self._vmax = n_robots, kp_per_s, max_speed_mps
         self._poses = self.DeclareVectorInputPort("robot_poses_W", 3 * n_robots)
-        self._param = self.DeclareAbstractParameter(AbstractValue.Make({}))
+        self._paths = self.DeclareAbstractInputPort("paths", AbstractValue.Make({}))
         self.DeclareVectorOutputPort("robot_cmd_W", 3 * n_robots, self._calc)
 
     def set_paths(self, root_context, paths: dict[int, TimedPath]) -> None:
-        """Set the paths ({robot index: TimedPath}) in the follower's parameter of `root_context`; others stop."""
-        ctx = self.GetMyMutableContextFromRoot(root_context)
-        ctx.get_mutable_abstract_parameter(self._param).set_value(dict(paths))
-
-    def done(self, root_context, tol_m: float) -> bool:
-        """Every path has ended and its robot is within tol_m of the end."""
-        ctx = self.GetMyContextFromRoot(root_context)
-        paths = ctx.get_abstract_parameter(self._param).get_value()
-        q = self._poses.Eval(ctx).reshape(-1, 3)
-        t = ctx.get_time()
-        return all(t >= p.end_time_s and np.hypot(*(q[i, :2] - p.poses[-1, :2])) <= tol_m for i, p in paths.items())
+        """Fix the (unconnected) `paths` input of `root_context` ({robot index: TimedPath}); others stop."""
+        self._paths.FixValue(self.GetMyMutableContextFromRoot(root_context), AbstractValue.Make(dict(paths)))
 
     def _calc(self, context, out: BasicVector) -> None:
-        paths = context.get_abstract_parameter(self._param).get_value()
+        paths = self._paths.Eval(context) if self._paths.HasValue(context) else {}
         q = self._poses.Eval(context).reshape(-1, 3)
         cmd = np.zeros((self._n, 3))
         for i, path in paths.items():

@@ -1,0 +1,52 @@
+"""The execution supervisor is a Drake system whose state (the plan and its progress) lives in the Context."""
+import math
+from pathlib import Path
+
+from pydrake.systems.analysis import Simulator
+
+from pichs_drake.execute import ExecConfig, Supervisor
+from pichs_drake.scene import load_scene
+from pichs_drake.search import Pichs
+from pichs_drake.wccg import WCCG
+
+SCENES = Path(__file__).parent / "scenes"
+
+
+def _advance_until(sim, sup, phases, t_max_s: float) -> str:
+    ctx = sim.get_context()
+    while sup.progress(ctx).phase not in phases and ctx.get_time() < t_max_s:
+        sim.AdvanceTo(round(ctx.get_time() + 0.1, 9))
+    return sup.progress(ctx).phase
+
+
+def test_the_plan_and_its_progress_live_in_the_context():
+    """A context cloned mid-push holds the whole run: a second Simulator from the clone finishes the
+    clearing exactly as the original does (same phase sequence end, same measured poses), and the
+    corridor is open at the end of both. Also: before `start` nothing moves (phase idle)."""
+    s = load_scene(SCENES / "one_box.yaml")
+    planner = Pichs(s)
+    res = planner.plan()
+    assert res.status == "success" and len(res.plan) == 1
+    ex = Supervisor(s, planner, ExecConfig())
+    sup = ex.supervisor
+    ex.sim.AdvanceTo(1.0)
+    assert sup.progress(ex.ctx).phase == "idle"
+    now, start = ex.station.scene_at(ex.ctx).poses(), ex.world.poses()
+    assert max(math.dist(now[k][:2], start[k][:2]) for k in start) < 1e-3
+    sup.start(ex.ctx, res.plan)
+    assert _advance_until(ex.sim, sup, {"push"}, 60.0) == "push"
+    ex.sim.AdvanceTo(ex.ctx.get_time() + 1.0)  # into the push
+    p = sup.progress(ex.ctx)
+    assert p.phase == "push" and p.task.obstacle == res.plan[0].obstacle and p.mode is not None
+    twin_ctx = ex.ctx.Clone()
+    twin = Simulator(ex.diagram, twin_ctx)
+    twin.Initialize()
+    ends = {"enter", "park", "done"}
+    assert _advance_until(ex.sim, sup, ends, 120.0) in ends
+    assert _advance_until(twin, sup, ends, 120.0) in ends
+    a, b = sup.progress(ex.ctx), sup.progress(twin_ctx)
+    assert a.status == b.status == "success" and len(a.executed) == len(b.executed) == 1
+    assert abs(a.clearing_time_s - b.clearing_time_s) < 1e-9
+    pa, pb = ex.station.scene_at(ex.ctx).poses(), ex.station.scene_at(twin_ctx).poses()
+    assert max(math.dist(pa[k][:2], pb[k][:2]) for k in pa) < 1e-6
+    assert WCCG(s.with_poses({k: v for k, v in pa.items() if k != "vehicle"})).query(corridor=False).connected
