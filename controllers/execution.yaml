@@ -1,5 +1,6 @@
 # Execution in the world (pichs_drake.execute.ExecConfig).
 time_step_s: 0.005             # [s] world plant step (finer than EvalSim's 10 ms)
+tick_s: 0.05                   # [s] the supervisor system's update period
 push_horizon_s: 10.0           # [s] longest push
 transit_timeout_s: 60.0        # [s]
 arrive_tol_m: 0.03             # [m] a robot has arrived at its pre-contact pose

@@ -13,3 +13,4 @@ workers: 2                     # [-] rollouts run in parallel threads (a batch o
 modes_per_obstacle: 3          # [-] (intent, mode) candidates simulated per obstacle and gap, at most
 grid_m: 0.1                    # [m] presearch grid
 vehicle_speed_mps: 0.5         # [m/s] the vehicle's cruise speed (presearch travel cost)
+corridor_margin_m: 0.02        # [m] the goal: a corridor this much wider than W on each side (the vehicle's room)

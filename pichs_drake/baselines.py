@@ -107,7 +107,7 @@ class DfsWccg(_Baseline):
                 return None
             stats["exp"] += 1
             for g in q.frontier_gaps:
-                opened = self.opened_test(s, far_side_samples(s, g.beyond_side, s.vehicle.width))
+                opened = self.opened_test(s, far_side_samples(s, g.beyond_side, self.goal_width(s)))
                 for name in g.movable:
                     o = s.obstacle(name)
                     other = g.bridge.obstacles[1] if g.bridge.obstacles[0] == name else g.bridge.obstacles[0]

@@ -234,7 +234,7 @@ class Pichs:
             if progress is not None:
                 progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                           "elapsed_s": time.perf_counter() - t0})
-            samples = far_side_samples(node.state, g.beyond_side, node.state.vehicle.width)
+            samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
             opened = self.opened_test(node.state, samples)
             for name in g.movable:
                 cands = self._candidates(node.state, name, g, samples)
@@ -341,7 +341,7 @@ class Pichs:
             return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
         if task.beyond_side is None:
             return None
-        return self.opened_test(state, far_side_samples(state, task.beyond_side, state.vehicle.width))
+        return self.opened_test(state, far_side_samples(state, task.beyond_side, self.goal_width(state)))
 
     def opened_test(self, state: Scene, samples: np.ndarray | None):
         """EvalSim's second success test for a gap of `state`: the face beyond it (`samples`, from

@@ -223,3 +223,22 @@ def test_an_obstacle_on_the_goal_disk_is_pushed_off_first(method):
     for p in (end.vehicle.start, end.vehicle.goal):
         assert all(geo.footprint(o).distance(shapely.Point(p)) >= end.vehicle.radius for o in end.obstacles)
     assert raster_ref.connected(end, end.vehicle.width)
+
+
+def test_a_corridor_exactly_w_wide_is_not_the_goal():
+    """one_box with the door slid down to leave a W + 2 cm doorway: a disk of diameter W passes
+    with 1 cm on each side (raster check), W + 4 cm does not; the planner's goal is W + 2 x 2 cm,
+    so it is not already_clear: it pushes, and its predicted end state has the wider corridor."""
+    from dataclasses import replace
+
+    s = load_scene(SCENES / "one_box.yaml")
+    W = s.vehicle.width
+    s = s.with_poses({"door": (4.0, 2.4 + W + 0.02 + 0.3, 0.0)})
+    assert raster_ref.connected(s, W) and not raster_ref.connected(s, W + 0.04)
+    p = Pichs(s)
+    assert p.goal_width(s) == pytest.approx(W + 0.04)
+    r = p.plan()
+    assert r.status == "success" and len(r.plan) >= 1
+    assert raster_ref.connected(r.state, W + 0.04)
+    loose = Pichs(s, replace(SearchConfig(), corridor_margin_m=0.0))
+    assert loose.plan().status == "already_clear"
