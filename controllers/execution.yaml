@@ -9,6 +9,7 @@ replan_angle_rad: 0.7853981633974483  # [rad] (pi/4)
 gap_tol_m: 0.05                # [m] the gap "did not open" when this much short of its prediction
 max_replans: 3                 # [-]
 vehicle_speed_mps: 0.4         # [m/s]
+vehicle_dwell_s: 1.0           # [s] the vehicle's reference waits this long at each corner of its corridor
 drive_timeout_s: 120.0         # [s]
 drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
 drive_margin_max_m: 0.25       # [m] ... and as wide as one exists up to this (room at the corners)

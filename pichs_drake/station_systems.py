@@ -1,6 +1,8 @@
 """Small LeafSystems inside the station: the robots' force-capped velocity drive and pose outputs."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -37,6 +39,8 @@ class RobotDrive(LeafSystem):
                 self._u_idx[i, k] = plant.GetJointActuatorByName(jn, m).input_start()
         self._max_force = np.array([r.max_force for r in scene.robots])
         self._max_speed = np.array([r.max_speed for r in scene.robots])
+        self._max_force_l = [float(r.max_force) for r in scene.robots]
+        self._max_speed_l = [float(r.max_speed) for r in scene.robots]
         self._kd = cfg.drive_gain_N_per_mps
         self._kyaw = cfg.drive_yaw_gain_Nm_per_radps
         self._tau_max = cfg.max_yaw_torque_Nm
@@ -46,17 +50,23 @@ class RobotDrive(LeafSystem):
         self.DeclareVectorOutputPort("actuation", self._nu, self._calc)
 
     def forces(self, x: np.ndarray, cmd: np.ndarray) -> np.ndarray:
-        """Per-robot (Fx, Fy, tau) for plant state x and commands cmd (n x 3)."""
+        """Per-robot (Fx, Fy, tau) for plant state x and commands cmd (n x 3). Plain floats per
+        robot: this runs every plant step, and numpy's overhead on 2-4 rows was most of its cost."""
         v = x[self._v_idx]
-        v_xy = cmd[:, :2].copy()
-        speed = np.linalg.norm(v_xy, axis=1)
-        scale = np.where(speed > self._max_speed, self._max_speed / np.maximum(speed, 1e-12), 1.0)
-        v_xy *= scale[:, None]
-        f = self._kd * (v_xy - v[:, :2])
-        fn = np.linalg.norm(f, axis=1)
-        f *= np.where(fn > self._max_force, self._max_force / np.maximum(fn, 1e-12), 1.0)[:, None]
-        tau = np.clip(self._kyaw * (cmd[:, 2] - v[:, 2]), -self._tau_max, self._tau_max)
-        return np.column_stack([f, tau])
+        out = np.empty((len(self._max_force), 3))
+        kd, kyaw, tau_max = self._kd, self._kyaw, self._tau_max
+        for i, (vmax, fmax) in enumerate(zip(self._max_speed_l, self._max_force_l)):
+            cx, cy, cw = float(cmd[i, 0]), float(cmd[i, 1]), float(cmd[i, 2])
+            sp = math.hypot(cx, cy)
+            if sp > vmax:
+                cx, cy = cx * vmax / sp, cy * vmax / sp
+            fx, fy = kd * (cx - float(v[i, 0])), kd * (cy - float(v[i, 1]))
+            fn = math.hypot(fx, fy)
+            if fn > fmax:
+                fx, fy = fx * fmax / fn, fy * fmax / fn
+            tau = min(max(kyaw * (cw - float(v[i, 2])), -tau_max), tau_max)
+            out[i] = fx, fy, tau
+        return out
 
     def _calc(self, context, output: BasicVector) -> None:
         x = self._state_port.Eval(context)

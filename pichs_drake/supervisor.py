@@ -57,6 +57,7 @@ class ExecConfig:
     gap_tol_m: float = 0.05  # [m] the gap "did not open" when this much short of its prediction
     max_replans: int = 3  # [-]
     vehicle_speed_mps: float = 0.4  # [m/s]
+    vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
     drive_timeout_s: float = 120.0  # [s]
     drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
     drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
@@ -123,7 +124,8 @@ def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, aft
 def park_goals(obs: Scene, corridor: list[tuple[float, float]], clearance_m: float,
                planner: TransitPlanner) -> dict[str, np.ndarray]:
     """Where idle robots standing in the vehicle's swept corridor go: the nearest free 10 cm grid
-    cell at least (vehicle radius + robot radius + clearance_m) from the corridor's centre line."""
+    cell at least (vehicle radius + robot radius + clearance_m) from the corridor's centre line,
+    clear of the other robots (where they stand and where they park)."""
     line = shapely.LineString(corridor)
     R = obs.vehicle.radius
     X, Y = obs.workspace.size
@@ -135,9 +137,9 @@ def park_goals(obs: Scene, corridor: list[tuple[float, float]], clearance_m: flo
         need = R + r.radius + clearance_m
         if line.distance(shapely.Point(r.pose[:2])) >= need:
             continue
-        ok = planner.clear(cells, r.radius + planner.cfg.margin_m) & (off_line >= need)
-        for g in goals.values():
-            ok &= np.hypot(*(cells - g).T) > 2 * r.radius + 0.05
+        others = [(np.array(q.pose[:2]), q.radius + planner.cfg.margin_m) for q in obs.robots if q.name != r.name]
+        others += [(g, r.radius + planner.cfg.margin_m) for g in goals.values()]  # (the others stand still or park)
+        ok = planner.clear(cells, r.radius + planner.cfg.margin_m, others) & (off_line >= need)
         if ok.any():
             cand = cells[ok]
             goals[r.name] = cand[np.argmin(np.hypot(*(cand - np.array(r.pose[:2])).T))]
@@ -416,7 +418,7 @@ class PlanSupervisor(LeafSystem):
         v = self.scene.vehicle
         if math.dist(poses[VEHICLE][:2], v.start) > self.cfg.arrive_tol_m:
             return  # not there yet
-        path = timed_path(np.array(p.corridor), self.cfg.vehicle_speed_mps, t)
+        path = timed_path(np.array(p.corridor), self.cfg.vehicle_speed_mps, t, self.cfg.vehicle_dwell_s)
         p.paths = {self._index[VEHICLE]: path}
         p.until_s, p.phase = path.end_time_s + self.cfg.drive_timeout_s, "drive"
 

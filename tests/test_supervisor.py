@@ -50,3 +50,31 @@ def test_the_plan_and_its_progress_live_in_the_context():
     pa, pb = ex.station.scene_at(ex.ctx).poses(), ex.station.scene_at(twin_ctx).poses()
     assert max(math.dist(pa[k][:2], pb[k][:2]) for k in pa) < 1e-6
     assert WCCG(s.with_poses({k: v for k, v in pa.items() if k != "vehicle"})).query(corridor=False).connected
+
+
+def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
+    """r0 stands on the vehicle's line; the nearest cells off the swept corridor, on both sides,
+    are where r1 and r2 stand (nominal-012 parked r0 onto r1: the team's transit failed and r0
+    stayed in the vehicle's way). Its goal must be off the corridor by R + r + clearance and clear
+    of the others' disks."""
+    import numpy as np
+    import shapely
+
+    from pichs_drake.scene import Robot
+    from pichs_drake.supervisor import park_goals
+    from pichs_drake.transit import TransitConfig, TransitPlanner
+
+    s = load_scene(SCENES / "already_clear.yaml")
+    y = s.vehicle.start[1]
+    line = [tuple(s.vehicle.start), tuple(s.vehicle.goal)]
+    need = s.vehicle.radius + 0.18 + 0.05
+    x_mid = 0.5 * (s.vehicle.start[0] + s.vehicle.goal[0])
+    blockers = [(x_mid, y + need + 0.05, 0.0), (x_mid, y - need - 0.05, 0.0)]  # just beyond the corridor
+    from dataclasses import replace
+    s = replace(s, robots=(Robot("r0", 0.18, (x_mid, y, 0.0)), Robot("r1", 0.18, blockers[0]),
+                           Robot("r2", 0.18, blockers[1])))
+    goals = park_goals(s, line, 0.05, TransitPlanner(s, TransitConfig()))
+    assert set(goals) == {"r0"}
+    g = goals["r0"]
+    assert shapely.LineString(line).distance(shapely.Point(g)) >= need - 1e-9
+    assert min(np.hypot(*(g - np.array(b[:2]))) for b in blockers) >= 2 * 0.18

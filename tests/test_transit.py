@@ -96,3 +96,21 @@ def test_controllers_yaml_matches_the_defaults():
     from pichs_drake.config import CONTROLLERS_DIR, load_config
 
     assert load_config(TransitConfig, CONTROLLERS_DIR / "transit.yaml") == TransitConfig()
+
+
+def test_timed_path_dwells_at_corners():
+    """(0,0) -> (1,0) -> (1,1) at 0.5 m/s with a 1 s dwell: 2 s, wait at the corner, 2 s; the
+    reference stands still at the corner (zero velocity) and the end is at 5 s."""
+    import numpy as np
+
+    from pichs_drake.control.transit_follower import timed_path
+
+    p = timed_path(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0.5, 10.0, dwell_s=1.0)
+    assert p.end_time_s == pytest.approx(15.0)
+    pos, vel = p.sample(12.5)
+    np.testing.assert_allclose(pos[:2], [1.0, 0.0])
+    np.testing.assert_allclose(vel, 0.0, atol=1e-12)
+    pos, vel = p.sample(14.0)
+    np.testing.assert_allclose(pos[:2], [1.0, 0.5])
+    np.testing.assert_allclose(vel[:2], [0.0, 0.5])
+    assert timed_path(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0.5, 10.0).end_time_s == pytest.approx(14.0)

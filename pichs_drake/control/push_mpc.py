@@ -38,7 +38,7 @@ from pichs_drake.scene import Obstacle, Scene
 class PushMpcConfig:
     """controllers/push_mpc.yaml"""
 
-    period_s: float = 0.05  # [s] control period (20 Hz)
+    period_s: float = 0.1  # [s] control period (10 Hz: half the cost of 20 Hz in a rollout, see docs/control.md)
     horizon: int = 15  # [-] prediction steps
     step_s: float = 0.1  # [s] prediction step (the horizon looks horizon x step_s ahead)
     q_position: float = 100.0  # [1/m^2] weight of position error

@@ -10,10 +10,24 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pichs_drake.control.reference import TimedPath
 
 
-def timed_path(points: np.ndarray, speed_mps: float, t0_s: float) -> TimedPath:
-    """A robot's waypoints (k, 2) as a TimedPath at constant speed, starting at t0_s (heading 0)."""
+def timed_path(points: np.ndarray, speed_mps: float, t0_s: float, dwell_s: float = 0.0) -> TimedPath:
+    """A robot's waypoints (k, 2) as a TimedPath at constant speed, starting at t0_s (heading 0).
+    `dwell_s` > 0: the reference waits that long at each interior waypoint, so a body that lags
+    its reference (a heavy one at its force limit) reaches the corner before it turns instead of
+    cutting it (a taut corridor hugs the obstacles at its corners)."""
     P = np.asarray(points, float)
-    return TimedPath.through([(float(x), float(y), 0.0) for x, y in P], speed_mps, t0_s=t0_s)
+    if dwell_s <= 0.0 or len(P) < 3:
+        return TimedPath.through([(float(x), float(y), 0.0) for x, y in P], speed_mps, t0_s=t0_s)
+    t, times, knots = t0_s, [t0_s], [P[0]]
+    for k in range(1, len(P)):
+        t += float(np.hypot(*(P[k] - P[k - 1]))) / speed_mps
+        times.append(t)
+        knots.append(P[k])
+        if k < len(P) - 1:
+            t += dwell_s
+            times.append(t)
+            knots.append(P[k])
+    return TimedPath(np.array(times), np.column_stack([np.array(knots), np.zeros(len(knots))]))
 
 
 def paths_done(paths: dict[int, TimedPath], q: np.ndarray, t_s: float, tol_m: float) -> bool:
