@@ -1,5 +1,5 @@
 # Online push controller (pichs_drake.control.push_mpc.PushMpcConfig).
-period_s: 0.1                  # [s] control period (10 Hz)
+period_s: 0.05                 # [s] control period (20 Hz)
 horizon: 15                    # [-] prediction steps
 step_s: 0.1                    # [s] prediction step (looks 1.5 s ahead)
 q_position: 100.0              # [1/m^2] weight of position error

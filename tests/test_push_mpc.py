@@ -38,8 +38,7 @@ def test_recovers_after_a_kick_with_two_robots():
     r = tuning.closed_loop(s, tuning.line(1.2), kick_at_s=2.0, kick=(0.0, 0.6, 0.9))
     after = slice(19, 30)  # 2.0 s to 3.0 s
     assert r.position_error_m[after].max() > 0.015 and r.heading_error_deg[after].max() > 2.0  # knocked off
-    # and it came back (measured at 10 Hz: 1.5 cm, 0.74 deg; at 20 Hz: 1.6 cm, 0.25 deg)
-    assert r.position_error_m[-1] < 0.025 and r.heading_error_deg[-1] < 1.0
+    assert r.position_error_m[-1] < 0.025 and r.heading_error_deg[-1] < 0.5  # and it came back
     # both robots are pressing on their face (within 1 cm of touching), and along the face no
     # farther from their contact points than the slip the controller tolerates (+1 cm)
     fin = r.final_scene
@@ -70,3 +69,18 @@ def test_a_saved_tuning_loads_back(tmp_path):
     cfg = PushMpcConfig(q_heading=5.0, slip_deadband_m=0.04, r_twist=[1.0, 2.0, 0.5])
     f = save_config(cfg, tmp_path / "tuned.yaml", "my tuning")
     assert f.read_text().startswith("# my tuning") and load_config(PushMpcConfig, f) == cfg
+
+
+def test_closed_form_prediction_equals_the_recursion():
+    """The constant-twist preview's closed form (used in every rollout) against the general
+    horizon recursion, on random poses, references (turning ones included) and generators."""
+    from pichs_drake.control.push_mpc import PushController, PushMpcConfig
+
+    c = PushController(tuning.box_scene((0.6, 1.0), robots=2), PushMpcConfig())
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        G = rng.normal(size=(3, 4))
+        x = rng.normal(size=3) * [1.0, 1.0, 3.0]
+        ref = np.concatenate([rng.normal(size=3) * [1.0, 1.0, 3.0], rng.normal(size=3) * [0.3, 0.3, 0.5]])
+        for a, b in zip(c._prediction_const(x, ref, G), c._prediction_loop(x, ref, G)):
+            np.testing.assert_allclose(a, b, atol=1e-12)

@@ -38,7 +38,7 @@ from pichs_drake.scene import Obstacle, Scene
 class PushMpcConfig:
     """controllers/push_mpc.yaml"""
 
-    period_s: float = 0.1  # [s] control period (10 Hz: half the cost of 20 Hz in a rollout, see docs/control.md)
+    period_s: float = 0.05  # [s] control period (20 Hz)
     horizon: int = 15  # [-] prediction steps
     step_s: float = 0.1  # [s] prediction step (the horizon looks horizon x step_s ahead)
     q_position: float = 100.0  # [1/m^2] weight of position error
@@ -234,7 +234,42 @@ class PushController(LeafSystem):
 
     def prediction(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
         """Linearised pose errors over the horizon: e = f + S mu (e_1..e_H stacked), and the
-        reference body twists nu_r (stacked), for generators G (3, m)."""
+        reference body twists nu_r (stacked), for generators G (3, m). The constant-twist preview
+        (no `reference` callable) has it in closed form (`_prediction_const`); this recursion is
+        the general case and the closed form's test reference."""
+        if self._reference is None:
+            return self._prediction_const(x, ref, G)
+        return self._prediction_loop(x, ref, G, t)
+
+    def _prediction_const(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray):
+        """`prediction` for a reference moving at the constant world twist v = ref[3:]. Then
+        A_k = I + a e_3^T with a = (-v_y dt, v_x dt) the same at every step (the body twist turns
+        with the heading, its world image does not), the step is v dt, and
+            e_k[2] = e_0[2] - k w dt,   e_{k+1}[0:2] = e_k[0:2] + a e_k[2] - v_xy dt,
+            S[k, 0:2, block j] = R_j G_xy dt + (k - j) a G_w dt,   S[k, 2, block j] = G_w dt   (j <= k)."""
+        H, dt = self.cfg.horizon, self.cfg.step_s
+        m = G.shape[1]
+        v = ref[3:]
+        e0 = x - ref[:3]
+        e0[2] = _wrap(e0[2])
+        a = np.array([-v[1] * dt, v[0] * dt])
+        k = np.arange(H)
+        th = ref[2] + v[2] * dt * k  # reference headings r_0 .. r_{H-1}
+        c, sn = np.cos(th), np.sin(th)
+        e2 = e0[2] - _wrap(v[2] * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
+        e01 = e0[:2] + np.cumsum(a[None] * e2[:H, None] - v[:2] * dt, axis=0)  # e_1 .. e_H
+        f = np.column_stack([e01, e2[1:]]).ravel()
+        nu_ref = np.column_stack([c * v[0] + sn * v[1], -sn * v[0] + c * v[1], np.full(H, v[2])]).ravel()
+        RG = dt * np.stack([c[:, None] * G[0] - sn[:, None] * G[1], sn[:, None] * G[0] + c[:, None] * G[1]], 1)  # (H, 2, m)
+        lag = (k[:, None] - k[None, :]).astype(float)  # k - j
+        low = lag >= 0
+        S = np.zeros((H, 3, H, m))
+        S[:, :2] = (RG.transpose(1, 0, 2)[None] + (lag * dt)[:, None, :, None] * a[None, :, None, None]
+                    * G[2][None, None, None, :]) * low[:, None, :, None]
+        S[:, 2] = low[:, :, None] * (dt * G[2])[None, None, :]
+        return S.reshape(3 * H, H * m), f, nu_ref
+
+    def _prediction_loop(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
         cfg = self.cfg
         H, dt = cfg.horizon, cfg.step_s
         m = G.shape[1]
@@ -274,13 +309,14 @@ class PushController(LeafSystem):
         key = (G.tobytes(), b"".join(np.asarray(p, float).tobytes() for p in points))
         if key not in cache:
             H = self.cfg.horizon
-            T = np.kron(np.eye(H), G)
-            TtR = T.T * np.tile(np.asarray(self.cfg.r_twist, float), H)
-            HT = 2 * TtR @ T + 1e-6 * np.eye(T.shape[1])
+            I_H = np.eye(H)
+            GtR = G.T * np.asarray(self.cfg.r_twist, float)  # T = kron(I, G) is block diagonal
+            TtR = np.kron(I_H, GtR)
+            HT = np.kron(I_H, 2 * GtR @ G) + 1e-6 * np.eye(H * G.shape[1])
             C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
             if len(cache) > 64:
                 cache.clear()
-            cache[key] = (TtR, HT, np.kron(np.eye(H), C))
+            cache[key] = (TtR, HT, np.kron(I_H, C))
         return cache[key]
 
     def _program(self, n: int, n_rows: int):

@@ -1,7 +1,7 @@
 """`pichs hardware`, `pichs sim-hardware` and `pichs replay`: the closed loop over LCM.
 
 The planner, supervisor, transit follower and push controller are those of `pichs plan`
-(`execute.Supervisor`), unchanged; only the station differs (`make_station(scene, hardware=True)`:
+(`execute.Supervisor` around `supervisor.PlanSupervisor`), unchanged; only the station differs (`make_station(scene, hardware=True)`:
 poses from PICHS_POSE, commands to PICHS_CMD). With `--standin`, a Drake-simulated stand-in for
 the robots and the motion capture runs in the same process on the same bus (memq:// in tests).
 """
