@@ -35,8 +35,7 @@ from pichs_drake.evalsim import TwistReference
 from pichs_drake.scene import Scene
 from pichs_drake.search import Pichs, PushTask, SearchResult
 from pichs_drake.station import StationConfig, make_station
-from pichs_drake.supervisor import (VEHICLE, ExecConfig, PlanSupervisor, adapt_belief, widest_corridor,  # noqa: F401
-                                    with_vehicle)
+from pichs_drake.supervisor import VEHICLE, ExecConfig, PlanSupervisor, with_vehicle
 
 
 @dataclass
@@ -120,11 +119,6 @@ class Supervisor:
         if hardware is not None and hardware.realtime:
             self.sim.set_target_realtime_rate(1.0)
         self.sim.Initialize()
-
-    @property
-    def planner(self) -> Pichs:
-        """The planner the replans use (rebuilt when the belief changed)."""
-        return self.supervisor.planner
 
     @property
     def belief(self) -> Scene:

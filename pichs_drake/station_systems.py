@@ -37,10 +37,8 @@ class RobotDrive(LeafSystem):
             for k, jn in enumerate(("x", "y", "yaw")):
                 self._v_idx[i, k] = nq + plant.GetJointByName(jn, m).velocity_start()
                 self._u_idx[i, k] = plant.GetJointActuatorByName(jn, m).input_start()
-        self._max_force = np.array([r.max_force for r in scene.robots])
-        self._max_speed = np.array([r.max_speed for r in scene.robots])
-        self._max_force_l = [float(r.max_force) for r in scene.robots]
-        self._max_speed_l = [float(r.max_speed) for r in scene.robots]
+        self._max_force = [float(r.max_force) for r in scene.robots]  # plain floats: see `forces`
+        self._max_speed = [float(r.max_speed) for r in scene.robots]
         self._kd = cfg.drive_gain_N_per_mps
         self._kyaw = cfg.drive_yaw_gain_Nm_per_radps
         self._tau_max = cfg.max_yaw_torque_Nm
@@ -55,7 +53,7 @@ class RobotDrive(LeafSystem):
         v = x[self._v_idx]
         out = np.empty((len(self._max_force), 3))
         kd, kyaw, tau_max = self._kd, self._kyaw, self._tau_max
-        for i, (vmax, fmax) in enumerate(zip(self._max_speed_l, self._max_force_l)):
+        for i, (vmax, fmax) in enumerate(zip(self._max_speed, self._max_force)):
             cx, cy, cw = float(cmd[i, 0]), float(cmd[i, 1]), float(cmd[i, 2])
             sp = math.hypot(cx, cy)
             if sp > vmax:

@@ -154,7 +154,6 @@ class Progress:
     phase: str = "idle"  # idle | next | transit | push | settle | judge | park | enter | drive | done
     queue: list = field(default_factory=list)  # PushTasks still to run
     belief: Scene | None = None  # the planner's model (masses adapted from what the pushes did)
-    belief_changed: bool = False
     executed: list = field(default_factory=list)  # PushTasks run
     snapshots: list = field(default_factory=list)  # observed after each task
     replans: int = 0
@@ -208,7 +207,7 @@ class PlanSupervisor(LeafSystem):
                  drive: bool = True):
         super().__init__()
         self.scene, self.world, self.cfg, self.push_cfg, self.drive = scene, world, cfg, push_cfg, drive
-        self._planner, self._planner_for = planner, scene
+        self._planners = {self._masses(scene): planner}  # a cache: the planner follows from the belief
         self._controller = controller
         self._names_obs = [o.name for o in world.obstacles]
         self._names_rob = [r.name for r in world.robots]
@@ -226,9 +225,17 @@ class PlanSupervisor(LeafSystem):
 
     # ------------------------------------------------------------------------------------ access
 
-    @property
-    def planner(self):
-        return self._planner
+    @staticmethod
+    def _masses(scene: Scene) -> tuple:
+        return tuple(o.mass for o in scene.obstacles)
+
+    def planner_for(self, belief: Scene):
+        """The planner for a belief (the scene's planner rebuilt for its masses, `Pichs.with_scene`;
+        cached per set of masses: derived from the state, not state of its own)."""
+        key = self._masses(belief)
+        if key not in self._planners:
+            self._planners[key] = next(iter(self._planners.values())).with_scene(belief)
+        return self._planners[key]
 
     def start(self, root_context, plan: list[PushTask]) -> None:
         """Load a plan into the supervisor's state in `root_context`; it starts at the next tick."""
@@ -273,15 +280,13 @@ class PlanSupervisor(LeafSystem):
     def _next(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         cfg = self.cfg
         obs = self._observed(p, poses)
-        if self._planner.goal_wccg(obs).query(corridor=False).connected:  # the planner's goal (W + 2 margin)
+        if self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:  # the planner's goal (W + 2 margin)
             return self._end(p, t, obs, "success", "corridor open", drive=True)
         if not p.queue:
             if p.replans >= cfg.max_replans:
                 return self._end(p, t, obs, "execution_failed", "the corridor is still closed", drive=False)
             p.replans += 1
-            if p.belief_changed:
-                self._planner, p.belief_changed = self._planner.with_scene(p.belief), False
-            new = self._planner.plan(state=obs)
+            new = self.planner_for(p.belief).plan(state=obs)
             p.sims += new.sim_calls
             if new.status not in ("success", "already_clear"):
                 return self._end(p, t, obs, "execution_failed", f"replan: {new.status} ({new.reason})", drive=False)
@@ -320,7 +325,7 @@ class PlanSupervisor(LeafSystem):
             o = obs.obstacle(p.task.obstacle)
             p.mode = self._controller.mode_vector(o, p.contacts)
             p.ref = TwistReference.params(o.pose, p.task.twist_W, t)
-            opened = self._planner.task_opened(obs, p.task)
+            opened = self.planner_for(p.belief).task_opened(obs, p.task)
             p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, self.push_cfg, opened)
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
@@ -353,10 +358,9 @@ class PlanSupervisor(LeafSystem):
         learned = None
         if not transit_failed:  # a push that never started says nothing about the obstacle's mass
             p.belief, learned = adapt_belief(self.scene, p.belief, task, p.before, obs, self.cfg)
-            p.belief_changed |= learned is not None
         # a push cut short is judged by its result against the prediction (EvalSim accepts partial pushes)
         why = p.task_reason if transit_failed else self.deviated(task, obs)
-        if why is not None and not self._planner.goal_wccg(obs).query(corridor=False).connected:
+        if why is not None and not self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:
             p.queue = []  # replan from what is observed (at `next`)
             p.reasons.append(f"after {task.obstacle}: {why}" + (f"; {learned}" if learned else ""))
         p.task, p.phase = None, "next"
@@ -372,7 +376,7 @@ class PlanSupervisor(LeafSystem):
             if math.dist(pr[:2], q[:2]) > self.cfg.replan_dist_m or \
                     abs(math.remainder(pr[2] - q[2], 2 * math.pi)) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(pr[:2], q[:2]):.2f} m from its predicted pose"
-        opened = self._planner.task_opened(obs, task)
+        opened = self.planner_for(obs).task_opened(obs, task)
         if opened is not None and opened(obs):
             return None
         if task.predicted.get("gap_width_after") is not None and task.gap[0] != task.gap[1]:

@@ -163,7 +163,7 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     a push that moved half its prediction or more, or one predicted to move under 5 cm, changes nothing."""
     from dataclasses import replace
 
-    from pichs_drake.execute import ExecConfig, adapt_belief
+    from pichs_drake.supervisor import ExecConfig, adapt_belief
     from pichs_drake.search import PushTask
 
     model = load_scene(SCENES / "one_box.yaml")
@@ -191,7 +191,7 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
 def test_the_vehicle_drives_the_widest_corridor_there_is():
     """widest_corridor's margin agrees with a brute force over a 5 mm grid of margins to the
     bisection's 1 cm; the upper bound when even that is connected; nothing when the lower bound is closed."""
-    from pichs_drake.execute import widest_corridor
+    from pichs_drake.supervisor import widest_corridor
     from pichs_drake.wccg import WCCG
 
     s = load_scene(SCENES / "already_clear.yaml")

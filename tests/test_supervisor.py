@@ -78,3 +78,19 @@ def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
     g = goals["r0"]
     assert shapely.LineString(line).distance(shapely.Point(g)) >= need - 1e-9
     assert min(np.hypot(*(g - np.array(b[:2]))) for b in blockers) >= 2 * 0.18
+
+
+def test_the_replanner_follows_the_belief_in_the_context():
+    """The planner a replan uses is derived from the belief held in the state: the same masses give
+    the same planner, heavier ones a planner whose scene (and EvalSim) has those masses."""
+    from dataclasses import replace
+
+    s = load_scene(SCENES / "one_box.yaml")
+    planner = Pichs(s)
+    sup = Supervisor(s, planner, ExecConfig()).supervisor
+    assert sup.planner_for(s) is planner
+    heavy = replace(s, obstacles=tuple(replace(o, mass=3 * o.mass) for o in s.obstacles))
+    p = sup.planner_for(heavy)
+    assert p is not planner and p is sup.planner_for(heavy)
+    assert p.scene.obstacle("door").mass == 3 * s.obstacle("door").mass
+    assert p.evalsim.scene.obstacle("door").mass == 3 * s.obstacle("door").mass
