@@ -41,7 +41,10 @@ class CostToGo:
         pts = shapely.points(P)
         ph = scene.physics
         for o in scene.obstacles:
-            near = shapely.distance(pts, geo.footprint(o)) < R
+            fp = geo.footprint(o)
+            x0, y0, x1, y1 = fp.bounds  # only cells within R of its bounding box can be near it
+            box = np.flatnonzero((P[:, 0] > x0 - R) & (P[:, 0] < x1 + R) & (P[:, 1] > y0 - R) & (P[:, 1] < y1 + R))
+            near = box[shapely.distance(pts[box], fp) < R]
             if not o.movable:
                 cost[near] = np.inf
             else:

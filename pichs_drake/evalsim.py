@@ -10,7 +10,8 @@
    the obstacles' physics (execution, Part 5, drives it in the simulation);
 2. push: the controller pushes the obstacle along the intent until the target gap reaches W plus the
    safety margin (success), progress stalls, or the horizon ends;
-3. settle: the robots stop and the scene comes to rest.
+3. settle: the robots stop and the scene comes to rest (until every joint is slower than
+   `rest_speed`, at most `settle_s`).
 
 Success needs the gap at W + margin (or the passage open), or widened by `min_widening_m` in a push
 that held its contacts to the horizon, or by `partial_widening_m` in one cut short (contact lost in
@@ -55,7 +56,9 @@ class EvalSimConfig:
     # controller's slip dead band along it) has lost its contact: the push stops there
     partial_widening_m: float = 0.1  # [m] a push cut short (contact lost, stalled) still succeeds if the
     # gap widened this much: the state it leaves is a real, simulated step toward the corridor
-    settle_s: float = 0.5  # [s]
+    settle_s: float = 0.5  # [s] settling after the push at most ...
+    settle_check_s: float = 0.1  # [s] ... checked this often: it ends when every body is at rest
+    rest_speed: float = 0.01  # [m/s, rad/s] at rest: every joint speed of the plant below this
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
     guard_m: float = 0.05  # [m] ... and redo the rollout if a body comes this close to a left-out one:
@@ -235,17 +238,7 @@ class EvalSim:
             before = gap_width(sc, gap)
             return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
                               1e3 * (time.perf_counter() - t_wall), simulated=False)
-        for attempt in range(self.cfg.guard_retries + 2):  # a trip adds the approached obstacles, then: whole scene
-            res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened)
-            if isinstance(res, EvalResult):
-                break
-            with self._lock:
-                self.stats["fallbacks"] += 1
-            names = frozenset(names | res)
-            grow = attempt < self.cfg.guard_retries and len(names) < len(sc.obstacles)
-            rig = self._rig_for(names) if grow else self._full
-        with self._lock:
-            self.stats["reduced" if rig is not self._full else "full"] += res.simulated
+        res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened)
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
         return res
 
@@ -262,49 +255,38 @@ class EvalSim:
         planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
         return pre, contacts, plan_team_transit(sc, pre, planner=planner)
 
-    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened):
-        """One rollout on `rig`; or, when it must be redone with more bodies (guard), the names of
-        the left-out obstacles that a moving body approached."""
-        cfg, st, ctrl = self.cfg, rig.station, rig.controller
-        full = rig is self._full
+    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened
+             ) -> EvalResult:
+        """One rollout from `sc` with the robots at their pre-contact poses `pre`: push, then settle.
+        It starts on `rig`; when a moving body comes near an obstacle left out of it, the run hands
+        over to a rig that has that obstacle too (`_Live.handover`), from the last check before."""
+        cfg = self.cfg
         o = sc.obstacle(obstacle)
         before = gap_width(sc, gap)
         transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
-        ctx = rig.base.Clone()
-        st.set_poses(ctx, sc.poses())
-        st.set_poses(ctx, {k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
-        ctrl.set_mode(ctx, o, contacts)
-        rig.reference.set(ctx, np.array(o.pose), np.asarray(twist_W, float), 0.0)
-        if on_context is not None:
-            on_context(ctx)
-        sim = Simulator(rig.diagram, ctx)
-        sim.Initialize()
-        simulated = {p.name for p in rig.scene.obstacles}
-        left_out = {q.name: geo.footprint(q) for q in sc.obstacles if q.name not in simulated}
-        guard = None if full or not left_out else _Guard(left_out, cfg.guard_m, st.scene_at(ctx))
+        start = sc.with_poses({k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
+        live = _Live(self, start, o, contacts, np.asarray(twist_W, float), rig, on_context)
+
         def held_now(now: Scene) -> bool:
             return _contact_held(now, obstacle, contacts, cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m,
                                  sc)
 
-        t, effort, reason, success = push_phase(sim, ctx, st, ctrl, sc, obstacle, gap, cfg, 0.0, opened, guard,
-                                                held_now)
-        if guard is not None and guard.tripped:
-            return frozenset(guard.near)
-        push_s = t
-        X, Y = sc.workspace.size
-        target = sc.vehicle.width + cfg.safety_margin_m
-        held = _contact_held(st.scene_at(ctx), obstacle, contacts, cfg.contact_tol_m,
-                             cfg.contact_tol_m + cfg.mpc.slip_deadband_m, sc)
-        ctrl.set_mode(ctx, o, {})  # robots stop
-        sim.AdvanceTo(t + cfg.settle_s)
-        final = sc.with_poses(st.scene_at(ctx).poses())
-        if guard is not None and guard(final):
-            return frozenset(guard.near)
+        monitor = PushMonitor(sc, obstacle, gap, cfg, opened, held_now)
+        t, effort, reason, success = push_phase(live, monitor, cfg)
+        held = held_now(live.scene())
+        live.stop_robots()
+        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda now: live.at_rest(cfg.rest_speed))  # settle
+        final = sc.with_poses(live.scene().poses())
+        with self._lock:
+            self.stats["reduced" if live.rig is not self._full else "full"] += 1
+            self.stats["fallbacks"] += live.handovers
         after = gap_width(final, gap)
+        X, Y = sc.workspace.size
         inside = all(_inside(q, X, Y) for q in final.obstacles)
         is_open = opened is not None and opened(final)
+        target = sc.vehicle.width + cfg.safety_margin_m
         success, reason = verdict(success, reason, held, before, after, target, inside, is_open, cfg)
-        return EvalResult(success, reason, gap, before, after, transit_s + push_s + cfg.settle_s, effort,
+        return EvalResult(success, reason, gap, before, after, transit_s + t, effort,
                           final.poses(), 0.0,  # wall_ms: set by rollout
                           transit={k: p.points for k, p in paths.items()})
 
@@ -333,14 +315,12 @@ def verdict(reached: bool, reason: str, held: bool, before: float, after: float,
 class PushMonitor:
     """The stop rules of a running push, checked every cfg.chunk_s (EvalSim and the execution
     supervisor share them): the gap reached W + margin or `opened` holds (success), an obstacle
-    left the room, `guard(scene)` tripped (EvalSim: a body came near one left out of the plant),
-    `held(scene)` failed two checks in a row (contact lost), or the obstacle stalled (moved under
+    left the room, `held(scene)` failed two checks in a row (contact lost), or the obstacle stalled (moved under
     stall_move_m in stall_window_s). The horizon is the caller's. A value object: it lives in the
     supervisor's state, so `copy` copies its history."""
 
-    def __init__(self, sc: Scene, obstacle: str, gap: tuple[str, str], cfg: EvalSimConfig, opened=None,
-                 guard=None, held=None):
-        self.obstacle, self.gap, self.opened, self.guard, self.held = obstacle, gap, opened, guard, held
+    def __init__(self, sc: Scene, obstacle: str, gap: tuple[str, str], cfg: EvalSimConfig, opened=None, held=None):
+        self.obstacle, self.gap, self.opened, self.held = obstacle, gap, opened, held
         self.target_m = sc.vehicle.width + cfg.safety_margin_m
         self.margin_m, self.stall_move_m = cfg.safety_margin_m, cfg.stall_move_m
         self.k = int(round(cfg.stall_window_s / cfg.chunk_s))
@@ -356,8 +336,6 @@ class PushMonitor:
 
     def check(self, now: Scene) -> tuple[bool, bool, str]:
         """(stop, success, reason) at one check; `now` holds every body's observed pose."""
-        if self.guard is not None and self.guard(now):
-            return True, False, "a body came near one left out of the plant"
         X, Y = self.size
         if any(not _inside(q, X, Y) for q in now.obstacles):
             return True, False, "an obstacle left the room"
@@ -376,30 +354,119 @@ class PushMonitor:
         return False, False, ""
 
 
-def push_phase(sim: Simulator, ctx, st, controller, sc: Scene, obstacle: str, gap: tuple[str, str],
-               cfg: EvalSimConfig, t_start: float, opened=None, guard=None, held=None
-               ) -> tuple[float, float, str, bool]:
-    """Advance a running push (mode and reference already set) in checks of cfg.chunk_s until a
+def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig) -> tuple[float, float, str, bool]:
+    """Advance a started push (mode and reference set) in checks of cfg.chunk_s until a
     PushMonitor rule stops it or the horizon ends, measuring the effort. Returns (end time,
     effort [J], reason, reached)."""
-    t, effort = t_start, 0.0
-    monitor = PushMonitor(sc, obstacle, gap, cfg, opened, guard, held)
-    plant = st.plant  # None on hardware: no effort measurement there
-    pc = st.plant_context(ctx) if plant is not None else None
-    while t < t_start + cfg.horizon_s - 1e-9:
-        t = round(t + cfg.chunk_s, 9)
-        sim.AdvanceTo(t)
-        now = sc.with_poses(st.scene_at(ctx).poses())  # bodies left out of the plant stay where they are
-        if plant is not None:
-            x = plant.GetPositionsAndVelocities(pc)
-            cmd = controller.GetOutputPort("robot_cmd_W").Eval(controller.GetMyContextFromRoot(ctx))
-            F = st.drive.forces(x, cmd.reshape(-1, 3))
-            v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(ctx)).reshape(-1, 3)
-            effort += float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum()) * cfg.chunk_s
+    effort, end = 0.0, ["horizon reached", False]
+
+    def check(now: Scene) -> bool:
+        nonlocal effort
+        effort += live.power_W() * cfg.chunk_s
         stop, success, reason = monitor.check(now)
         if stop:
-            return t, effort, reason, success
-    return t, effort, "horizon reached", False
+            end[:] = [reason, success]
+        return stop
+
+    t = live.advance(0.0, cfg.horizon_s, cfg.chunk_s, check)
+    return t, effort, end[0], end[1]
+
+
+class _Live:
+    """A rollout in progress: the rig that simulates it, its context and its simulator.
+
+    `advance` moves it on in checks. When the guard trips (a body that has moved came within
+    guard_m of an obstacle left out of the rig), the run goes back to the previous check, where
+    every moving body was still guard_m clear of the left-out ones (so none can have touched them
+    yet), and continues from there on a rig that also has the approached obstacles (after
+    cfg.guard_retries such handovers: on the whole scene). The simulated bodies' poses and
+    velocities and the controller's held command carry over; the joining obstacles start at rest
+    where they were. Nothing simulated is thrown away."""
+
+    def __init__(self, ev: "EvalSim", start: Scene, o, contacts: dict, twist_W: np.ndarray, rig: _Rig,
+                 on_context=None):
+        self.ev, self.start, self.o, self.contacts, self.twist_W = ev, start, o, contacts, twist_W
+        self.pushing, self.handovers = True, 0
+        self._enter(rig, 0.0, None, on_context)
+
+    def _enter(self, rig: _Rig, t: float, bodies: dict | None, on_context=None, u=None) -> None:
+        st, ctrl = rig.station, rig.controller
+        ctx = rig.base.Clone()
+        st.set_poses(ctx, self.start.poses())
+        if bodies:
+            pc = st.plant_context(ctx)
+            models = {**st.obstacle_models, **st.robot_models}
+            for name, (q, v) in bodies.items():
+                st.plant.SetPositions(pc, models[name], q)
+                st.plant.SetVelocities(pc, models[name], v)
+            ctrl.GetMyMutableContextFromRoot(ctx).SetDiscreteState(u)
+        ctrl.set_mode(ctx, self.o, self.contacts if self.pushing else {})
+        rig.reference.set(ctx, np.array(self.o.pose), self.twist_W, 0.0)
+        if on_context is not None:
+            on_context(ctx)
+        ctx.SetTime(t)
+        self.rig, self.ctx = rig, ctx
+        self.sim = Simulator(rig.diagram, ctx)
+        self.sim.Initialize()
+        simulated = {p.name for p in rig.scene.obstacles}
+        left_out = {q.name: geo.shape2d(q) for q in self.start.obstacles if q.name not in simulated}
+        full = rig is self.ev._full
+        self.guard = None if full or not left_out else _Guard(left_out, self.ev.cfg.guard_m, self.start)
+
+    def _snapshot(self, t: float):
+        st = self.rig.station
+        pc = st.plant_context(self.ctx)
+        bodies = {n: (st.plant.GetPositions(pc, m), st.plant.GetVelocities(pc, m))
+                  for n, m in {**st.obstacle_models, **st.robot_models}.items()}
+        u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state_vector().CopyToVector()
+        return t, bodies, u
+
+    def _handover(self, snap) -> None:
+        t, bodies, u = snap
+        names = frozenset(p.name for p in self.rig.scene.obstacles) | self.guard.near
+        self.handovers += 1
+        grow = self.handovers <= self.ev.cfg.guard_retries and len(names) < len(self.start.obstacles)
+        self._enter(self.ev._rig_for(names) if grow else self.ev._full, t, bodies, u=u)
+
+    def scene(self) -> Scene:
+        """Every body's pose now (obstacles left out of the rig where they started)."""
+        return self.start.with_poses(self.rig.station.scene_at(self.ctx).poses())
+
+    def power_W(self) -> float:
+        """sum_i |F_i . v_i| now: the drive's (capped) forces times the robots' velocities [W]."""
+        st, ctrl = self.rig.station, self.rig.controller
+        x = st.plant.GetPositionsAndVelocities(st.plant_context(self.ctx))
+        cmd = ctrl.GetOutputPort("robot_cmd_W").Eval(ctrl.GetMyContextFromRoot(self.ctx))
+        F = st.drive.forces(x, cmd.reshape(-1, 3))
+        v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(self.ctx)).reshape(-1, 3)
+        return float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum())
+
+    def at_rest(self, speed: float) -> bool:
+        """Every joint of the rig's plant slower than `speed` [m/s or rad/s]."""
+        st = self.rig.station
+        return float(np.abs(st.plant.GetVelocities(st.plant_context(self.ctx))).max(initial=0.0)) < speed
+
+    def stop_robots(self) -> None:
+        """From now on no robot pushes (also on a rig handed over to later)."""
+        self.pushing = False
+        self.rig.controller.set_mode(self.ctx, self.o, {})
+
+    def advance(self, t: float, t_end: float, chunk_s: float, check=None) -> float:
+        """Simulate from t to t_end in steps of chunk_s, calling `check(scene) -> stop` after each
+        (never on a step that the guard rejected). Returns the time reached."""
+        snap = self._snapshot(t)
+        while t < t_end - 1e-9:
+            t_next = round(min(t + chunk_s, t_end), 9)
+            self.sim.AdvanceTo(t_next)
+            now = self.scene()
+            if self.guard is not None and self.guard(now):
+                self._handover(snap)
+                continue
+            t = t_next
+            if check is not None and check(now):
+                return t
+            snap = self._snapshot(t)
+        return t
 
 
 class _Guard:
@@ -408,7 +475,7 @@ class _Guard:
     `near` collects the left-out obstacles that were approached (to be simulated on the retry)."""
 
     def __init__(self, left_out: dict, margin_m: float, start: Scene):
-        self._left = left_out  # name -> footprint
+        self._left = {n: (s, *_bounds(s)) for n, s in left_out.items()}  # name -> (Shape2d, lower, upper)
         self._margin = margin_m
         self._start = {**{o.name: o.pose for o in start.obstacles}, **{r.name: r.pose for r in start.robots}}
         self.near: set[str] = set()
@@ -422,20 +489,26 @@ class _Guard:
         return math.dist(p0[:2], pose[:2]) > 0.01 or abs(p0[2] - pose[2]) > 0.02
 
     def __call__(self, now: Scene) -> bool:
-        import shapely
-
-        moving = [geo.footprint(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
-        moving += [shapely.Point(r.pose[:2]).buffer(r.radius) for r in now.robots
+        moving = [geo.shape2d(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
+        moving += [geo.disk(r.pose[:2], r.radius) for r in now.robots
                    if r.name in self._start and self._moved(r.name, r.pose)]
-        for name, fp in self._left.items():
-            if any(m.distance(fp) < self._margin for m in moving):
+        boxes = [(m, *_bounds(m)) for m in moving]
+        d = self._margin
+        for name, (fp, lo, hi) in self._left.items():
+            if any((lo - d < hi_m).all() and (lo_m < hi + d).all() and geo.distance(m, fp) < d
+                   for m, lo_m, hi_m in boxes):
                 self.near.add(name)
         return self.tripped
 
 
 def _inside(o, X: float, Y: float, tol: float = 0.02) -> bool:
-    b = geo.footprint(o).bounds
-    return b[0] >= -tol and b[1] >= -tol and b[2] <= X + tol and b[3] <= Y + tol
+    lo, hi = _bounds(geo.shape2d(o))
+    return lo[0] >= -tol and lo[1] >= -tol and hi[0] <= X + tol and hi[1] <= Y + tol
+
+
+def _bounds(s: geo.Shape2d) -> tuple[np.ndarray, np.ndarray]:
+    """Axis-aligned bounds (lower, upper corner) of an exact planar shape."""
+    return s.core_W.min(0) - s.rho, s.core_W.max(0) + s.rho
 
 
 def _contact_held(scene: Scene, obstacle: str, contacts: dict, tol_normal_m: float, tol_along_m: float,

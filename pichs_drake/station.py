@@ -79,6 +79,8 @@ class StationConfig:
     drive_yaw_gain_Nm_per_radps: float = 20.0  # [N m/(rad/s)]
     max_yaw_torque_Nm: float = 20.0  # [N m]
     wall_thickness_m: float = 0.2  # [m] walls sit outside the room
+    rigid_resolution_m: float = 0.1  # [m] edge length of the rigid cylinders' contact meshes: a 16-gon
+    # at r = 0.25 m (spin friction 2 % under the round disk's; 0.05 m doubles the step cost of a cylinder)
 
 
 def friction_materials(ph: Physics) -> tuple[float, float, float, float]:
@@ -261,6 +263,7 @@ def obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
         el.remove(el.find("geometry"))
         el.insert(0, _geometry_element(o, h))
     props = body.find("collision").find("{http://drake.mit.edu}proximity_properties")
+    props.find("{http://drake.mit.edu}mesh_resolution_hint").set("value", repr(cfg.rigid_resolution_m))
     for tag in ("mu_dynamic", "mu_static"):
         props.find(f"{{http://drake.mit.edu}}{tag}").set("value", repr(mu_obstacle))
     root.find("joint[@name='z']").find("origin").set("xyz", f"0 0 {0.5 * h!r}")

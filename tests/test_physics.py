@@ -53,6 +53,36 @@ def test_launched_obstacle_stops_after_coulomb_distance(shape):
     assert np.allclose(st.plant.GetVelocities(st.plant_context(ctx)), 0.0, atol=1e-3)  # at rest
 
 
+@pytest.mark.parametrize("shape", ["box", "cylinder"])
+def test_spun_obstacle_stops_after_the_pressure_patch_time(shape):
+    """Spun in place at w0, a uniform pressure patch brakes with torque mu m g k (k the patch's mean
+    distance from the centre: 2R/3 for a disk, numerically for a rectangle), so it stops after
+    t = Izz w0 / (mu m g k). The contact mesh must approximate the patch: a coarse polygon for the
+    cylinder (rigid_resolution_m), or a single point (which never stops), would miss this."""
+    scene = one_box_scene(shape=shape)
+    o = scene.obstacle("b")
+    if shape == "cylinder":
+        k, izz = 2.0 * o.radius / 3.0, 0.5 * o.mass * o.radius ** 2
+    else:
+        a, b = o.size
+        g = np.stack(np.meshgrid(np.linspace(-a / 2, a / 2, 401), np.linspace(-b / 2, b / 2, 401)), -1)
+        k, izz = float(np.linalg.norm(g, axis=-1).mean()), o.mass * (a * a + b * b) / 12.0
+    st = make_station(scene)
+    ctx = st.create_context()
+    w0 = 6.0
+    st.set_obstacle_velocity(ctx, "b", (0.0, 0.0, w0))
+    sim = Simulator(st.diagram, ctx)
+    expected = izz * w0 / (0.4 * o.mass * 9.81 * k)
+    t, dt = 0.0, 0.005
+    while st.plant.GetVelocities(st.plant_context(ctx), st.obstacle_models["b"])[3] > 0.05 * w0 and t < 3.0:
+        t += dt
+        sim.AdvanceTo(t)
+    stopped = t / 0.95  # linear decay: 95 % of the spin is gone at 0.95 of the stop time
+    # Drake's rigid box mesh puts the patch's pressure on 4 triangles about the centre: ~14 % less
+    # spin friction than the uniform patch (measured 16 % later stop); the cylinder's 16-gon 1 %
+    assert abs(stopped - expected) / expected < (0.20 if shape == "box" else 0.05), (stopped, expected)
+
+
 def test_stop_distance_scales_with_friction():
     # Half the friction, twice the slide: a check that mu_ground really reaches the box-floor pair.
     scene = one_box_scene(mu_ground=0.2)
