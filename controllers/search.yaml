@@ -3,13 +3,13 @@ time_limit_s: 100.0            # [s] planning budget (wall time)
 max_sim_calls: 200             # [-] simulation budget (EvalSim rollouts)
 gaps_per_node: 8               # [-] ranked frontier gaps a node may expand (best first, one per pop)
 alpha_s_per_J: 0.02            # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
-heuristic_weight: 2.0          # [-] f = chi + weight * min_g Cost(g) (1: the paper's; 2 dives deeper sooner)
+heuristic_weight: 3.0          # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
 presearch: true                # [-] add C_pre (cost to go beyond the gap) to the gap ranking
 mode_table: true               # [-] reuse modes through a ModeTable
 pose_res_m: 0.05               # [m] states closer than this (and pose_res_rad) are the same state
 pose_res_rad: 0.1              # [rad]
 max_depth: 10                  # [-] pushes in one plan at most
-workers: 2                     # [-] rollouts run in parallel threads (a batch of candidates, read in order)
+workers: 2                     # [-] rollouts run in parallel (this process and workers - 1 forked ones; read in order)
 modes_per_obstacle: 3          # [-] (intent, mode) candidates simulated per obstacle and gap, at most
 grid_m: 0.1                    # [m] presearch grid
 vehicle_speed_mps: 0.5         # [m/s] the vehicle's cruise speed (presearch travel cost)

@@ -12,15 +12,15 @@ gaps (WCCG) are ranked by Cost(g) = C(g | L, SR) + C_pre(g):
 Expansion is selective: a popped node expands its next-ranked gap only and goes back into the
 queue with the one after (up to `gaps_per_node`), at f = chi + Cost(that gap). For the gap, each
 movable obstacle's best modes (Part 3, through the ModeTable unless it is switched off) are rolled
-out by EvalSim (Part 4) in order until one succeeds (`workers` at a time in parallel threads; the
-first success in order counts, every rollout counts as a simulation call): that push is a child with
+out by EvalSim (Part 4) in order until one succeeds (the obstacles' next candidates `workers` at a
+time in parallel processes, `rollout_pool.py`; the first success in order counts, every rollout counts
+as a simulation call): that push is a child with
 chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
 rounded) are pruned. Time and simulation budgets end the search with an honest status.
 """
 from __future__ import annotations
 
 import heapq
-from concurrent.futures import ThreadPoolExecutor
 import itertools
 import math
 import time
@@ -35,6 +35,7 @@ from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
 from pichs_drake.intents import best_modes_for_gap, intents_for_gap
 from pichs_drake.lookahead import far_side_samples, opening_distances, passage_open
 from pichs_drake.mode_report import assign_robots
+from pichs_drake.rollout_pool import RolloutPool
 from pichs_drake.modes import ModeConfig
 from pichs_drake.modetable import ModeTable
 from pichs_drake.scene import Scene
@@ -49,13 +50,13 @@ class SearchConfig:
     max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
     gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
     alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
-    heuristic_weight: float = 2.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; 2 dives deeper sooner)
+    heuristic_weight: float = 3.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
     presearch: bool = True  # [-] add C_pre (cost to go beyond the gap) to the gap ranking
     mode_table: bool = True  # [-] reuse modes through a ModeTable
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
     pose_res_rad: float = 0.1  # [rad]
     max_depth: int = 10  # [-] pushes in one plan at most
-    workers: int = 2  # [-] rollouts run in parallel threads (a batch of candidates, read in order)
+    workers: int = 2  # [-] rollouts run in parallel (this process and workers - 1 forked ones; read in order)
     modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
@@ -105,11 +106,26 @@ class SearchResult:
     reason: str = ""
     ranked: list[tuple[FrontierGap, float, float]] = field(default_factory=list)  # root: (gap, C, C_pre)
     trace: list[dict] = field(default_factory=list)  # every rollout: node, child, gap, obstacle, intent, outcome
+    # (and `spare`: rolled out beside an earlier candidate of its obstacle that succeeded; not used)
 
     @property
     def pushes(self) -> int:
         """Pushes in the plan."""
         return len(self.plan)
+
+
+@dataclass
+class _Lane:
+    """One movable obstacle's candidates during an expansion: the next to try, and the first success."""
+
+    name: str
+    cands: list
+    k: int = 0
+    hit: tuple | None = None  # (candidate, EvalResult, trace index)
+
+    @property
+    def done(self) -> bool:
+        return self.hit is not None or self.k >= len(self.cands)
 
 
 @dataclass(order=True)
@@ -148,7 +164,6 @@ class Pichs:
         self.evalsim = EvalSim(scene, eval_cfg)
         self.table = (table or ModeTable()) if self.cfg.mode_table else None
         self._mode_solves = 0
-        self._pool = ThreadPoolExecutor(self.cfg.workers) if self.cfg.workers > 1 else None
 
     # ------------------------------------------------------------------------------------ ranking
 
@@ -218,42 +233,53 @@ class Pichs:
         ranked0 = self.rank(root, q.frontier_gaps)
         heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
                       [], ranked0)]
-        while heap:
-            node = heapq.heappop(heap)
-            if node.gaps is None:  # goal test on pop
-                return done("success", node.plan, node.state, "corridor open", ranked0)
-            if len(node.plan) >= cfg.max_depth:
-                continue
-            # selective expansion: one gap per pop; the node returns with its next-ranked gap
-            g = node.gaps[node.k][0]
-            if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
-                _, c, p = node.gaps[node.k + 1]
-                heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
-                                           node.state, node.plan, node.gaps, node.k + 1, node.nid))
-            expansions += 1
-            if progress is not None:
-                progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
-                          "elapsed_s": time.perf_counter() - t0})
-            samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
-            opened = self.opened_test(node.state, samples)
-            for name in g.movable:
-                cands = self._candidates(node.state, name, g, samples)
-                for k in range(0, len(cands), cfg.workers):
+        with RolloutPool(self, cfg.workers) as pool:
+            while heap:
+                node = heapq.heappop(heap)
+                if node.gaps is None:  # goal test on pop
+                    return done("success", node.plan, node.state, "corridor open", ranked0)
+                if len(node.plan) >= cfg.max_depth:
+                    continue
+                # selective expansion: one gap per pop; the node returns with its next-ranked gap
+                g = node.gaps[node.k][0]
+                if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
+                    _, c, p = node.gaps[node.k + 1]
+                    heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
+                                               node.state, node.plan, node.gaps, node.k + 1, node.nid))
+                expansions += 1
+                if progress is not None:
+                    progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
+                              "elapsed_s": time.perf_counter() - t0})
+                samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
+                # one lane per movable obstacle of the gap: its modes in order until one succeeds; each
+                # round rolls the lanes' next candidates out together (`workers` at a time, a lone lane
+                # takes every slot), read in order
+                lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
+                while True:
+                    jobs = [(ln, ln.cands[ln.k + j]) for j in range(cfg.workers) for ln in lanes
+                            if not ln.done and ln.k + j < len(ln.cands)][:cfg.workers]
+                    if not jobs:
+                        break
                     if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
                         return done("budget_exhausted", [], root,
                                     "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
-                    batch = cands[k:k + cfg.workers]  # rolled out in parallel threads, read in order
-                    results = self._rollouts(node.state, name, batch, opened)
+                    results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples) for ln, c in jobs])
                     sims += sum(r.simulated for r in results)
-                    first = len(trace)
-                    for (it, _, robots, other), r in zip(batch, results):
-                        trace.append({"node": node.nid, "depth": len(node.plan), "gap": [name, other], "obstacle": name,
-                                      "intent": it.label, "robots": list(robots), "success": r.success,
-                                      "reason": r.reason, "simulated": r.simulated, "child": None})
-                    hit = next(((i, c, r) for i, (c, r) in enumerate(zip(batch, results)) if r.success), None)
-                    if hit is None:
-                        continue  # the next modes for this obstacle
-                    i_hit, (it, mode, robots, other), res = hit
+                    for (ln, (it, _, robots, other)), r in zip(jobs, results):
+                        spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
+                        trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                                      "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                                      "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
+                                      "spare": spare})
+                        if not spare:
+                            ln.k += 1
+                            if r.success:
+                                ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
+                for ln in lanes:  # children in lane order: one validated push per obstacle and gap
+                    if ln.hit is None:
+                        continue
+                    (it, mode, robots, other), res, i_trace = ln.hit
+                    name = ln.name
                     child = node.state.with_poses(res.final_poses)
                     key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                     if key not in seen:
@@ -263,7 +289,7 @@ class Pichs:
                         cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
-                            trace[first + i_hit]["child"] = cid
+                            trace[i_trace]["child"] = cid
                             if cq.connected:
                                 heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid))
                             else:
@@ -271,18 +297,13 @@ class Pichs:
                                 if ranked:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
                                     heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
-                    break  # one validated push per obstacle and gap
         return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
 
-    def _rollouts(self, state: Scene, name: str, batch, opened) -> list[EvalResult]:
-        """EvalSim rollouts of `batch` [(intent, mode, robots, other)], in parallel threads."""
-        def one(c):
-            it, mode, robots, other = c
-            return self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
-                                        state=state, opened=opened)
-        if len(batch) == 1 or self._pool is None:
-            return [one(c) for c in batch]
-        return list(self._pool.map(one, batch))
+    def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
+                    samples: np.ndarray | None) -> EvalResult:
+        """One EvalSim rollout of a search candidate (a RolloutPool job: plain, picklable arguments)."""
+        return self.evalsim.rollout(name, np.array(twist_W), mode, robots, (name, other), state=state,
+                                    opened=self.opened_test(state, samples))
 
     def _clear_ends(self, root: Scene, t0: float, progress) -> SearchResult:
         """Push the movable obstacles off the vehicle's start and goal disks first (they may land

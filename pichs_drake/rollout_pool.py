@@ -1,0 +1,56 @@
+"""Parallel EvalSim rollouts: this process and `workers - 1` forked ones.
+
+A rollout is Drake's step around a good deal of Python (the push controller, the stop rules), so
+threads share one GIL and gained little on 2 cores (a run of the 30-obstacle scene: 1.3 CPU
+seconds a second). A RolloutPool forks its worker processes the first time a batch has more than
+one job; they inherit the planner as it is then (its EvalSim diagrams included: nothing is
+rebuilt or pickled but the jobs and their results). The calling process runs the first job of
+every batch itself. Rollouts restore clean contexts, so a job's result does not depend on the
+process that ran it. A pool lives for one `Pichs.plan` call (a context manager: its processes
+end with it).
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+
+_PLANNER = None  # a worker process's planner (inherited through fork)
+
+
+def _adopt(planner) -> None:
+    global _PLANNER
+    _PLANNER = planner
+
+
+def _job(args: tuple):
+    return _PLANNER.rollout_job(*args)
+
+
+class RolloutPool:
+    """`map(jobs)`: `planner.rollout_job(*job)` for every job, results in order, in parallel."""
+
+    def __init__(self, planner, workers: int):
+        self._planner, self._workers = planner, int(workers)
+        self._ex: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> RolloutPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the worker processes (if any were started)."""
+        if self._ex is not None:
+            self._ex.shutdown(wait=True, cancel_futures=True)
+            self._ex = None
+
+    def map(self, jobs: list[tuple]) -> list:
+        if len(jobs) <= 1 or self._workers <= 1:
+            return [self._planner.rollout_job(*j) for j in jobs]
+        if self._ex is None:
+            self._ex = ProcessPoolExecutor(self._workers - 1, mp_context=mp.get_context("fork"),
+                                           initializer=_adopt, initargs=(self._planner,))
+        futures = [self._ex.submit(_job, j) for j in jobs[1:]]
+        first = self._planner.rollout_job(*jobs[0])
+        return [first] + [f.result() for f in futures]

@@ -1,0 +1,40 @@
+"""RolloutPool: rollouts in forked processes give what the calling process would, in job order."""
+import os
+from dataclasses import replace
+from pathlib import Path
+
+from pichs_drake.rollout_pool import RolloutPool
+from pichs_drake.scene import load_scene
+from pichs_drake.search import Pichs, SearchConfig
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+class _Echo:
+    """A stand-in planner: says which process ran a job."""
+
+    def rollout_job(self, *args):
+        return os.getpid(), args
+
+
+def test_jobs_after_the_first_run_in_another_process_and_come_back_in_order():
+    with RolloutPool(_Echo(), 2) as pool:
+        out = pool.map([(i,) for i in range(3)])
+        assert [a for _, a in out] == [(0,), (1,), (2,)]
+        assert out[0][0] == os.getpid()  # the caller runs the first job itself
+        assert {p for p, _ in out[1:]} != {os.getpid()}  # the rest ran in the forked worker
+        assert pool.map([(7,)]) == [(os.getpid(), (7,))]  # a lone job stays here
+    assert RolloutPool(_Echo(), 1).map([(1,), (2,)]) == [(os.getpid(), (1,)), (os.getpid(), (2,))]
+
+
+def test_the_search_is_the_same_with_one_process_or_two():
+    """Two doors, two pushes: the plan, its predictions and the trace agree whether the rollouts
+    ran here or in a forked worker (a worker rebuilds its own reduced diagrams)."""
+    s = load_scene(SCENES / "two_doors.yaml")
+    one = Pichs(s, SearchConfig(workers=1)).plan()
+    two = Pichs(s, replace(SearchConfig(), workers=2)).plan()
+    assert one.status == two.status == "success"
+    assert [t.predicted for t in one.plan] == [t.predicted for t in two.plan]
+    assert not any(t["spare"] for t in one.trace)
+    assert [(t["obstacle"], t["intent"], t["success"]) for t in one.trace] == \
+        [(t["obstacle"], t["intent"], t["success"]) for t in two.trace if not t["spare"]]
