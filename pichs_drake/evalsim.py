@@ -61,8 +61,8 @@ class EvalSimConfig:
     rest_speed: float = 0.01  # [m/s, rad/s] at rest: every joint speed of the plant below this
     standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
-    guard_m: float = 0.05  # [m] ... and redo the rollout if a body comes this close to a left-out one:
-    guard_retries: int = 8  # [-] ... this many times with the approached obstacles added, then on the whole scene
+    guard_m: float = 0.05  # [m] ... and add an obstacle once a moving body comes this close to it:
+    guard_retries: int = 8  # [-] ... hand the run over this many times to a diagram with the approached ones, then to the whole scene
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
 
@@ -182,9 +182,9 @@ class EvalSim:
     The full-scene diagram is built once. With `cfg.near_m` > 0 (and no Meshcat), a rollout
     simulates only the obstacles within near_m of the pushed one or of the gap's other side (plus
     every robot): the others are left out of the plant (a diagram per such set, cached). If a
-    simulated body comes within `guard_m` of a left-out obstacle, the rollout is discarded and run
-    again with the approached obstacles added (then, if that trips too, on the whole scene), so
-    leaving bodies out never changes a verdict silently."""
+    simulated body comes within `guard_m` of a left-out obstacle, the rollout continues from the
+    check before on a diagram that has the approached obstacles too (`_Live`; after guard_retries
+    handovers, on the whole scene), so leaving bodies out never changes a verdict silently."""
 
     def __init__(self, scene: Scene, cfg: EvalSimConfig | None = None, meshcat=None):
         self.scene = scene
