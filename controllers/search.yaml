@@ -3,7 +3,7 @@ time_limit_s: 100.0            # [s] planning budget (wall time)
 max_sim_calls: 200             # [-] simulation budget (EvalSim rollouts)
 gaps_per_node: 8               # [-] ranked frontier gaps a node may expand (best first, one per pop)
 alpha_s_per_J: 0.02            # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
-heuristic_weight: 3.0          # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
+heuristic_weight: 4.0          # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
 presearch: true                # [-] add C_pre (cost to go beyond the gap) to the gap ranking
 mode_table: true               # [-] reuse modes through a ModeTable
 pose_res_m: 0.05               # [m] states closer than this (and pose_res_rad) are the same state

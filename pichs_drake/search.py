@@ -50,7 +50,7 @@ class SearchConfig:
     max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
     gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
     alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
-    heuristic_weight: float = 3.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
+    heuristic_weight: float = 4.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
     presearch: bool = True  # [-] add C_pre (cost to go beyond the gap) to the gap ranking
     mode_table: bool = True  # [-] reuse modes through a ModeTable
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
