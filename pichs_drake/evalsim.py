@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import shapely
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
@@ -204,9 +205,9 @@ class EvalSim:
         if not gap[1].startswith("wall"):
             keys.append(geo.footprint(state.obstacle(gap[1])))
         keep = {obstacle, gap[1]} - {gap[1]} if gap[1].startswith("wall") else {obstacle, gap[1]}
-        for o in state.obstacles:
-            if o.name not in keep and min(k.distance(geo.footprint(o)) for k in keys) <= self.cfg.near_m:
-                keep.add(o.name)
+        fps = [geo.footprint(o) for o in state.obstacles]
+        d = np.min([shapely.distance(k, fps) for k in keys], axis=0)
+        keep.update(o.name for o, di in zip(state.obstacles, d) if di <= self.cfg.near_m)
         return frozenset(keep)
 
     def _rig_for(self, names: frozenset) -> _Rig:
@@ -327,6 +328,8 @@ class PushMonitor:
         self.size = sc.workspace.size
         self.history = [np.array(sc.obstacle(obstacle).pose[:2])]
         self.misses = 0
+        X, Y = self.size
+        self._start = {o.name: (o.pose, _inside(o, X, Y)) for o in sc.obstacles}  # an unmoved one stays as it was
 
     def __copy__(self):
         out = object.__new__(PushMonitor)
@@ -334,10 +337,13 @@ class PushMonitor:
         out.history = list(self.history)
         return out
 
+    def _was_inside(self, q) -> bool:
+        start = self._start.get(q.name)
+        return start[1] if start is not None and tuple(q.pose) == tuple(start[0]) else _inside(q, *self.size)
+
     def check(self, now: Scene) -> tuple[bool, bool, str]:
         """(stop, success, reason) at one check; `now` holds every body's observed pose."""
-        X, Y = self.size
-        if any(not _inside(q, X, Y) for q in now.obstacles):
+        if not all(self._was_inside(q) for q in now.obstacles):
             return True, False, "an obstacle left the room"
         if gap_width(now, self.gap) >= self.target_m:
             return True, True, f"gap reached W + {self.margin_m:g} m"
@@ -492,11 +498,13 @@ class _Guard:
         moving = [geo.shape2d(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
         moving += [geo.disk(r.pose[:2], r.radius) for r in now.robots
                    if r.name in self._start and self._moved(r.name, r.pose)]
-        boxes = [(m, *_bounds(m)) for m in moving]
+        if not moving:
+            return self.tripped
+        b = np.array([np.concatenate(_bounds(m)) for m in moving])  # (M, 4): lower x, y, upper x, y
         d = self._margin
         for name, (fp, lo, hi) in self._left.items():
-            if any((lo - d < hi_m).all() and (lo_m < hi + d).all() and geo.distance(m, fp) < d
-                   for m, lo_m, hi_m in boxes):
+            close = (lo[0] - d < b[:, 2]) & (lo[1] - d < b[:, 3]) & (b[:, 0] < hi[0] + d) & (b[:, 1] < hi[1] + d)
+            if any(geo.distance(moving[i], fp) < d for i in np.flatnonzero(close)):
                 self.near.add(name)
         return self.tripped
 

@@ -7,14 +7,17 @@ one job; they inherit the planner as it is then (its EvalSim diagrams included: 
 rebuilt or pickled but the jobs and their results). The calling process runs the first job of
 every batch itself. Rollouts restore clean contexts, so a job's result does not depend on the
 process that ran it. A pool lives for one `Pichs.plan` call (a context manager: its processes
-end with it).
+end with it). Forking is Linux-only here (macOS frameworks are not fork-safe): elsewhere the jobs
+of a batch run in threads.
 """
 from __future__ import annotations
 
 import multiprocessing as mp
-from concurrent.futures import ProcessPoolExecutor
+import sys
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 
 _PLANNER = None  # a worker process's planner (inherited through fork)
+FORK = sys.platform.startswith("linux")  # worker processes by fork; else threads
 
 
 def _adopt(planner) -> None:
@@ -31,7 +34,7 @@ class RolloutPool:
 
     def __init__(self, planner, workers: int):
         self._planner, self._workers = planner, int(workers)
-        self._ex: ProcessPoolExecutor | None = None
+        self._ex: Executor | None = None
 
     def __enter__(self) -> RolloutPool:
         return self
@@ -50,7 +53,9 @@ class RolloutPool:
             return [self._planner.rollout_job(*j) for j in jobs]
         if self._ex is None:
             self._ex = ProcessPoolExecutor(self._workers - 1, mp_context=mp.get_context("fork"),
-                                           initializer=_adopt, initargs=(self._planner,))
-        futures = [self._ex.submit(_job, j) for j in jobs[1:]]
+                                           initializer=_adopt, initargs=(self._planner,)) if FORK else \
+                ThreadPoolExecutor(self._workers - 1)
+        run = _job if FORK else (lambda args: self._planner.rollout_job(*args))
+        futures = [self._ex.submit(run, j) for j in jobs[1:]]
         first = self._planner.rollout_job(*jobs[0])
         return [first] + [f.result() for f in futures]

@@ -22,7 +22,7 @@ import logging
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -243,8 +243,20 @@ def planar_inertia(o: Obstacle, height: float) -> tuple[np.ndarray, float]:
     return np.array([cx, cy]), o.mass * jc
 
 
+_URDF_CACHE: dict = {}  # (obstacle at the origin, config, mu) -> URDF text: rollouts build many stations
+
+
 def obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
-    """URDF text for a movable obstacle, made from models/box.urdf."""
+    """URDF text for a movable obstacle, made from models/box.urdf (the pose is not in it)."""
+    key = (replace(o, pose=(0.0, 0.0, 0.0)), repr(cfg), mu_obstacle)
+    if key not in _URDF_CACHE:
+        if len(_URDF_CACHE) > 4096:
+            _URDF_CACHE.clear()
+        _URDF_CACHE[key] = _obstacle_urdf(o, cfg, mu_obstacle)
+    return _URDF_CACHE[key]
+
+
+def _obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
     ET.register_namespace("drake", "http://drake.mit.edu")
     tree = ET.parse(MODELS_DIR / "box.urdf")
     root = tree.getroot()

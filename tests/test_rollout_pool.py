@@ -3,7 +3,9 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
-from pichs_drake.rollout_pool import RolloutPool
+import pytest
+
+from pichs_drake.rollout_pool import FORK, RolloutPool
 from pichs_drake.scene import load_scene
 from pichs_drake.search import Pichs, SearchConfig
 
@@ -17,6 +19,7 @@ class _Echo:
         return os.getpid(), args
 
 
+@pytest.mark.skipif(not FORK, reason="worker processes by fork on Linux only (threads elsewhere)")
 def test_jobs_after_the_first_run_in_another_process_and_come_back_in_order():
     with RolloutPool(_Echo(), 2) as pool:
         out = pool.map([(i,) for i in range(3)])

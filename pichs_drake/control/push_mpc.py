@@ -72,6 +72,15 @@ def motion_cone(patch: mech.FrictionPatch, p_B: np.ndarray, n_B: np.ndarray, mu:
     return np.array(gens).T
 
 
+def _block_diagonal(B: np.ndarray, n: int) -> np.ndarray:
+    """kron(eye(n), B): n copies of B on the diagonal (the same values, without kron's products)."""
+    r, c = B.shape
+    out = np.zeros((n * r, n * c))
+    for k in range(n):
+        out[k * r:(k + 1) * r, k * c:(k + 1) * c] = B
+    return out
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
@@ -192,11 +201,19 @@ class PushController(LeafSystem):
         discrete_state.get_mutable_vector().SetFromVector(cmd.ravel())
 
     def _cone_at(self, j: int, p_B: np.ndarray, n_B: np.ndarray) -> np.ndarray:
-        """Motion-cone generators of one contact (rounded to 1 mm so the QP terms cache)."""
-        o = self._scene.obstacles[j]
-        patch = mech.cached_patch(o, self._scene.physics.mu_ground, self._scene.physics.gravity)
-        mu = self.cfg.cone_fraction * self._scene.physics.mu_contact
-        return motion_cone(patch, np.round(p_B, 3)[None], n_B[None], mu)
+        """Motion-cone generators of one contact (at p_B rounded to 1 mm so the QP terms cache;
+        cached per thread by that point)."""
+        p_B = np.round(p_B, 3)
+        cache = getattr(self._local, "cones", None)
+        if cache is None or len(cache) > 4096:
+            cache = self._local.cones = {}
+        key = (j, p_B.tobytes(), n_B.tobytes())
+        if key not in cache:
+            o = self._scene.obstacles[j]
+            patch = mech.cached_patch(o, self._scene.physics.mu_ground, self._scene.physics.gravity)
+            mu = self.cfg.cone_fraction * self._scene.physics.mu_contact
+            cache[key] = motion_cone(patch, p_B[None], n_B[None], mu)
+        return cache[key]
 
     @staticmethod
     def _touch_offset(x, R, q_W, p_B, n_B, radius, ext) -> float:
@@ -309,14 +326,13 @@ class PushController(LeafSystem):
         key = (G.tobytes(), b"".join(np.asarray(p, float).tobytes() for p in points))
         if key not in cache:
             H = self.cfg.horizon
-            I_H = np.eye(H)
             GtR = G.T * np.asarray(self.cfg.r_twist, float)  # T = kron(I, G) is block diagonal
-            TtR = np.kron(I_H, GtR)
-            HT = np.kron(I_H, 2 * GtR @ G) + 1e-6 * np.eye(H * G.shape[1])
+            TtR = _block_diagonal(GtR, H)
+            HT = _block_diagonal(2 * GtR @ G, H) + 1e-6 * np.eye(H * G.shape[1])
             C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
             if len(cache) > 64:
                 cache.clear()
-            cache[key] = (TtR, HT, np.kron(I_H, C))
+            cache[key] = (TtR, HT, _block_diagonal(C, H))
         return cache[key]
 
     def _program(self, n: int, n_rows: int):
