@@ -260,7 +260,7 @@ class EvalSim:
              ) -> EvalResult:
         """One rollout from `sc` with the robots at their pre-contact poses `pre`: push, then settle.
         It starts on `rig`; when a moving body comes near an obstacle left out of it, the run hands
-        over to a rig that has that obstacle too (`_Live.handover`), from the last check before."""
+        over to a rig that has that obstacle too (`_Live`), from the last check before."""
         cfg = self.cfg
         o = sc.obstacle(obstacle)
         before = gap_width(sc, gap)

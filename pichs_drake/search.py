@@ -35,9 +35,9 @@ from pichs_drake.evalsim import EvalResult, EvalSim, EvalSimConfig
 from pichs_drake.intents import best_modes_for_gap, intents_for_gap
 from pichs_drake.lookahead import far_side_samples, opening_distances, passage_open
 from pichs_drake.mode_report import assign_robots
-from pichs_drake.rollout_pool import RolloutPool
 from pichs_drake.modes import ModeConfig
 from pichs_drake.modetable import ModeTable
+from pichs_drake.rollout_pool import RolloutPool
 from pichs_drake.scene import Scene
 from pichs_drake.wccg import WCCG, FrontierGap
 
