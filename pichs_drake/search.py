@@ -251,41 +251,24 @@ class Pichs:
                     progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                               "elapsed_s": time.perf_counter() - t0})
                 samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
-                # one lane per movable obstacle of the gap: its modes in order until one succeeds; each
-                # round rolls the lanes' next candidates out together (`workers` at a time, a lone lane
-                # takes every slot), read in order
                 lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
-                while True:
-                    jobs = [(ln, ln.cands[ln.k + j]) for j in range(cfg.workers) for ln in lanes
-                            if not ln.done and ln.k + j < len(ln.cands)][:cfg.workers]
-                    if not jobs:
-                        break
-                    if time.perf_counter() - t0 > cfg.time_limit_s or sims >= cfg.max_sim_calls:
-                        return done("budget_exhausted", [], root,
-                                    "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
-                    results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples) for ln, c in jobs])
-                    sims += sum(r.simulated for r in results)
-                    for (ln, (it, _, robots, other)), r in zip(jobs, results):
-                        spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
-                        trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
-                                      "obstacle": ln.name, "intent": it.label, "robots": list(robots),
-                                      "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
-                                      "spare": spare})
-                        if not spare:
-                            ln.k += 1
-                            if r.success:
-                                ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
+                sims_left = cfg.max_sim_calls - sims
+                used, stopped = self._roll_lanes(pool, node, lanes, samples, trace,
+                                                 lambda n: time.perf_counter() - t0 > cfg.time_limit_s or n >= sims_left)
+                sims += used
+                if stopped:
+                    return done("budget_exhausted", [], root,
+                                "time limit" if sims < cfg.max_sim_calls else "simulation budget", ranked0)
                 for ln in lanes:  # children in lane order: one validated push per obstacle and gap
                     if ln.hit is None:
                         continue
                     (it, mode, robots, other), res, i_trace = ln.hit
-                    name = ln.name
                     child = node.state.with_poses(res.final_poses)
                     key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                     if key not in seen:
                         seen.add(key)
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
-                        plan = node.plan + [make_task(name, (name, other), it, mode, robots, res, g.beyond_side)]
+                        plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side)]
                         cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
@@ -298,6 +281,33 @@ class Pichs:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
                                     heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
         return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
+
+    def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, trace: list,
+                    over_budget) -> tuple[int, bool]:
+        """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
+        or no candidates left. Each round takes every open lane's next candidate, `workers` at a time
+        (a lone lane takes every slot), read in order; every rollout goes into `trace`. Returns the
+        simulation calls used and whether `over_budget(calls used so far)` stopped it."""
+        used = 0
+        while True:
+            jobs = [(ln, ln.cands[ln.k + j]) for j in range(self.cfg.workers) for ln in lanes
+                    if not ln.done and ln.k + j < len(ln.cands)][:self.cfg.workers]
+            if not jobs:
+                return used, False
+            if over_budget(used):
+                return used, True
+            results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples) for ln, c in jobs])
+            used += sum(r.simulated for r in results)
+            for (ln, (it, _, robots, other)), r in zip(jobs, results):
+                spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
+                trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                              "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                              "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
+                              "spare": spare})
+                if not spare:
+                    ln.k += 1
+                    if r.success:
+                        ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
 
     def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
                     samples: np.ndarray | None) -> EvalResult:

@@ -242,3 +242,14 @@ def test_a_corridor_exactly_w_wide_is_not_the_goal():
     assert raster_ref.connected(r.state, W + 0.04)
     loose = Pichs(s, replace(SearchConfig(), corridor_margin_m=0.0))
     assert loose.plan().status == "already_clear"
+
+
+def test_budgets_end_the_search_honestly():
+    """Out of simulation calls or time, the search says so (and counts the calls it made)."""
+    s = load_scene(SCENES / "two_doors.yaml")
+    r = Pichs(s, SearchConfig(max_sim_calls=1)).plan()
+    assert r.status == "budget_exhausted" and r.reason == "simulation budget"
+    assert 1 <= r.sim_calls <= SearchConfig().workers  # a batch started under the budget may finish
+    assert r.sim_calls == sum(t["simulated"] for t in r.trace)
+    r = Pichs(s, SearchConfig(time_limit_s=0.0)).plan()
+    assert r.status == "budget_exhausted" and r.reason == "time limit" and r.sim_calls == 0
