@@ -1,6 +1,6 @@
 """Benchmark: PICHS planning only (no execution) on generated scenes.
 
-    python benchmarks/bench_search.py [--suite nominal] [--first-seed 0] [--seeds 10] [--weight 2]
+    python benchmarks/bench_search.py [--suite nominal] [--first-seed 0] [--seeds 10] [--weight 4]
                                       [--time-limit 100] [--mpc-period S]
 
 Prints one line per scene and the medians of planning time and simulation calls.

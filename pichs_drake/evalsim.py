@@ -393,13 +393,16 @@ class _Live:
                  on_context=None):
         self.ev, self.start, self.o, self.contacts, self.twist_W = ev, start, o, contacts, twist_W
         self.pushing, self.handovers = True, 0
-        self._enter(rig, 0.0, None, on_context)
+        self._enter(rig, None, on_context)
 
-    def _enter(self, rig: _Rig, t: float, bodies: dict | None, on_context=None, u=None) -> None:
+    def _enter(self, rig: _Rig, snap=None, on_context=None) -> None:
+        """Start simulating on `rig`: from the rollout's start, or from `snap` (a `_snapshot`)."""
         st, ctrl = rig.station, rig.controller
         ctx = rig.base.Clone()
         st.set_poses(ctx, self.start.poses())
-        if bodies:
+        t = 0.0
+        if snap is not None:
+            t, bodies, u = snap
             pc = st.plant_context(ctx)
             models = {**st.obstacle_models, **st.robot_models}
             for name, (q, v) in bodies.items():
@@ -420,6 +423,9 @@ class _Live:
         self.guard = None if full or not left_out else _Guard(left_out, self.ev.cfg.guard_m, self.start)
 
     def _snapshot(self, t: float):
+        """(t, {body: (q, v)}, controller state): what a handover carries over; None without a guard."""
+        if self.guard is None:
+            return None
         st = self.rig.station
         pc = st.plant_context(self.ctx)
         bodies = {n: (st.plant.GetPositions(pc, m), st.plant.GetVelocities(pc, m))
@@ -428,11 +434,10 @@ class _Live:
         return t, bodies, u
 
     def _handover(self, snap) -> None:
-        t, bodies, u = snap
         names = frozenset(p.name for p in self.rig.scene.obstacles) | self.guard.near
         self.handovers += 1
         grow = self.handovers <= self.ev.cfg.guard_retries and len(names) < len(self.start.obstacles)
-        self._enter(self.ev._rig_for(names) if grow else self.ev._full, t, bodies, u=u)
+        self._enter(self.ev._rig_for(names) if grow else self.ev._full, snap)
 
     def scene(self) -> Scene:
         """Every body's pose now (obstacles left out of the rig where they started)."""
@@ -478,7 +483,7 @@ class _Live:
 class _Guard:
     """Trips when a simulated body that has moved (more than 1 cm) is within margin_m of an
     obstacle left out of the plant: from then on the reduced rollout could differ from the full one.
-    `near` collects the left-out obstacles that were approached (to be simulated on the retry)."""
+    `near` collects the left-out obstacles that were approached (simulated after the handover)."""
 
     def __init__(self, left_out: dict, margin_m: float, start: Scene):
         self._left = {n: (s, *_bounds(s)) for n, s in left_out.items()}  # name -> (Shape2d, lower, upper)

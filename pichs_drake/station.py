@@ -80,7 +80,8 @@ class StationConfig:
     max_yaw_torque_Nm: float = 20.0  # [N m]
     wall_thickness_m: float = 0.2  # [m] walls sit outside the room
     rigid_resolution_m: float = 0.1  # [m] edge length of the rigid cylinders' contact meshes: a 16-gon
-    # at r = 0.25 m (spin friction 2 % under the round disk's; 0.05 m doubles the step cost of a cylinder)
+    # at r = 0.25 m (spin-down within 1 % of the round disk's, tests/test_physics.py; 0.05 m doubles a
+    # cylinder's step cost, 0.2 m is 8 % off)
 
 
 def friction_materials(ph: Physics) -> tuple[float, float, float, float]:
