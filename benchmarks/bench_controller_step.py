@@ -12,8 +12,8 @@ import numpy as np
 
 from pichs_drake.control import tuning
 from pichs_drake.control.push_mpc import PushController, PushMpcConfig
-from pichs_drake.scene import load_scene
-from pichs_drake.station import StationConfig, make_station
+from pichs_drake.scene.format import load_scene
+from pichs_drake.world.station import StationConfig, make_station
 
 
 def main() -> None:

@@ -12,10 +12,10 @@ import argparse
 
 import numpy as np
 
+from pichs_drake.apps.generate import generate
 from pichs_drake.control.push_mpc import PushMpcConfig
 from pichs_drake.evalsim import EvalSim, EvalSimConfig
-from pichs_drake.evalsim_run import frontier_candidates
-from pichs_drake.generate import generate
+from pichs_drake.evalsim.candidates import frontier_candidates
 
 
 def main() -> None:

@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from pichs_drake.generate import generate
-from pichs_drake.modes import solve_mode
-from pichs_drake.modetable import ModeTable
+from pichs_drake.apps.generate import generate
+from pichs_drake.modes.solve import solve_mode
+from pichs_drake.modes.table import ModeTable
 
 
 def main() -> None:

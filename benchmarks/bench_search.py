@@ -11,10 +11,10 @@ import argparse
 import statistics
 from dataclasses import replace
 
+from pichs_drake.apps.generate import generate
 from pichs_drake.control.push_mpc import PushMpcConfig
 from pichs_drake.evalsim import EvalSimConfig
-from pichs_drake.generate import generate
-from pichs_drake.search import Pichs, SearchConfig
+from pichs_drake.search.pichs import Pichs, SearchConfig
 
 
 def main() -> None:

@@ -13,9 +13,9 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from pichs_drake.generate import generate
-from pichs_drake.scene import Obstacle, Robot, Scene, Vehicle, Workspace
-from pichs_drake.station import StationConfig, make_station, stop_distance
+from pichs_drake.apps.generate import generate
+from pichs_drake.scene.model import Obstacle, Robot, Scene, Vehicle, Workspace
+from pichs_drake.world.station import StationConfig, make_station, stop_distance
 
 
 def slide(dt: float) -> float:

@@ -12,8 +12,8 @@ from dataclasses import replace
 
 from pydrake.systems.analysis import Simulator
 
-from pichs_drake.generate import generate
-from pichs_drake.station import StationConfig, make_station
+from pichs_drake.apps.generate import generate
+from pichs_drake.world.station import StationConfig, make_station
 
 
 def main() -> None:

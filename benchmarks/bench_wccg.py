@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from pichs_drake.generate import generate
-from pichs_drake.wccg import WCCG
+from pichs_drake.apps.generate import generate
+from pichs_drake.wccg.graph import WCCG
 
 
 def bench(suite: str, k: int, seeds: int, repeats: int) -> dict[str, np.ndarray]:

@@ -47,6 +47,15 @@ def _coerce(value: Any, default: Any, where: str) -> Any:
     return value
 
 
+def controller_file(name: str, given: str | Path | None = None) -> str | None:
+    """The config file to load for `name` (e.g. "search.yaml"): `given` if set, else the
+    repository's controllers/ copy if there is one, else None (the code's defaults)."""
+    if given is not None:
+        return str(given)
+    default = CONTROLLERS_DIR / name
+    return str(default) if default.is_file() else None
+
+
 def load_config(schema: type[T], path: str | Path | None) -> T:
     """Load `path` into the dataclass `schema` (defaults for missing fields); None gives the defaults."""
     base = schema()

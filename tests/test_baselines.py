@@ -2,9 +2,16 @@
 from pathlib import Path
 
 import raster_ref
-from pichs_drake.baselines import DfsWccg, RecNamo, SlPush, centred_mode, swept_route
-from pichs_drake.plan_run import RunOptions, run_plan
-from pichs_drake.scene import load_scene
+
+from pichs_drake.apps.plan import RunOptions, run_plan
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.baselines import (
+    DfsWccg,
+    RecNamo,
+    SlPush,
+    centred_mode,
+    swept_route,
+)
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 

@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from pichs_drake import bench
-from pichs_drake.bench_report import table_md, wilson
-from pichs_drake.cli import main
+from pichs_drake.apps import bench
+from pichs_drake.apps.bench_report import table_md, wilson
+from pichs_drake.apps.cli import main
 from pichs_drake.errors import InputError
 
 

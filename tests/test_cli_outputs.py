@@ -1,10 +1,10 @@
 """`pichs show` and `pichs demo` write real files from real work."""
 
 import numpy as np
+from conftest import SCENARIOS
 from matplotlib.image import imread
 
-from conftest import SCENARIOS
-from pichs_drake.cli import main
+from pichs_drake.apps.cli import main
 
 
 def test_show_writes_a_picture(tmp_path, capsys):
@@ -28,7 +28,7 @@ def test_demo_runs_the_pipeline_in_drake(tmp_path, capsys):
     import json
     import math
 
-    from pichs_drake.scene import load_scene
+    from pichs_drake.scene.format import load_scene
 
     assert main(["demo", str(SCENARIOS / "nominal.yaml"), "--out", str(tmp_path), "--quiet"]) == 0
     assert "success" in capsys.readouterr().out

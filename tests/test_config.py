@@ -3,8 +3,8 @@ import pytest
 
 from pichs_drake.config import load_config
 from pichs_drake.errors import InputError
-from pichs_drake.modes import ModeConfig
-from pichs_drake.station import StationConfig
+from pichs_drake.modes.solve import ModeConfig
+from pichs_drake.world.station import StationConfig
 
 
 def test_overrides_and_errors(tmp_path):
@@ -24,8 +24,8 @@ def test_overrides_and_errors(tmp_path):
     assert load_config(StationConfig, None) == StationConfig()
 
 
-@pytest.mark.parametrize("schema,name", [("pichs_drake.search:SearchConfig", "search.yaml"),
-                                         ("pichs_drake.execute:ExecConfig", "execution.yaml")])
+@pytest.mark.parametrize("schema,name", [("pichs_drake.search.pichs:SearchConfig", "search.yaml"),
+                                         ("pichs_drake.execution.supervisor:ExecConfig", "execution.yaml")])
 def test_shipped_config_files_equal_the_defaults(schema, name):
     import importlib
 

@@ -3,14 +3,16 @@ import threading
 
 import numpy as np
 import pytest
-
 from conftest import base_scene_dict
-from pichs_drake import contacts as ct
-from pichs_drake import mechanics as mech
-from pichs_drake.evalsim import EvalSim, EvalSimConfig, gap_width, verdict
-from pichs_drake.mode_report import assign_robots
-from pichs_drake.modes import solve_mode
-from pichs_drake.scene import parse_scene
+
+from pichs_drake.evalsim.rollout import EvalSim
+from pichs_drake.evalsim.rules import EvalSimConfig, verdict
+from pichs_drake.modes import contacts as ct
+from pichs_drake.modes import mechanics as mech
+from pichs_drake.modes.report import assign_robots
+from pichs_drake.modes.solve import solve_mode
+from pichs_drake.scene.format import parse_scene, scene_to_dict
+from pichs_drake.scene.geometry import gap_width
 
 
 def slot_scene(mass, box_x=3.0):
@@ -95,7 +97,7 @@ def test_a_push_into_the_wall_fails():
 def test_unreachable_precontact_fails_without_simulating():
     s = slot_scene(8.0)
     mode, robots = candidate(s, (-0.3, 0.0, 0.0))  # push from the far side of the slot...
-    d = s.to_dict()  # ...after closing the far side with a fixed rack
+    d = scene_to_dict(s)  # ...after closing the far side with a fixed rack
     d["obstacles"].append({"name": "rack", "shape": "box", "size": [0.3, 3.8], "pose": [4.6, 2.0, 0.0],
                            "movable": False})
     s2 = parse_scene(d)
@@ -105,8 +107,8 @@ def test_unreachable_precontact_fails_without_simulating():
 
 
 def test_evalsim_command(tmp_path, capsys):
-    from pichs_drake.cli import main
-    from pichs_drake.scene import save_scene
+    from pichs_drake.apps.cli import main
+    from pichs_drake.scene.format import save_scene
 
     f = tmp_path / "slot.yaml"
     save_scene(slot_scene(8.0), f)
@@ -128,8 +130,8 @@ def test_leaving_far_bodies_out_never_changes_the_result():
     third box far away is never simulated and never moves."""
     from dataclasses import replace
 
-    from pichs_drake.evalsim import EvalSimConfig
-    from pichs_drake.scene import Obstacle
+    from pichs_drake.evalsim.rules import EvalSimConfig
+    from pichs_drake.scene.model import Obstacle
 
     s = slot_scene(8.0)
     s = replace(s, obstacles=s.obstacles + (

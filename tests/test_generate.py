@@ -1,11 +1,11 @@
 """The scene generator: deterministic, valid, and blocked (checked against the raster reference)."""
 import pytest
-
 import raster_ref
-from pichs_drake.cli import main
+
+from pichs_drake.apps.cli import main
+from pichs_drake.apps.generate import SUITES, generate
 from pichs_drake.errors import InputError
-from pichs_drake.generate import SUITES, generate
-from pichs_drake.scene import dump_scene, load_scene, parse_scene, scene_to_dict
+from pichs_drake.scene.format import dump_scene, load_scene, parse_scene, scene_to_dict
 
 # The raster is accurate to about one cell; checking a slightly narrower vehicle keeps the answer
 # certain for W itself (blocked for W - 2 cm implies blocked for W).
@@ -74,9 +74,8 @@ def test_bad_suite_and_count():
 def test_every_robot_can_reach_the_start(suite, obstacles):
     """Independent raster: at the robot's width (disk + 2 cm), each robot's cell is connected to the
     vehicle's start cell (a team walled in elsewhere could never start clearing)."""
-    from scipy import ndimage
-
     import raster_ref
+    from scipy import ndimage
 
     for seed in range(4):
         s = generate(suite, seed, obstacles=obstacles)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon
 
-from pichs_drake import geometry as geo
-from pichs_drake.scene import Obstacle
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Obstacle
 
 
 def box(name, pose, size=(0.8, 0.5)):

@@ -7,15 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, SCENARIOS
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
-from conftest import ROOT, SCENARIOS
-from pichs_drake.cli import main
-from pichs_drake.hardware import lcm_io
-from pichs_drake.hardware.loop import zero_commands_in_log
-from pichs_drake.hardware.station import make_hardware_station
-from pichs_drake.scene import load_scene
+from pichs_drake.apps.cli import main
+from pichs_drake.apps.hardware import zero_commands_in_log
+from pichs_drake.scene.format import load_scene
+from pichs_drake.world import lcm_io
+from pichs_drake.world.lcm_station import make_hardware_station
 
 HW = SCENARIOS / "hardware_5x6.yaml"
 
@@ -129,11 +129,11 @@ def test_bad_url_and_blackout_are_input_errors():
     assert main(["hardware", str(HW), "--lcm-url", "memq://", "--standin", "--blackout", "soon"]) == 2
 
 
-def test_make_station_hardware_has_the_simulation_ports():
-    from pichs_drake.station import make_station
+def test_hardware_station_has_the_simulation_ports():
+    from pichs_drake.world.station import make_station
 
     s = load_scene(HW)
-    sim_st, hw_st = make_station(s), make_station(s, hardware=True, lcm_url="memq://")
+    sim_st, hw_st = make_station(s), make_hardware_station(s, DrakeLcm("memq://"))
     for port in ("obstacle_poses_W", "robot_poses_W"):
         assert hw_st.diagram.GetOutputPort(port).size() == sim_st.diagram.GetOutputPort(port).size()
     assert hw_st.diagram.GetInputPort("robot_cmd_W").size() == sim_st.diagram.GetInputPort("robot_cmd_W").size()
@@ -142,7 +142,7 @@ def test_make_station_hardware_has_the_simulation_ports():
 def test_standin_faults_drop_and_delay_frames():
     """At 50 Hz for 2 s: with drop 0.5 about half of the 100 frames arrive, each published 0.1 s after
     its capture time; noise 1 cm moves the poses by about that much."""
-    from pichs_drake.hardware.standin import Faults, standin_diagram
+    from pichs_drake.apps.standin import Faults, standin_diagram
 
     s = load_scene(HW)
     lcm = DrakeLcm("memq://")

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from pichs_drake import mechanics as mech
-from pichs_drake.scene import Obstacle
+from pichs_drake.modes import mechanics as mech
+from pichs_drake.scene.model import Obstacle
 
 MU, G = 0.4, 9.81
 

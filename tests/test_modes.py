@@ -4,18 +4,18 @@ import math
 
 import numpy as np
 import pytest
-from shapely.geometry import Point
-
 from conftest import SCENARIOS, base_scene_dict
+from shapely.geometry import Point
 from tests_helpers import footprint
-from pichs_drake import contacts as ct
-from pichs_drake import mechanics as mech
-from pichs_drake.cli import main
-from pichs_drake.intents import best_modes_for_gap, intents_for_gap
-from pichs_drake.modes import ModeConfig, solve_mode
-from pichs_drake.modetable import ModeTable
-from pichs_drake.scene import load_scene, parse_scene
-from pichs_drake.wccg import WCCG
+
+from pichs_drake.apps.cli import main
+from pichs_drake.modes import contacts as ct
+from pichs_drake.modes import mechanics as mech
+from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
+from pichs_drake.modes.solve import ModeConfig, solve_mode
+from pichs_drake.modes.table import ModeTable
+from pichs_drake.scene.format import load_scene, parse_scene, scene_to_dict
+from pichs_drake.wccg.graph import WCCG
 
 
 def scene_with(obstacles, robots=2, size=(6.0, 4.0)):
@@ -121,7 +121,7 @@ def test_mode_table_hits_are_close_to_fresh_and_never_unreachable(tmp_path):
     m = table.get_or_solve(s, o, v)
     c = ct.precontact_centres_W(o, ct.Candidates(m.points_B, m.normals_B), 0.18, 0.03)[0]
     blocker = {"name": "blk", "shape": "cylinder", "radius": 0.08, "pose": [float(c[0]), float(c[1]), 0.0]}
-    d = s.to_dict()
+    d = scene_to_dict(s)
     d["obstacles"].append(blocker)
     s2 = parse_scene(d)  # (the blocker fits there: that is where a robot would have stood)
     assert table.lookup(s2, s2.obstacle("o2"), v) is None
@@ -182,7 +182,7 @@ def test_controllers_yaml_matches_the_defaults():
 
 def test_intent_sweep_of_a_free_box_is_feasible_all_round():
     from pichs_drake.control.tuning import box_scene
-    from pichs_drake.mode_report import intent_sweep
+    from pichs_drake.modes.report import intent_sweep
 
     s = box_scene((0.6, 1.0), robots=2)
     rows = intent_sweep(s, "b", n=8)

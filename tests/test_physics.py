@@ -3,14 +3,20 @@ import math
 
 import numpy as np
 import pytest
+from conftest import base_scene_dict
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from conftest import base_scene_dict
-from pichs_drake import geometry as geo
 from pichs_drake.control.reference import PathTracker, TimedPath
-from pichs_drake.scene import parse_scene
-from pichs_drake.station import StationConfig, combined_friction, friction_materials, make_station, stop_distance
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.format import parse_scene
+from pichs_drake.world.station import (
+    StationConfig,
+    combined_friction,
+    friction_materials,
+    make_station,
+    stop_distance,
+)
 
 
 def cross2(a, b) -> float:
@@ -95,7 +101,7 @@ def test_stop_distance_scales_with_friction():
 
 
 def test_friction_materials_realise_pair_coefficients():
-    from pichs_drake.scene import Physics
+    from pichs_drake.scene.model import Physics
 
     ph = Physics(mu_ground=0.4, mu_contact=0.5, mu_obstacle=0.3)
     floor, obst, robot, eff = friction_materials(ph)

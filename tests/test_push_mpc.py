@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from pichs_drake import mechanics as mech
 from pichs_drake.config import CONTROLLERS_DIR, load_config, save_config
 from pichs_drake.control import tuning
 from pichs_drake.control.push_mpc import PushMpcConfig, motion_cone
+from pichs_drake.modes import mechanics as mech
 
 
 def test_config_file_matches_defaults():
@@ -15,7 +15,7 @@ def test_config_file_matches_defaults():
 
 
 def test_motion_cone_of_a_centred_push():
-    from pichs_drake.scene import Obstacle
+    from pichs_drake.scene.model import Obstacle
 
     o = Obstacle(name="b", shape="box", pose=(0, 0, 0), size=(0.6, 0.4), mass=10.0)
     patch = mech.friction_patch(o, 0.4)

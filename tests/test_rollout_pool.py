@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from pichs_drake.rollout_pool import FORK, RolloutPool
-from pichs_drake.scene import load_scene
-from pichs_drake.search import Pichs, SearchConfig
+from pichs_drake.evalsim.pool import FORK, RolloutPool
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.pichs import Pichs, SearchConfig
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 

@@ -6,11 +6,11 @@ import sys
 
 import pytest
 import yaml
-
 from conftest import SCENARIOS, base_scene_dict
-from pichs_drake.cli import main
+
+from pichs_drake.apps.cli import main
 from pichs_drake.errors import ScenarioError
-from pichs_drake.scene import dump_scene, load_scene, parse_scene, save_scene
+from pichs_drake.scene.format import dump_scene, load_scene, parse_scene, save_scene
 
 
 def _set(d, path, value):
@@ -140,12 +140,12 @@ def test_validate_subprocess_no_traceback(tmp_path):
     d = base_scene_dict()
     d["obstacles"][0]["size"] = [0.8, float("nan")]
     f = _write(tmp_path, "nan.yaml", yaml.safe_dump(d))
-    r = subprocess.run([sys.executable, "-m", "pichs_drake.cli", "validate", str(f)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "pichs_drake.apps.cli", "validate", str(f)], capture_output=True, text=True)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert "obstacles[0].size[1]" in r.stderr
     ok = _write(tmp_path, "ok.yaml", yaml.safe_dump(base_scene_dict()))
-    r = subprocess.run([sys.executable, "-m", "pichs_drake.cli", "validate", str(ok)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "pichs_drake.apps.cli", "validate", str(ok)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
 
 

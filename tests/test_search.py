@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import raster_ref
-from pichs_drake.cli import main
-from pichs_drake.cost_to_go import CostToGo
-from pichs_drake.lookahead import moved_pose
-from pichs_drake.plan_run import RunOptions, run_plan
-from pichs_drake.scene import load_scene
-from pichs_drake.search import Pichs, SearchConfig
+
+from pichs_drake.apps.cli import main
+from pichs_drake.apps.plan import RunOptions, run_plan
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.cost_to_go import CostToGo
+from pichs_drake.search.lookahead import moved_pose
+from pichs_drake.search.pichs import Pichs, SearchConfig
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 
@@ -131,7 +131,7 @@ def test_search_trace_is_a_tree_that_contains_the_plan(tmp_path):
 
 
 def test_mismatch_perturbs_the_world_only_and_still_succeeds():
-    from pichs_drake.execute import perturbed
+    from pichs_drake.execution.runner import perturbed
 
     s = load_scene(SCENES / "one_box.yaml")
     w = perturbed(s, 0.4, seed=3)
@@ -147,8 +147,8 @@ def test_look_ahead_on_the_doorway():
     opens the passage at the 1.25 m step (not yet at 1.0 m: a 0.9 m disk cannot get round it);
     pushed up 0.4 m it rests on the room wall with 1.0 m free below it (open); pushed down it would touch the fixed wall at 0.6 m
     while the passage above is only 0.8 m at 0.4 m (never open)."""
-    from pichs_drake.lookahead import far_side_samples, opening_distances
-    from pichs_drake.wccg import WCCG
+    from pichs_drake.search.lookahead import far_side_samples, opening_distances
+    from pichs_drake.wccg.graph import WCCG
 
     s = load_scene(SCENES / "one_box.yaml")
     g = WCCG(s).query(corridor=False).frontier_gaps[0]
@@ -163,8 +163,8 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     a push that moved half its prediction or more, or one predicted to move under 5 cm, changes nothing."""
     from dataclasses import replace
 
-    from pichs_drake.supervisor import ExecConfig, adapt_belief
-    from pichs_drake.search import PushTask
+    from pichs_drake.execution.supervisor import ExecConfig, adapt_belief
+    from pichs_drake.search.plan import PushTask
 
     model = load_scene(SCENES / "one_box.yaml")
     o = model.obstacles[0]
@@ -191,8 +191,8 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
 def test_the_vehicle_drives_the_widest_corridor_there_is():
     """widest_corridor's margin agrees with a brute force over a 5 mm grid of margins to the
     bisection's 1 cm; the upper bound when even that is connected; nothing when the lower bound is closed."""
-    from pichs_drake.supervisor import widest_corridor
-    from pichs_drake.wccg import WCCG
+    from pichs_drake.execution.supervisor import widest_corridor
+    from pichs_drake.wccg.graph import WCCG
 
     s = load_scene(SCENES / "already_clear.yaml")
     ok = [m for m in np.arange(0.0, 2.0, 0.005) if WCCG(s, s.vehicle.width + 2 * m).query(corridor=False).connected]
@@ -211,8 +211,8 @@ def test_an_obstacle_on_the_goal_disk_is_pushed_off_first(method):
     and a corridor (the raster reference)."""
     import shapely
 
-    from pichs_drake import geometry as geo
-    from pichs_drake.baselines import PLANNERS
+    from pichs_drake.scene import geometry as geo
+    from pichs_drake.search.baselines import PLANNERS
 
     s = load_scene(SCENES / "already_clear.yaml")
     s = s.with_poses({"b": (6.8, 2.3, 0.3)})  # overlaps the goal disk (goal (7, 2), W/2 = 0.4)

@@ -4,10 +4,10 @@ from pathlib import Path
 
 from pydrake.systems.analysis import Simulator
 
-from pichs_drake.execute import ExecConfig, Supervisor
-from pichs_drake.scene import load_scene
-from pichs_drake.search import Pichs
-from pichs_drake.wccg import WCCG
+from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.pichs import Pichs
+from pichs_drake.wccg.graph import WCCG
 
 SCENES = Path(__file__).parent / "scenes"
 
@@ -27,7 +27,7 @@ def test_the_plan_and_its_progress_live_in_the_context():
     planner = Pichs(s)
     res = planner.plan()
     assert res.status == "success" and len(res.plan) == 1
-    ex = Supervisor(s, planner, ExecConfig())
+    ex = ExecutionRunner(s, planner, ExecConfig())
     sup = ex.supervisor
     ex.sim.AdvanceTo(1.0)
     assert sup.progress(ex.ctx).phase == "idle"
@@ -60,9 +60,9 @@ def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
     import numpy as np
     import shapely
 
-    from pichs_drake.scene import Robot
-    from pichs_drake.supervisor import park_goals
-    from pichs_drake.transit import TransitConfig, TransitPlanner
+    from pichs_drake.execution.supervisor import park_goals
+    from pichs_drake.modes.transit import TransitConfig, TransitPlanner
+    from pichs_drake.scene.model import Robot
 
     s = load_scene(SCENES / "already_clear.yaml")
     y = s.vehicle.start[1]
@@ -87,7 +87,7 @@ def test_the_replanner_follows_the_belief_in_the_context():
 
     s = load_scene(SCENES / "one_box.yaml")
     planner = Pichs(s)
-    sup = Supervisor(s, planner, ExecConfig()).supervisor
+    sup = ExecutionRunner(s, planner, ExecConfig()).supervisor
     assert sup.planner_for(s) is planner
     heavy = replace(s, obstacles=tuple(replace(o, mass=3 * o.mass) for o in s.obstacles))
     p = sup.planner_for(heavy)

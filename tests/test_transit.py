@@ -1,13 +1,13 @@
 """Robot transit: exact straight lines when free, detours around obstacles, refusals before simulating."""
 import numpy as np
 import pytest
-from shapely.geometry import LineString
-
 from conftest import SCENARIOS, base_scene_dict
+from shapely.geometry import LineString
 from tests_helpers import footprint
+
 from pichs_drake.errors import UnreachableError
-from pichs_drake.scene import load_scene, parse_scene
-from pichs_drake.transit import TransitConfig, TransitPlanner, plan_team_transit
+from pichs_drake.modes.transit import TransitConfig, TransitPlanner, plan_team_transit
+from pichs_drake.scene.format import load_scene, parse_scene
 
 
 def scene_with(obstacles, robots=None):
@@ -75,7 +75,7 @@ def test_team_transit_avoids_the_other_robot():
 def test_curated_scene_paths_to_every_reachable_contact():
     s = load_scene(SCENARIOS / "nominal.yaml")
     planner = TransitPlanner(s, TransitConfig())
-    from pichs_drake import contacts as ct
+    from pichs_drake.modes import contacts as ct
 
     o = s.obstacle("o2")
     cand = ct.boundary_candidates(o)

@@ -4,17 +4,17 @@ import json
 
 import numpy as np
 import pytest
-import shapely
-from shapely.geometry import LineString
-
 import raster_ref
+import shapely
 from conftest import SCENARIOS, base_scene_dict
+from shapely.geometry import LineString
 from tests_helpers import footprint
-from pichs_drake.cli import main
-from pichs_drake.generate import generate
-from pichs_drake.scene import load_scene, parse_scene
-from pichs_drake.wccg import WALL, WCCG
 
+from pichs_drake.apps.cli import main
+from pichs_drake.apps.generate import generate
+from pichs_drake.scene.format import load_scene, parse_scene
+from pichs_drake.wccg.graph import WALL, WCCG
+from pichs_drake.wccg.nx_view import build_graph
 
 fine_footprint = footprint
 
@@ -205,7 +205,7 @@ def test_touching_obstacles_and_the_wall_form_components():
     assert passages[("b", "c")].width == pytest.approx(0.1)
     assert passages[("b", "c")].between == ("c+d", "wall") or passages[("b", "c")].between == ("wall", "c+d")
     assert passages[("c", "wall:top")].width == pytest.approx(0.9)
-    G = w.graph
+    G = build_graph(w)
     kinds = {d["kind"] for _, d in G.nodes(data=True)}
     assert kinds == {"centroid", "bridge"}
     assert {n for n, d in G.nodes(data=True) if d["kind"] == "centroid"} == {("c", "wall"), ("c", "c+d")}
@@ -226,7 +226,7 @@ def test_rotated_boxes_polygons_and_cylinders():
 def test_graph_view_bridges_carry_exact_widths():
     s = load_scene(SCENARIOS / "nominal.yaml")
     w = WCCG(s)
-    G = w.graph
+    G = build_graph(w)
     bridges = [d for _, d in G.nodes(data=True) if d["kind"] == "bridge"]
     assert len(bridges) > 10
     for b in bridges:

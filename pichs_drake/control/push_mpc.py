@@ -29,9 +29,9 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pichs_drake import mechanics as mech
-from pichs_drake.contacts import face_extent_B
-from pichs_drake.scene import Obstacle, Scene
+from pichs_drake.modes import mechanics as mech
+from pichs_drake.modes.contacts import face_extent_B
+from pichs_drake.scene.model import Obstacle, Scene
 
 
 @dataclass
@@ -91,7 +91,7 @@ class PushController(LeafSystem):
     The mode is an input (`push_mode`, a vector from `mode_vector`: obstacle index, and per robot
     an active flag, its contact point p_B and inward normal n_B on the obstacle (body frame) and the
     face's extent), so one diagram serves every rollout and a supervisor can drive it: EvalSim fixes
-    the port per rollout (`set_mode`), the execution connects it to the PlanSupervisor. Unconnected
+    the port per rollout (`set_mode`), the execution connects it to the SupervisorSystem. Unconnected
     and unfixed, no robot pushes.
 
     .. pydrake_system::

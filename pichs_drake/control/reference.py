@@ -1,15 +1,14 @@
-"""Tracking of timed reference paths: the simplest robot controller, used by the demo and tests.
-
-A reference is a piecewise-linear path per robot, timed by knots (t_k, x_k, y_k, theta_k). The
-command is feed-forward velocity plus proportional correction, so the system is stateless (the
-time lives in the Context).
-"""
+"""References: timed paths of poses (TimedPath, followed by PathTracker: feed-forward velocity plus
+proportional correction, stateless, the time lives in the Context) and the constant-twist
+reference of a pushed obstacle (TwistReference)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pichs_drake.scene import geometry as geo
 
 
 @dataclass(frozen=True)
@@ -72,6 +71,42 @@ class PathTracker(LeafSystem):
         for i, path in enumerate(self._paths):
             p_ref, v_ref = path.sample(t)
             e = p_ref - q[i]
-            e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
+            e[2] = geo.wrap_angle(e[2])
             cmd[i] = v_ref + self._kp * e
         output.SetFromVector(cmd.ravel())
+
+
+class TwistReference(LeafSystem):
+    """The pushed obstacle's reference: its start pose moved at a constant world twist from t0.
+
+    Input `reference_params`: x0, y0, theta0 [m, m, rad], vx, vy, w [m/s, m/s, rad/s], t0 [s]
+    (EvalSim fixes it per rollout with `set`; in the execution the supervisor system drives it).
+
+    .. pydrake_system::
+
+        name: TwistReference
+        input_ports:
+        - reference_params  (x0, y0, theta0, vx, vy, w, t0)
+        output_ports:
+        - obstacle_ref_W  (x, y, theta, vx, vy, w)
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._params = self.DeclareVectorInputPort("reference_params", 7)
+        self.DeclareVectorOutputPort("obstacle_ref_W", 6, self._calc)
+
+    @staticmethod
+    def params(pose0, twist_W, t0: float) -> np.ndarray:
+        """The `reference_params` input: start at pose0 [m, m, rad] at t0 [s], move at world twist twist_W."""
+        return np.concatenate([np.asarray(pose0, float), np.asarray(twist_W, float), [float(t0)]])
+
+    def set(self, root_context, pose0, twist_W, t0: float) -> None:
+        """Fix the (unconnected) `reference_params` input of `root_context` (see `params`)."""
+        self._params.FixValue(self.GetMyMutableContextFromRoot(root_context), self.params(pose0, twist_W, t0))
+
+    def _calc(self, context, out: BasicVector) -> None:
+        p = self._params.Eval(context) if self._params.HasValue(context) else np.zeros(7)
+        dt = max(0.0, context.get_time() - p[6])
+        pose, twist = geo.twist_motion(p[:3], p[3:6], dt)
+        out.SetFromVector(np.array([*pose, *twist]))

@@ -1,6 +1,6 @@
 """The transit follower: drives robots along their planned transit paths (and the vehicle along
 its corridor). The paths are an input (abstract), so one diagram serves every task of a plan: the
-PlanSupervisor drives it in the execution; `set_paths` fixes it where nothing is connected."""
+SupervisorSystem drives it in the execution; `set_paths` fixes it where nothing is connected."""
 from __future__ import annotations
 
 import numpy as np

@@ -11,8 +11,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from pichs_drake.control.push_mpc import PushController, PushMpcConfig, ReferenceSource
 from pichs_drake.control.reference import TimedPath
-from pichs_drake.scene import Scene, parse_scene
-from pichs_drake.station import make_station
+from pichs_drake.scene.format import parse_scene
+from pichs_drake.scene.model import Scene
+from pichs_drake.world.station import make_station
 
 
 def box_scene(size=(0.6, 0.4), robots: int = 1, mass_kg: float = 12.0, radius_m: float = 0.18) -> Scene:

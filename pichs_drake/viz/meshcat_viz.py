@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.geometry import Meshcat, MeshcatParams
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -16,14 +16,6 @@ def start_meshcat(port: int | None = None) -> Meshcat:
     if port is not None:
         params.port = port
     return Meshcat(params)
-
-
-def add_visualizer(builder, scene_graph, meshcat: Meshcat, publish_period_s: float = 1.0 / 30.0):
-    """Draw the illustration geometry of `scene_graph` in `meshcat`."""
-    p = MeshcatVisualizerParams()
-    p.role = Role.kIllustration
-    p.publish_period = publish_period_s
-    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, p)
 
 
 def set_top_camera(meshcat: Meshcat, size: tuple[float, float]) -> None:
@@ -36,7 +28,37 @@ def save_recording_html(meshcat: Meshcat, visualizer, path: str | Path) -> Path:
     """Publish the visualiser's recording and write Meshcat's self-contained HTML page to `path`."""
     visualizer.StopRecording()
     visualizer.PublishRecording()
+    return write_html(meshcat, path)
+
+
+def write_html(meshcat: Meshcat, path: str | Path) -> Path:
+    """Write Meshcat's self-contained HTML page (scene and animation) to `path`."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(meshcat.StaticHtml(), encoding="utf-8")
     return out
+
+
+class Recording:
+    """A Meshcat recording of one simulation saved as a self-contained HTML page, or nothing when
+    `path` is None: `meshcat` (None then) goes to the world builder, `start(visualizer)` before
+    simulating, `save()` after."""
+
+    def __init__(self, path: str | Path | None, room_size: tuple[float, float]):
+        self.path = path
+        self.meshcat = start_meshcat() if path else None
+        self._visualizer = None
+        if self.meshcat is not None:
+            set_top_camera(self.meshcat, room_size)
+
+    def start(self, visualizer) -> None:
+        """Start recording what `visualizer` (the world's MeshcatVisualizer) draws."""
+        if self.meshcat is not None:
+            self._visualizer = visualizer
+            visualizer.StartRecording(False)
+
+    def save(self) -> Path | None:
+        """Write the recording to `path` (nothing without a path); returns the file written."""
+        if self._visualizer is None:
+            return None
+        return save_recording_html(self.meshcat, self._visualizer, self.path)

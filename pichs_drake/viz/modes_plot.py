@@ -4,15 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.patches as mpatches
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.patches as mpatches  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pichs_drake import geometry as geo  # noqa: E402
-from pichs_drake.viz.scene_plot import draw_scene, save_figure  # noqa: E402
+from pichs_drake.scene import geometry as geo
+from pichs_drake.viz.scene_plot import draw_scene, new_figure, save_figure
 
 
 def save_mode_png(scene, obstacle, cand_W, reachable, useful, result: dict, path: str | Path,
@@ -20,7 +16,7 @@ def save_mode_png(scene, obstacle, cand_W, reachable, useful, result: dict, path
     """Write a close-up PNG of a pushing mode on `obstacle` (`result`: the mode as JSON); returns the path.
 
     Shows the candidates `cand_W` (reachable/useful masks), robots' pre-contact disks, forces [N] and the twist."""
-    fig, ax = plt.subplots(figsize=(8, 6.5))
+    fig, ax = new_figure((8, 6.5))
     draw_scene(ax, scene, labels=False, alpha=0.35)
     fp = geo.footprint(obstacle)
     xs, ys = fp.exterior.xy

@@ -4,14 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from pichs_drake.viz.scene_plot import save_figure  # noqa: E402
-from pichs_drake.viz.wccg_plot import draw_wccg  # noqa: E402
-from pichs_drake.wccg import WCCG  # noqa: E402
+from pichs_drake.viz.scene_plot import new_figure, save_figure
+from pichs_drake.viz.wccg_plot import draw_wccg
+from pichs_drake.wccg.graph import WCCG
 
 
 def save_ranked_gaps_png(scene, ranked, path: str | Path) -> Path:
@@ -19,7 +14,7 @@ def save_ranked_gaps_png(scene, ranked, path: str | Path) -> Path:
     w = WCCG(scene)
     q = w.query(corridor=False)
     X, Y = scene.workspace.size
-    fig, ax = plt.subplots(figsize=(min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
+    fig, ax = new_figure((min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
     draw_wccg(ax, w, q)
     for k, (g, c, p) in enumerate(ranked):
         (x0, y0), (x1, y1) = g.bridge.points
@@ -38,7 +33,7 @@ def save_snapshot_strip_png(states, titles, path: str | Path) -> Path:
     X, Y = states[0].workspace.size
     cols = min(n, 3)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(cols * (0.75 * X + 1.5), rows * (0.75 * Y + 1.6)), squeeze=False)
+    fig, axes = new_figure((cols * (0.75 * X + 1.5), rows * (0.75 * Y + 1.6)), rows, cols, squeeze=False)
     for ax in axes.ravel()[n:]:
         ax.axis("off")
     for ax, s, t in zip(axes.ravel(), states, titles):

@@ -12,8 +12,9 @@ from pydrake.geometry import Box, Cylinder, MeshcatAnimation, Rgba
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from pichs_drake import geometry as geo
-from pichs_drake.scene import Scene
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+from pichs_drake.viz.meshcat_viz import set_top_camera, start_meshcat, write_html
 
 PREFIX = "estimated"
 
@@ -33,7 +34,8 @@ def add_body_shapes(meshcat, scene: Scene) -> set[str]:
     return {o.name for o in scene.obstacles} | {r.name for r in scene.robots}
 
 
-def _X(pose) -> RigidTransform:
+def X_WB(pose) -> RigidTransform:
+    """The 3-D transform of a planar pose (x, y, theta) [m, m, rad], lifted to the bodies' mid-height."""
     x, y, th = pose
     return RigidTransform(RotationMatrix.MakeZRotation(th), [x, y, 0.25])
 
@@ -65,14 +67,25 @@ class PoseDisplay(LeafSystem):
         P = list(self._obs.Eval(context).reshape(-1, 3)) + list(self._rob.Eval(context).reshape(-1, 3))
         names = [o.name for o in self._scene.obstacles] + [r.name for r in self._scene.robots]
         for name, p in zip(names, P):
-            X = _X(p)
+            X = X_WB(p)
             self._mc.SetTransform(f"{PREFIX}/{name}", X)
             self.animation.SetTransform(frame, f"{PREFIX}/{name}", X)
 
     def save_html(self, path: str | Path) -> Path:
         """The recorded animation as one self-contained HTML page."""
         self._mc.SetAnimation(self.animation)
-        out = Path(path)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(self._mc.StaticHtml())
-        return out
+        return write_html(self._mc, path)
+
+
+def save_animation_html(scene: Scene, samples, path: str | Path) -> Path:
+    """A self-contained Meshcat page animating the bodies through `samples` [(t, poses)] (10 Hz)."""
+    mc = start_meshcat()
+    set_top_camera(mc, scene.workspace.size)
+    names = add_body_shapes(mc, scene)
+    anim = MeshcatAnimation(10.0)
+    for k, (_, poses) in enumerate(samples):
+        for name, pose in poses.items():
+            if name in names:
+                anim.SetTransform(k, f"{PREFIX}/{name}", X_WB(pose))
+    mc.SetAnimation(anim)
+    return write_html(mc, path)

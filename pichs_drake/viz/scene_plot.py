@@ -1,17 +1,18 @@
-"""Top-down matplotlib pictures of a scene (read-only): room, obstacles, robots, vehicle start/goal."""
+"""Top-down matplotlib pictures of a scene (read-only): room, obstacles, robots, vehicle start/goal.
+
+Figures are made with `new_figure` (matplotlib's Figure, no pyplot and no backend: nothing here
+changes a notebook's or a user's matplotlib settings); `draw_*` functions draw on given axes.
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.patches as mpatches
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only; notebooks call draw_scene on their own axes
-import matplotlib.patches as mpatches  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pichs_drake import geometry as geo  # noqa: E402
-from pichs_drake.scene import Scene  # noqa: E402
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
 
 MOVABLE = "#d19a5b"
 FIXED = "#5a5a66"
@@ -65,7 +66,7 @@ def legend_handles(width: float) -> list:
 def scene_figure(scene: Scene, title: str | None = None):
     """A figure of the scene with a legend; the caller saves or shows it."""
     X, Y = scene.workspace.size
-    fig, ax = plt.subplots(figsize=(min(12.0, 1.2 * X + 2.5), min(10.0, 1.2 * Y + 1.0)))
+    fig, ax = new_figure((min(12.0, 1.2 * X + 2.5), min(10.0, 1.2 * Y + 1.0)))
     draw_scene(ax, scene)
     ax.legend(handles=legend_handles(scene.vehicle.width), loc="upper left", bbox_to_anchor=(1.01, 1.0),
               fontsize=8, frameon=False)
@@ -81,35 +82,16 @@ def save_scene_png(scene: Scene, path: str | Path, title: str | None = None, dpi
     return save_figure(scene_figure(scene, title), path, dpi)
 
 
+def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, squeeze: bool = True):
+    """(figure, axes) of a new matplotlib Figure of `figsize` [in] with rows x cols axes."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(rows, cols, squeeze=squeeze)
+
+
 def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Lay out, write (making the folder) and close a figure; returns the path."""
+    """Lay out and write a figure (making the folder); returns the path."""
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)
-    plt.close(fig)
     return out
-
-
-def save_trace_png(before: Scene, after: Scene, obstacle_log, robot_log, path: str | Path,
-                   title: str = "", highlight: str | None = None, dpi: int = 120) -> Path:
-    """Before (faded) and after scenes with the logged paths of robots and obstacles.
-
-    `obstacle_log` / `robot_log` are Drake VectorLog objects of the station's pose ports."""
-    X, Y = before.workspace.size
-    fig, ax = plt.subplots(figsize=(min(12.0, 1.2 * X + 2.5), min(10.0, 1.2 * Y + 1.0)))
-    draw_scene(ax, before, labels=False, alpha=0.25)
-    draw_scene(ax, after, labels=True)
-    ob = obstacle_log.data()
-    for i, o in enumerate(before.obstacles):
-        xy = ob[3 * i:3 * i + 2]
-        if np.ptp(xy, axis=1).max() > 1e-3:
-            ax.plot(xy[0], xy[1], "-", color="#7a4a12", lw=2 if o.name == highlight else 1)
-    rb = robot_log.data()
-    for i, _ in enumerate(before.robots):
-        ax.plot(rb[3 * i], rb[3 * i + 1], "--", color=ROBOT, lw=1.2)
-    ax.legend(handles=legend_handles(before.vehicle.width) + [
-        mpatches.Patch(fc="none", ec="none", label="faded: before; solid: after"),
-    ], loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-    ax.set_title(title, fontsize=10)
-    return save_figure(fig, path, dpi)

@@ -4,17 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import cm, colormaps, colors
+from matplotlib.lines import Line2D
+from shapely.geometry import Point
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import cm, colors  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from shapely.geometry import Point  # noqa: E402
-
-from pichs_drake.corridor import free_polygon  # noqa: E402
-from pichs_drake.viz.scene_plot import draw_scene, save_figure  # noqa: E402
+from pichs_drake.viz.scene_plot import draw_scene, new_figure, save_figure
+from pichs_drake.wccg.corridor import free_polygon
+from pichs_drake.wccg.nx_view import build_graph
 
 START_FACE = "#4a7fd6"
 
@@ -41,9 +38,9 @@ def draw_wccg(ax, w, q) -> None:
         else:
             _fill(ax, piece, fc="#9a9a9a", ec="none", alpha=0.12, zorder=0)
     draw_scene(ax, scene, labels=True, alpha=0.9)
-    G = w.graph
+    G = build_graph(w)
     norm = colors.Normalize(vmin=0.0, vmax=2.0 * w.width)
-    cmap = matplotlib.colormaps["viridis"]
+    cmap = colormaps["viridis"]
     for node, data in G.nodes(data=True):
         if data["kind"] != "bridge":
             continue
@@ -63,7 +60,7 @@ def draw_wccg(ax, w, q) -> None:
         c = np.array(q.corridor)
         ax.plot(c[:, 0], c[:, 1], "-", color="#2ca02c", lw=3, zorder=8)
     sm = cm.ScalarMappable(norm=norm, cmap=cmap)
-    plt.colorbar(sm, ax=ax, fraction=0.03, pad=0.01, label="bridge width [m]")
+    ax.figure.colorbar(sm, ax=ax, fraction=0.03, pad=0.01, label="bridge width [m]")
     handles = [
         Line2D([], [], color="#d62728", lw=2.5, label=f"blocked bridge (< W = {w.width:g} m)"),
         Line2D([], [], color="#ff7f0e", lw=5, alpha=0.7, label="frontier gap"),
@@ -80,6 +77,6 @@ def draw_wccg(ax, w, q) -> None:
 def save_wccg_png(w, q, path: str | Path, dpi: int = 120) -> Path:
     """Write the WCCG picture of `w` and its query result `q` to `path` as PNG; returns the path."""
     X, Y = w.scene.workspace.size
-    fig, ax = plt.subplots(figsize=(min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
+    fig, ax = new_figure((min(13.0, 1.3 * X + 2.0), min(10.0, 1.2 * Y + 1.5)))
     draw_wccg(ax, w, q)
     return save_figure(fig, path, dpi)

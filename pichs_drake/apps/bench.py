@@ -1,0 +1,179 @@
+"""`pichs bench`: every method on the same scenes under the same rules, one row per scene and method.
+
+Each job plans (time limit per job) and executes in the same world (`apps.plan.run_plan`), so the
+success definition, the W-clearance criterion, the contact model and the execution world are the
+same for all. Jobs run on any `concurrent.futures`-style executor: a local process pool by default,
+a Dask cluster with `--executor dask --scheduler ADDRESS`.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+from pichs_drake.apps.generate import generate
+from pichs_drake.errors import InputError
+
+SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardware")
+COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
+           "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
+           "clearing_time_s")
+# method -> RunOptions overrides
+METHODS = {
+    "pichs": {},
+    "pichs-no-presearch": {"presearch": False},
+    "pichs-no-mode-table": {"mode_table": False},
+    "dfs-wccg": {"method": "dfs-wccg"},
+    "sl-push": {"method": "sl-push"},
+    "rec-namo": {"method": "rec-namo"},
+}
+DEFAULT_SCENES = {"nominal": 40, "dense30": 10, "density8x8": 10, "robots": 10, "mismatch": 10, "hardware": 10}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One scene (by generator arguments) and one method."""
+
+    suite: str  # generator suite
+    seed: int
+    method: str
+    time_limit_s: float
+    obstacles: int | None = None
+    robots: int | None = None
+    mismatch: float = 0.0
+
+    def scene(self):
+        """The job's generated scene."""
+        return generate(self.suite, self.seed, obstacles=self.obstacles, robots=self.robots)
+
+    def key(self) -> str:
+        """The job's identity in a sweep journal (same command, same keys)."""
+        return f"{self.suite}/{self.seed}/{self.method}/{self.obstacles}/{self.robots}/{self.mismatch:g}/{self.time_limit_s:g}"
+
+
+def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_s: float) -> list[Job]:
+    """The jobs of a suite: `scenes` seeds from `seed` (per obstacle count / team size / mismatch)."""
+    if suite not in SUITE_NAMES:
+        raise InputError(f"unknown suite {suite!r} (choose from {', '.join(SUITE_NAMES)})")
+    variants: list[dict] = [{}]
+    gen = suite
+    if suite == "density8x8":
+        variants = [{"obstacles": k} for k in (15, 30, 45)]
+    elif suite == "robots":
+        gen, variants = "dense30", [{"robots": k} for k in (3, 4)]
+    elif suite == "mismatch":
+        gen, variants = "nominal", [{"mismatch": f} for f in (0.2, 0.4)]
+    return [Job(gen, seed + i, m, time_limit_s, **v) for v in variants for i in range(scenes) for m in methods]
+
+
+def parse_methods(text: str) -> list[str]:
+    """`all` or a comma list -> method names (InputError for unknown ones)."""
+    names = list(METHODS) if text == "all" else [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in names if m not in METHODS]
+    if bad or not names:
+        raise InputError(f"unknown method(s) {', '.join(bad) or text!r} (choose from {', '.join(METHODS)} or all)")
+    return names
+
+
+def run_job(job: Job) -> dict:
+    """Plan and execute one job; a row of results.csv (never raises for a failed run)."""
+    from pichs_drake.apps.plan import RunOptions, run_plan
+
+    scene = job.scene()
+    row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
+           "robots": len(scene.robots), "mismatch": job.mismatch}
+    try:
+        opt = RunOptions(time_limit_s=job.time_limit_s, mismatch=job.mismatch, seed=job.seed, **METHODS[job.method])
+        rep = run_plan(scene, opt)
+    except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep
+        rep = {"status": f"error: {type(e).__name__}: {e}"[:200], "planning_time_s": math.nan,
+               "execution_time_s": math.nan, "sim_calls": 0, "pushes": 0, "expansions": 0, "visited": 0,
+               "replans": 0, "vehicle_reached_goal": False}
+    row.update({k: rep.get(k) for k in COLUMNS if k in rep})
+    row["success"] = rep["status"] in ("success", "already_clear")
+    return row
+
+
+def make_executor(kind: str, workers: int, scheduler: str | None) -> Executor:
+    """A local process pool (`process`) or a Dask cluster's executor (`dask`, at `scheduler`)."""
+    if kind == "process":
+        return ProcessPoolExecutor(max_workers=workers)
+    if kind == "dask":
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise InputError("--executor dask needs dask.distributed (pip install 'dask[distributed]')") from None
+        if not scheduler:
+            raise InputError("--executor dask needs --scheduler ADDRESS (for instance tcp://127.0.0.1:8786)")
+        client = Client(scheduler)
+        ex = client.get_executor()
+        ex.pichs_client = client  # closed with the executor by close_executor
+        return ex
+    raise InputError(f"unknown executor {kind!r} (process or dask)")
+
+
+def close_executor(ex: Executor) -> None:
+    """Shut the executor down (and its Dask client, if any)."""
+    ex.shutdown()
+    client = getattr(ex, "pichs_client", None)
+    if client is not None:
+        client.close()
+
+
+def read_journal(path: Path) -> dict[str, dict]:
+    """Finished rows of an earlier (interrupted) sweep by job key; {} if there is no journal."""
+    done: dict[str, dict] = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+                done[rec["key"]] = rec["row"]
+            except (ValueError, KeyError, TypeError):
+                continue  # a line cut short by the interruption
+    return done
+
+
+def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None,
+             journal: Path | None = None) -> list[dict]:
+    """Rows for `jobs` in job order; `executor` is any concurrent.futures-style executor (None: in
+    this process, one after another). With `journal`, each finished row is appended to it at once
+    and jobs already there are not run again (an interrupted sweep resumes)."""
+    done = read_journal(journal) if journal else {}
+    rows: list[dict | None] = [done.get(j.key()) for j in jobs]
+    todo = [i for i, r in enumerate(rows) if r is None]
+
+    def finish(i: int, row: dict) -> None:
+        rows[i] = row
+        if journal:
+            journal.parent.mkdir(parents=True, exist_ok=True)
+            with open(journal, "a+") as fh:
+                fh.seek(0, 2)
+                if fh.tell():  # after a line cut short by an interruption, start a new one
+                    fh.seek(fh.tell() - 1)
+                    if fh.read(1) != "\n":
+                        fh.write("\n")
+                fh.write(json.dumps({"key": jobs[i].key(), "row": row}) + "\n")
+        if progress:
+            progress(row)
+
+    if executor is None:
+        for i in todo:
+            finish(i, run_job(jobs[i]))
+        return rows  # type: ignore[return-value]
+    futs = {executor.submit(run_job, jobs[i]): i for i in todo}
+    for f in as_completed(futs):
+        finish(futs[f], f.result())
+    return rows  # type: ignore[return-value]
+
+
+def write_csv(rows: list[dict], path: Path) -> Path:
+    """results.csv: one row per job, the COLUMNS in order."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    return path

@@ -1,0 +1,540 @@
+"""The `pichs` command. Each subcommand parses its arguments and calls one library function.
+
+Exit status: 0 success; 2 bad input (scenario file, arguments) with one line on stderr; 3 a valid
+request the method cannot satisfy; 1 an internal error (one line; PICHS_DEBUG=1 shows the traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import traceback
+from pathlib import Path
+
+from pichs_drake.apps.bench_report import save_plots, table_md
+from pichs_drake.config import SCENARIOS_DIR
+from pichs_drake.errors import (
+    InputError,
+    NoFrontierGapError,
+    PichsError,
+    UnknownObstacleError,
+)
+from pichs_drake.scene.format import load_scene, save_scene
+
+DEFAULT_SCENE = "models/scenarios/nominal.yaml"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises InputError (one line, exit 2) instead of printing usage and exiting."""
+
+    def error(self, message: str):  # type: ignore[override]
+        """Raise InputError with argparse's message instead of printing usage and exiting."""
+        raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _default_scene() -> str:
+
+    local = Path(DEFAULT_SCENE)
+    return str(local if local.is_file() else SCENARIOS_DIR / "nominal.yaml")
+
+
+def cmd_validate(args) -> int:
+    """`pichs validate`: load every file (a bad one raises ScenarioError) and print a one-line summary each."""
+
+    for f in args.files:
+        s = load_scene(f)
+        n_mov = sum(o.movable for o in s.obstacles)
+        print(f"{f}: ok ({s.name}: {len(s.obstacles)} obstacles, {n_mov} movable, {len(s.robots)} robots, "
+              f"W = {s.vehicle.width:g} m)")
+    return 0
+
+
+def cmd_show(args) -> int:
+    """`pichs show`: draw a scenario file top-down to a PNG."""
+    from pichs_drake.viz.scene_plot import save_scene_png
+
+    scene = load_scene(args.file)
+    out = save_scene_png(scene, args.output)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_generate(args) -> int:
+    """`pichs generate`: write a seeded random scene of a benchmark suite to a scenario file."""
+    from pichs_drake.apps.generate import generate
+
+    if args.seed < 0:
+        raise InputError(f"--seed must not be negative, got {args.seed}")
+    scene = generate(args.suite, args.seed, args.obstacles)
+    save_scene(scene, args.output)
+    print(f"wrote {args.output} ({scene.name}: {len(scene.obstacles)} obstacles, W = {scene.vehicle.width:g} m)")
+    return 0
+
+
+class _Progress:
+    """A one-line progress display on stderr (only on a terminal): phase, expansions, sim calls, task."""
+
+    def __init__(self, quiet: bool):
+        self.on = not quiet and sys.stderr.isatty()
+
+    def __call__(self, d: dict) -> None:
+        if not self.on:
+            return
+        if d.get("phase") == "planning":
+            msg = f"planning: {d.get('expansions', 0)} expansions, {d.get('sim_calls', 0)} simulations, " \
+                  f"{d.get('elapsed_s', 0.0):.1f} s"
+        else:
+            msg = f"executing: push {d.get('task', '-')} ({d.get('obstacle', '')}), {d.get('replans', 0)} replans"
+        print(f"\r{msg:<78}", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """End the progress line (a newline on stderr) if the display was on."""
+        if self.on:
+            print(file=sys.stderr)
+
+
+def _summary(scene, rep: dict) -> str:
+    s = (f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['sim_calls']} simulations, "
+         f"{rep['expansions']} expansions, {rep['replans']} replans; planning {rep['planning_time_s']:.2f} s, "
+         f"execution {rep['execution_time_s']:.1f} s simulated")
+    if rep.get("execution_time_s"):
+        s += f"; vehicle {'reached its goal' if rep['vehicle_reached_goal'] else 'did not reach its goal'}"
+        if rep.get("vehicle_touched"):
+            s += " (touched an obstacle)"
+    return s
+
+
+def _write_report(rep: dict, json_path: str | None, written=()) -> int:
+    """Write the report's JSON (if asked), name the files written, and give the exit status:
+    0 for success or already_clear, 3 otherwise."""
+    if json_path:
+        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_path).write_text(json.dumps(rep, indent=1))
+        print(f"wrote {json_path}")
+    for f in written:
+        if f:
+            print(f"wrote {f}")
+    return 0 if rep["status"] in ("success", "already_clear") else 3
+
+
+def cmd_plan(args) -> int:
+    """`pichs plan`: plan (and by default execute) on a scene; exit 0 on an OK status, 3 otherwise."""
+    from pichs_drake.apps.plan import RunOptions, run_plan
+
+    if args.time_limit <= 0:
+        raise InputError("--time-limit must be positive")
+    if not 0.0 <= args.mismatch < 1.0:
+        raise InputError("--mismatch must be in [0, 1)")
+    scene = load_scene(args.scene)
+    opt = RunOptions(method=args.method, presearch=not args.no_presearch, mode_table=not args.no_mode_table,
+                     time_limit_s=args.time_limit, seed=args.seed, execute=not args.no_execute,
+                     mismatch=args.mismatch, html=args.html, figures=args.figures)
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_plan(scene, opt, progress=prog)
+    finally:
+        prog.close()
+    print(_summary(scene, rep))
+    return _write_report(rep, args.json, (args.html, args.figures))
+
+
+def cmd_bench(args) -> int:
+    """`pichs bench`: run methods on a suite's scenes; write results.csv, table.md and plots to --out."""
+    from tqdm import tqdm
+
+    from pichs_drake.apps import bench
+
+
+    methods = bench.parse_methods(args.methods)
+    n = args.scenes if args.scenes is not None else bench.DEFAULT_SCENES.get(args.suite, 10)
+    if n < 1 or args.workers < 1 or args.time_limit <= 0:
+        raise InputError("--scenes, --workers and --time-limit must be positive")
+    jobs = bench.jobs_for(args.suite, n, args.seed, methods, args.time_limit)
+    ex = None if args.workers == 1 and args.executor == "process" else \
+        bench.make_executor(args.executor, args.workers, args.scheduler)
+    out = Path(args.out)
+    journal = out / "journal.jsonl"
+    if not args.resume and journal.exists():
+        journal.unlink()
+    done = len(bench.read_journal(journal).keys() & {j.key() for j in jobs})
+    with tqdm(total=len(jobs), initial=done, desc=f"bench {args.suite}", unit="run", disable=args.quiet) as bar:
+        def progress(row: dict) -> None:
+            bar.set_postfix_str(f"{row['scene']} {row['method']}: {row['status']}")
+            bar.update(1)
+
+        try:
+            rows = bench.run_jobs(jobs, ex, progress, journal)
+        finally:
+            if ex is not None:
+                bench.close_executor(ex)
+    bench.write_csv(rows, out / "results.csv")
+    text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
+                    with_paper=args.suite == "nominal")
+    (out / "table.md").write_text(text)
+    pngs = save_plots(rows, out, with_paper=args.suite == "nominal")
+    print(text)
+    print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, " + ", ".join(str(p) for p in pngs))
+    return 0
+
+
+def _faults(args):
+    from pichs_drake.apps.standin import Faults
+
+    return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop,
+                  blackouts=[Faults.parse_blackout(b) for b in args.blackout or []]).check()
+
+
+def _lcm_url(url: str) -> str:
+    if not (url.startswith("memq://") or url.startswith("udpm://")):
+        raise InputError(f"--lcm-url must be memq://... or udpm://HOST:PORT?ttl=N, got {url!r}")
+    return url
+
+
+def cmd_hardware(args) -> int:
+    """`pichs hardware`: plan and execute over LCM (optionally with the stand-in); 0 if cleared, 3 otherwise."""
+    from pichs_drake.apps.hardware import run_hardware
+
+    scene = load_scene(args.scene)
+    faults = _faults(args) if args.standin else None
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_hardware(scene, _lcm_url(args.lcm_url), faults, log=args.log, time_limit_s=args.time_limit,
+                           progress=prog, html=args.html)
+    finally:
+        prog.close()
+    print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
+          f"{rep['sim_calls']} simulations; planning {rep['planning_time_s']:.2f} s, execution "
+          f"{rep['execution_time_s']:.1f} s; {rep['malformed_messages']} malformed messages ignored")
+    return _write_report(rep, args.json, (args.log, args.html))
+
+
+def cmd_sim_hardware(args) -> int:
+    """`pichs sim-hardware`: run the simulated robots and motion capture on LCM in real time.
+
+    Runs for --duration simulated seconds, or until Ctrl-C when it is 0."""
+    from pydrake.lcm import DrakeLcm
+    from pydrake.systems.analysis import Simulator
+
+    from pichs_drake.apps.standin import standin_diagram
+
+    scene = load_scene(args.scene)
+    lcm = DrakeLcm(_lcm_url(args.lcm_url))
+    diagram, st = standin_diagram(scene, lcm, _faults(args))
+    ctx = diagram.CreateDefaultContext()
+    st.set_poses(ctx, scene.poses())
+    sim = Simulator(diagram, ctx)
+    sim.set_target_realtime_rate(1.0)
+    sim.Initialize()
+    print(f"stand-in for {scene.name} on {args.lcm_url}: poses on PICHS_POSE, commands from PICHS_CMD"
+          + (f" for {args.duration:g} s" if args.duration else " (Ctrl-C to stop)"), flush=True)
+    try:
+        sim.AdvanceTo(args.duration if args.duration else 1e9)
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_replay(args) -> int:
+    """`pichs replay`: feed a recorded LCM log into the estimator, print a summary, optionally save Meshcat HTML."""
+    from pichs_drake.apps.replay import replay_log
+
+    scene = load_scene(args.scene) if args.scene else None
+    rep = replay_log(args.log, scene, html=args.html)
+    print(f"{args.log}: {rep['frames']} pose frames over {rep['duration_s']:.1f} s, {rep['commands']} commands "
+          f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}")
+    if args.html:
+        print(f"wrote {args.html}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """`pichs demo`: plan, execute and drive the vehicle on a scene, writing recording, figures, summary to --out."""
+    from pichs_drake.apps.plan import RunOptions, run_plan
+
+    scene = load_scene(args.scene or _default_scene())
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out))
+    prog = _Progress(args.quiet)
+    try:
+        rep = run_plan(scene, opt, progress=prog)
+    finally:
+        prog.close()
+    (out / "summary.json").write_text(json.dumps(rep, indent=1))
+    if (out / "snapshots.png").exists():
+        import shutil
+
+        shutil.copyfile(out / "snapshots.png", out / "demo.png")
+    print(_summary(scene, rep))
+    for f in sorted(out.iterdir()):
+        if f.suffix in (".html", ".png", ".json"):
+            print(f"wrote {f}")
+    return 0 if rep["status"] in ("success", "already_clear") else 3
+
+
+def cmd_wccg(args) -> int:
+    """`pichs wccg`: W-clearance connectivity of a scene: corridor or frontier gaps, as text or JSON, optional PNG."""
+    from pichs_drake.wccg.graph import WCCG
+
+    scene = load_scene(args.scene)
+    if args.width is not None and not args.width > 0:
+        raise InputError(f"--width must be positive, got {args.width}")
+    w = WCCG(scene, args.width)
+    q = w.query(corridor=True, robots=not args.json or args.robots)
+    if args.png:
+        from pichs_drake.viz.wccg_plot import save_wccg_png
+
+        save_wccg_png(w, q, args.png)
+    if args.json:
+        print_json(q.to_json())
+        return 0
+    print(f"{scene.name}: W = {w.width:g} m, {'connected' if q.connected else 'blocked'} "
+          f"({q.n_faces} faces, build {q.build_ms:.2f} ms, query {q.query_ms:.2f} ms)")
+    for key, ok in (("start", q.start_free), ("goal", q.goal_free)):
+        if not ok:
+            print(f"  the vehicle's {key} disk (W = {w.width:g} m) overlaps an obstacle or the wall")
+    if q.corridor:
+        length = sum(((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5 for a, b in zip(q.corridor, q.corridor[1:]))
+        print(f"  corridor: {len(q.corridor)} points, {length:.2f} m")
+    for k, g in enumerate(q.frontier_gaps):
+        print(f"  g{k}: {g.between[0]} | {g.between[1]}  width {g.width:.3f} m  movable: "
+              f"{', '.join(g.movable) or '-'}  beyond: {'plugged' if g.beyond_face is None else f'face {g.beyond_face}'}  robots reach: "
+              f"start side {', '.join(g.robots_start_side) or '-'}; far side {', '.join(g.robots_beyond_side) or '-'}")
+    if args.png:
+        print(f"wrote {args.png}")
+    return 0
+
+
+def _scene_obstacle_twist(args):
+    """The scene, with --obstacle checked (exists, movable) and --twist checked (finite, not zero)."""
+    import numpy as np
+
+
+    scene = load_scene(args.scene)
+    if args.obstacle not in scene.obstacle_names:
+        raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
+                                   f"(obstacles: {', '.join(scene.obstacle_names)})")
+    if not scene.obstacle(args.obstacle).movable:
+        raise InputError(f"{args.obstacle} is fixed: it cannot be pushed")
+    twist = np.array(args.twist, float)
+    if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
+        raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
+    return scene, twist
+
+
+def cmd_modes(args) -> int:
+    """`pichs modes`: the best pushing mode for --obstacle and world --twist, as text or JSON, optional PNG."""
+    import numpy as np
+
+    from pichs_drake.modes.report import mode_report
+
+    scene, twist = _scene_obstacle_twist(args)
+    result, drawing = mode_report(scene, args.obstacle, twist)
+    if args.png:
+        from pichs_drake.viz.modes_plot import save_mode_png
+
+        save_mode_png(scene, scene.obstacle(args.obstacle), *drawing, result, args.png,
+                      max(r.radius for r in scene.robots))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{args.obstacle}: twist (world) {np.round(twist, 4).tolist()}  J_F = {result['J_F']:.4g}  "
+          f"J_MF = {result['J_MF']:.4g}  ({result['solve_ms']:.1f} ms)")
+    fw = result["friction_wrench"]
+    print(f"  floor friction on it: fx {fw[0]:.2f} N, fy {fw[1]:.2f} N, tau {fw[2]:.2f} N m")
+    for c in result["contacts"]:
+        print(f"  {c['robot']} at ({c['point'][0]:.3f}, {c['point'][1]:.3f}) pushes "
+              f"({c['force'][0]:.2f}, {c['force'][1]:.2f}) N")
+    if result["J_F"] > 1e-6 * max(1.0, abs(fw[0]) + abs(fw[1])):
+        print("  the team cannot fully balance the friction for this motion (J_F > 0)")
+    if args.png:
+        print(f"wrote {args.png}")
+    return 0
+
+
+def cmd_evalsim(args) -> int:
+    """`pichs evalsim`: simulate one candidate push in Drake and report whether it opens the gap."""
+    from pichs_drake.apps.evalsim import evalsim_candidate
+
+    scene, twist = _scene_obstacle_twist(args)
+    try:
+        res = evalsim_candidate(scene, args.obstacle, twist, html=args.html)
+    except NoFrontierGapError as e:
+        raise InputError(str(e)) from None
+    if args.json:
+        print_json(res.to_json())
+    else:
+        print(f"{'success' if res.success else 'failure'}: {res.reason}")
+        print(f"  gap {res.between[0]} | {res.between[1]}: {res.gap_width_before:.3f} m -> {res.gap_width_after:.3f} m")
+        print(f"  time {res.time_s:.2f} s (transit + push + settle), effort {res.effort:.2f} J, "
+              f"wall {res.wall_ms:.0f} ms")
+        if args.html:
+            print(f"wrote {args.html}")
+    return 0
+
+
+def _push_parser(sub, name: str, help_text: str):
+    """A subcommand taking SCENE --obstacle NAME --twist VX VY W [--json]."""
+    q = sub.add_parser(name, help=help_text)
+    q.add_argument("scene", metavar="SCENE")
+    q.add_argument("--obstacle", required=True, metavar="NAME")
+    q.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
+                   help="intended twist of the obstacle, world frame [m/s, m/s, rad/s]")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    return q
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of `pichs` and all its subcommands (errors raise InputError)."""
+    p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    v = sub.add_parser("validate", help="check scenario files (exit 0 if valid, 2 with one line if not)")
+    v.add_argument("files", nargs="+", metavar="FILE")
+    v.set_defaults(func=cmd_validate)
+
+    s = sub.add_parser("show", help="draw a scene top-down to a PNG")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("-o", "--output", default="scene.png", help="PNG file (default scene.png)")
+    s.set_defaults(func=cmd_show)
+
+    g = sub.add_parser("generate", help="write a seeded random scene of a benchmark suite")
+    g.add_argument("--suite", required=True, help="nominal | dense30 | density8x8 | hardware")
+    g.add_argument("--seed", type=int, required=True)
+    g.add_argument("--obstacles", type=int, default=None, help="number of obstacles (default: the suite's)")
+    g.add_argument("-o", "--output", required=True, metavar="FILE")
+    g.set_defaults(func=cmd_generate)
+
+    d = sub.add_parser("demo", help="the whole pipeline on the nominal scene: plan, execute in Drake, drive the "
+                                    "vehicle; writes the recording, figures and summary to out/")
+    d.add_argument("scene", nargs="?", default=None, help=f"scenario file (default {DEFAULT_SCENE})")
+    d.add_argument("--out", default="out", help="output directory (default out/)")
+    d.add_argument("--no-html", action="store_true", help="skip the Meshcat recording")
+    d.add_argument("--quiet", action="store_true", help="no progress display")
+    d.set_defaults(func=cmd_demo)
+
+    pl = sub.add_parser("plan", help="plan with PICHS, execute the plan in the Drake world and drive the vehicle")
+    pl.add_argument("scene", metavar="SCENE")
+    pl.add_argument("--method", default="pichs", help="planner (default pichs)")
+    pl.add_argument("--no-presearch", action="store_true", help="ablation: rank gaps without C_pre")
+    pl.add_argument("--no-mode-table", action="store_true", help="ablation: solve every mode afresh")
+    pl.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning budget [s] (default 100)")
+    pl.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the world's perturbation (default 0)")
+    pl.add_argument("--no-execute", action="store_true", help="plan only")
+    pl.add_argument("--mismatch", type=float, default=0.0, metavar="F",
+                    help="perturb mass, floor friction and force limit by +-F in the world (default 0)")
+    pl.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
+    pl.add_argument("--html", default=None, metavar="FILE", help="save the execution as a Meshcat recording")
+    pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")
+    pl.add_argument("--quiet", action="store_true", help="no progress display")
+    pl.set_defaults(func=cmd_plan)
+
+    def fault_options(q):
+        q.add_argument("--noise", type=float, default=0.0, metavar="SIGMA", help="pose noise [m] (default 0)")
+        q.add_argument("--latency", type=float, default=0.0, metavar="S", help="motion-capture latency [s]")
+        q.add_argument("--drop", type=float, default=0.0, metavar="P", help="probability of a lost pose frame")
+        q.add_argument("--blackout", action="append", metavar="T:D", help="no pose frames from T for D seconds")
+
+    hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
+    hw.add_argument("scene", metavar="SCENE")
+    hw.add_argument("--lcm-url", required=True, metavar="URL", help="memq:// (one process) or udpm://239.255.76.67:7667?ttl=0")
+    hw.add_argument("--json", default=None, metavar="FILE", help="write the report (the fields of pichs plan)")
+    hw.add_argument("--log", default=None, metavar="FILE", help="record the LCM traffic (EventLog)")
+    hw.add_argument("--standin", action="store_true", help="simulate the robots and motion capture on the same bus")
+    hw.add_argument("--html", default=None, metavar="FILE",
+                    help="show the estimated poses in Meshcat (URL printed) and save them as a recording")
+    hw.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit [s]")
+    hw.add_argument("--quiet", action="store_true")
+    fault_options(hw)
+    hw.set_defaults(func=cmd_hardware)
+
+    sh = sub.add_parser("sim-hardware", help="a Drake-simulated stand-in for the robots and the motion capture over LCM")
+    sh.add_argument("scene", metavar="SCENE")
+    sh.add_argument("--lcm-url", required=True, metavar="URL")
+    sh.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S simulated seconds")
+    fault_options(sh)
+    sh.set_defaults(func=cmd_sim_hardware)
+
+    rp = sub.add_parser("replay", help="replay a recorded LCM log into the estimator (and Meshcat)")
+    rp.add_argument("log", metavar="LOG")
+    rp.add_argument("--scene", default=None, help="the run's scenario (for the bodies' shapes in the recording)")
+    rp.add_argument("--html", default=None, metavar="FILE", help="save the replay as a Meshcat recording")
+    rp.set_defaults(func=cmd_replay)
+
+    bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
+    bn.add_argument("--suite", default="nominal", help="nominal | dense30 | density8x8 | robots | mismatch | hardware")
+    bn.add_argument("--scenes", type=int, default=None, metavar="N", help="scenes per variant (default: per suite)")
+    bn.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    bn.add_argument("--methods", default="pichs", help="all or a comma list (default pichs)")
+    bn.add_argument("--workers", type=int, default=1, metavar="K", help="parallel jobs (default 1)")
+    bn.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit per run [s]")
+    bn.add_argument("--out", default="out/bench", metavar="DIR", help="output directory (default out/bench)")
+    bn.add_argument("--executor", default="process", help="process (default) or dask")
+    bn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address")
+    bn.add_argument("--quiet", action="store_true", help="no progress bar")
+    bn.add_argument("--resume", action="store_true",
+                    help="keep the runs already in OUT/journal.jsonl (an interrupted sweep) and run the rest")
+    bn.set_defaults(func=cmd_bench)
+
+    w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
+    w.add_argument("scene", metavar="SCENE")
+    w.add_argument("--width", type=float, default=None, help="W [m] (default: the scene's vehicle width)")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
+    w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
+    w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
+    w.set_defaults(func=cmd_wccg)
+    m = _push_parser(sub, "modes", "the best pushing mode for an obstacle and a twist")
+    m.add_argument("--png", default=None, metavar="FILE", help="draw the mode")
+    m.set_defaults(func=cmd_modes)
+    e = _push_parser(sub, "evalsim", "simulate one candidate push in Drake: does it open the gap?")
+    e.add_argument("--html", default=None, metavar="FILE", help="save the rollout as a Meshcat recording")
+    e.set_defaults(func=cmd_evalsim)
+    return p
+
+
+class _NoDeformableHalfSpaceNotice(logging.Filter):
+    """Drops Drake's notice that rigid half spaces do not take part in deformable contact: this
+    world has no deformable bodies, and the notice was printed once per process, on every command."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "half spaces are not currently supported for deformable contact" not in record.getMessage()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
+    drake_log = logging.getLogger("drake")
+    if not any(isinstance(f, _NoDeformableHalfSpaceNotice) for f in drake_log.filters):
+        drake_log.addFilter(_NoDeformableHalfSpaceNotice())
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return int(args.func(args) or 0)
+    except PichsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as e:  # a bug, not bad input: still one line unless debugging
+        if os.environ.get("PICHS_DEBUG"):
+            traceback.print_exc()
+        else:
+            print(f"internal error: {type(e).__name__}: {e} (set PICHS_DEBUG=1 for the traceback)",
+                  file=sys.stderr)
+        return 1
+
+
+def print_json(obj) -> None:
+    """Print `obj` as one line of JSON on stdout."""
+    print(json.dumps(obj, indent=None, separators=(", ", ": ")))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

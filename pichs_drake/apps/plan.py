@@ -1,0 +1,103 @@
+"""`pichs plan` and the demo: search, execute in the world, drive the vehicle, report.
+
+The JSON report (`plan_report`) has the fields the command line promises (status,
+planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
+final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
+vehicle_touched, corridor_exists; after an execution clearing_time_s, replan_reasons, executed,
+execution_reason)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from pichs_drake.config import controller_file, load_config
+from pichs_drake.errors import InputError
+from pichs_drake.execution.runner import ExecConfig, ExecResult, ExecutionRunner
+from pichs_drake.scene.model import Scene
+from pichs_drake.search.baselines import PLANNERS
+from pichs_drake.search.pichs import SearchConfig
+from pichs_drake.search.plan import SearchResult
+from pichs_drake.viz.meshcat_viz import Recording
+
+OK_STATUSES = ("success", "already_clear")
+
+
+@dataclass
+class RunOptions:
+    """The options of `pichs plan` (and of one `pichs bench` job)."""
+
+    method: str = "pichs"
+    presearch: bool = True
+    mode_table: bool = True
+    time_limit_s: float = 100.0
+    seed: int = 0
+    execute: bool = True
+    mismatch: float = 0.0
+    html: str | None = None
+    figures: str | None = None
+    search_config: str | None = None  # None: controllers/search.yaml if present, else the defaults
+    exec_config: str | None = None  # None: controllers/execution.yaml if present, else the defaults
+
+
+def _poses(obstacles) -> dict[str, list[float]]:
+    return {o.name: list(map(float, o.pose)) for o in obstacles}
+
+
+def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: dict | None = None) -> dict:
+    """The report of a run (a JSON-ready dict): the search's result, and the execution's when
+    there was one. `final_poses` ({name: pose}) overrides the poses reported (default: the
+    execution's measured ones, else the plan's predicted end state)."""
+    rep = {"status": res.status, "reason": res.reason, "planning_time_s": round(res.planning_time_s, 3),
+           "execution_time_s": 0.0, "sim_calls": res.sim_calls, "pushes": res.pushes,
+           "expansions": res.expansions, "visited": res.visited, "replans": 0,
+           "mode_solves": res.mode_solves, "table_hits": res.table_hits,
+           "plan": [t.to_json() for t in res.plan], "final_poses": _poses(res.state.obstacles),
+           "vehicle_reached_goal": False, "vehicle_touched": False, "corridor_exists": res.status == "already_clear"}
+    if ex is not None:
+        rep.update({
+            "status": res.status if (ex.status == "success" and res.status == "already_clear") else ex.status,
+            "execution_time_s": round(ex.execution_time_s, 3), "replans": ex.replans,
+            "clearing_time_s": round(ex.clearing_time_s, 3), "replan_reasons": ex.replan_reasons,
+            "sim_calls": res.sim_calls + ex.sim_calls, "pushes": len(ex.executed),
+            "executed": [t.to_json() for t in ex.executed], "execution_reason": ex.reason,
+            "final_poses": {k: list(map(float, v)) for k, v in ex.final_poses.items()},
+            "vehicle_reached_goal": ex.vehicle_reached_goal, "vehicle_touched": ex.vehicle_touched,
+            "corridor_exists": ex.corridor_exists})
+    if final_poses is not None:
+        rep["final_poses"] = {k: list(map(float, v)) for k, v in final_poses.items()}
+    return rep
+
+
+def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
+    """The whole pipeline on one scene; returns the report (a JSON-ready dict)."""
+    if opt.method not in PLANNERS:
+        raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
+    cfg = replace(load_config(SearchConfig, controller_file("search.yaml", opt.search_config)),
+                  time_limit_s=opt.time_limit_s, presearch=opt.presearch, mode_table=opt.mode_table)
+    planner = PLANNERS[opt.method](scene, cfg)
+    say = progress or (lambda d: None)
+    say({"phase": "planning"})
+    res = planner.plan(progress=lambda d: say({"phase": "planning", **d}))
+    if opt.figures and res.ranked:
+        from pichs_drake.viz.plan_plot import save_ranked_gaps_png
+
+        save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png")
+    if not opt.execute:
+        return plan_report(res)
+    if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
+        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles})
+    say({"phase": "executing"})
+    exec_cfg = replace(load_config(ExecConfig, controller_file("execution.yaml", opt.exec_config)),
+                       mismatch=opt.mismatch, seed=opt.seed)
+    rec = Recording(opt.html, scene.workspace.size)
+    runner = ExecutionRunner(scene, planner, exec_cfg, meshcat=rec.meshcat)
+    rec.start(runner.station.visualizer)
+    ex = runner.run(res, progress=lambda d: say({"phase": "executing", **d}))
+    rec.save()
+    if opt.figures:
+        from pichs_drake.viz.plan_plot import save_snapshot_strip_png
+
+        states = [scene] + ex.snapshots
+        titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
+        save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png")
+    return plan_report(res, ex)

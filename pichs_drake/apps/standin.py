@@ -1,0 +1,156 @@
+"""A Drake-simulated stand-in for the robots and the motion capture, on the same LCM channels.
+
+    LcmSubscriberSystem(PICHS_CMD) --> CommandReceiver --> simulation station --> MocapPublisher
+                                                                                  --> PICHS_POSE
+
+Faults: Gaussian pose noise (sigma, metres and radians/10), latency (frames published that much
+after capture), dropped frames (probability), and tracking blackouts (no frames from T for D s).
+The robots' own watchdog stops a robot whose last command is older than 0.25 s.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.lcm import LcmSubscriberSystem
+
+from pichs_drake.errors import InputError
+from pichs_drake.scene.model import Scene
+from pichs_drake.world import lcm_io
+from pichs_drake.world.station import StationConfig, make_station
+
+
+@dataclass
+class Faults:
+    """Faults of the stand-in's motion capture: pose noise, latency, frame drops, blackouts, frame rate [Hz], seed."""
+
+    noise_m: float = 0.0  # [m] standard deviation of position noise (heading: a tenth of it, in rad)
+    latency_s: float = 0.0  # [s] capture-to-publish delay
+    drop: float = 0.0  # [-] probability that a frame is lost
+    blackouts: list[tuple[float, float]] = field(default_factory=list)  # (start, duration) [s]
+    rate_hz: float = 50.0  # [Hz] motion-capture frame rate
+    seed: int = 0
+
+    @staticmethod
+    def parse_blackout(text: str) -> tuple[float, float]:
+        """Parse a `--blackout` value `T:D` into (start [s], duration [s]); raises InputError if malformed."""
+        try:
+            t, d = (float(x) for x in text.split(":"))
+        except ValueError:
+            raise InputError(f"--blackout expects T:D in seconds, got {text!r}") from None
+        if t < 0 or d <= 0:
+            raise InputError(f"--blackout T:D needs T >= 0 and D > 0, got {text!r}")
+        return (t, d)
+
+    def check(self) -> "Faults":
+        """Validate the fault values (raises InputError if out of range) and return self."""
+        if self.noise_m < 0 or self.latency_s < 0 or not 0.0 <= self.drop < 1.0:
+            raise InputError("--noise and --latency must be >= 0 and --drop in [0, 1)")
+        return self
+
+
+class CommandReceiver(LeafSystem):
+    """PICHS_CMD messages -> the simulated robots' velocity commands, with the robots' watchdog.
+
+    .. pydrake_system::
+
+        name: CommandReceiver
+        input_ports:
+        - command     (pichs_lcm.command_t)
+        output_ports:
+        - robot_cmd_W (3 per robot)
+    """
+
+    def __init__(self, scene: Scene, watchdog_s: float = 0.25):
+        super().__init__()
+        self._names = {r.name: i for i, r in enumerate(scene.robots)}
+        self._watchdog = watchdog_s
+        self._in = self.DeclareAbstractInputPort("command", AbstractValue.Make(lcm_io.command_t()))
+        self._state = self.DeclareAbstractState(AbstractValue.Make({"utime": 0, "t": -np.inf,
+                                                                    "cmd": np.zeros((len(self._names), 3))}))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(0.01, 0.0, self._update)
+        self.DeclareVectorOutputPort("robot_cmd_W", 3 * len(self._names), self._out)
+
+    def _update(self, context, state) -> None:
+        s = context.get_abstract_state(int(self._state)).get_value()
+        m = self._in.Eval(context)
+        if m.utime > 0 and m.utime != s["utime"]:
+            cmd = np.zeros_like(s["cmd"])
+            for r in m.robots:
+                i = self._names.get(r.name)
+                if i is not None and r.enabled:
+                    cmd[i] = (r.vx, r.vy, r.omega)
+            s = {"utime": m.utime, "t": context.get_time(), "cmd": cmd}
+        state.get_mutable_abstract_state(int(self._state)).set_value(s)
+
+    def _out(self, context, out: BasicVector) -> None:
+        s = context.get_abstract_state(int(self._state)).get_value()
+        fresh = context.get_time() - s["t"] <= self._watchdog
+        out.SetFromVector((s["cmd"] if fresh else np.zeros_like(s["cmd"])).ravel())
+
+
+class MocapPublisher(LeafSystem):
+    """Publishes the simulated poses on PICHS_POSE with the configured faults.
+
+    State (abstract): frames captured but not yet published (latency), the frame counter.
+
+    .. pydrake_system::
+
+        name: MocapPublisher
+        input_ports:
+        - obstacle_poses_W (3 per obstacle)
+        - robot_poses_W    (3 per robot)
+    """
+
+    def __init__(self, scene: Scene, lcm, faults: Faults):
+        super().__init__()
+        self._lcm, self._f = lcm, faults
+        self._names = [o.name for o in scene.obstacles] + [r.name for r in scene.robots]
+        self._obs = self.DeclareVectorInputPort("obstacle_poses_W", 3 * len(scene.obstacles))
+        self._rob = self.DeclareVectorInputPort("robot_poses_W", 3 * len(scene.robots))
+        self._state = self.DeclareAbstractState(AbstractValue.Make({"queue": [], "seq": 0}))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / faults.rate_hz, 0.0, self._update)
+
+    def _update(self, context, state) -> None:
+        f, t = self._f, context.get_time()
+        s = context.get_abstract_state(int(self._state)).get_value()
+        queue, seq = list(s["queue"]), s["seq"] + 1
+        rng = np.random.default_rng([f.seed, seq])  # stateless draws: the same run gives the same faults
+        dark = any(t0 <= t < t0 + d for t0, d in f.blackouts)
+        if not dark and rng.random() >= f.drop:
+            P = np.concatenate([self._obs.Eval(context), self._rob.Eval(context)]).reshape(-1, 3)
+            if f.noise_m > 0:
+                P = P + rng.normal(0.0, f.noise_m, P.shape) * np.array([1.0, 1.0, 0.1])
+            msg = lcm_io.pose_frame(int(t * 1e6), seq, {n: tuple(p) for n, p in zip(self._names, P)})
+            queue.append((t + f.latency_s, msg.encode()))
+        while queue and queue[0][0] <= t + 1e-9:
+            self._lcm.Publish(lcm_io.POSE_CHANNEL, queue.pop(0)[1])
+        state.get_mutable_abstract_state(int(self._state)).set_value({"queue": queue, "seq": seq})
+
+
+def add_standin(builder: DiagramBuilder, scene: Scene, lcm, faults: Faults, time_step_s: float = 0.005,
+                meshcat=None):
+    """Add the simulated robots and motion capture to `builder`; returns their station."""
+    st = make_station(scene, StationConfig(time_step_s=time_step_s), meshcat=meshcat)
+    builder.AddSystem(st.diagram)
+    sub = builder.AddSystem(LcmSubscriberSystem.Make(lcm_io.CMD_CHANNEL, lcm_io.SafeCommand, lcm))
+    rx = builder.AddSystem(CommandReceiver(scene))
+    mocap = builder.AddSystem(MocapPublisher(scene, lcm, faults.check()))
+    builder.Connect(sub.get_output_port(0), rx.GetInputPort("command"))
+    builder.Connect(rx.GetOutputPort("robot_cmd_W"), st.diagram.GetInputPort("robot_cmd_W"))
+    builder.Connect(st.diagram.GetOutputPort("obstacle_poses_W"), mocap.GetInputPort("obstacle_poses_W"))
+    builder.Connect(st.diagram.GetOutputPort("robot_poses_W"), mocap.GetInputPort("robot_poses_W"))
+    return st
+
+
+def standin_diagram(scene: Scene, lcm, faults: Faults, time_step_s: float = 0.005):
+    """The stand-in alone (for `pichs sim-hardware`): (diagram, station)."""
+    from pydrake.systems.lcm import LcmInterfaceSystem
+
+    b = DiagramBuilder()
+    b.AddSystem(LcmInterfaceSystem(lcm))
+    st = add_standin(b, scene, lcm, faults, time_step_s)
+    return b.Build(), st
+

@@ -1,0 +1,363 @@
+"""EvalSim (equation (3) of the paper): a short Drake rollout of one candidate push.
+
+`EvalSim(scene)` builds the station, the push controller and a constant-twist reference once; each
+`rollout(...)` restores a clean context, so the same inputs give the same outputs. A rollout:
+
+1. transit: every pushing robot needs a collision-free path to its pre-contact pose, avoiding the
+   other robots (plan_team_transit: one after another); none -> failure before any simulation.
+   The paths' times count in dT. The rollout then starts the
+   robots at their pre-contact poses: transit is planned clear of every obstacle, so it cannot change
+   the obstacles' physics (execution, Part 5, drives it in the simulation);
+2. push: the controller pushes the obstacle along the intent until the target gap reaches W plus the
+   safety margin (success), progress stalls, or the horizon ends;
+3. settle: the robots stop and the scene comes to rest (until every joint is slower than
+   `rest_speed`, at most `settle_s`).
+
+Success needs the gap at W + margin (or the passage open), or widened by `min_widening_m` in a push
+that held its contacts to the horizon, or by `partial_widening_m` in one cut short (contact lost in
+clutter, stalled: the pushes stop there in execution too, and the state is what the simulation
+left); every obstacle still inside the room; the robots' forces within their limits (the drive caps them).
+dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampled at every check
+(every `chunk_s`, rectangle rule; F_i the drive's capped force, v_i the robot's velocity).
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import shapely
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from pichs_drake.control.push_mpc import PushController
+from pichs_drake.control.reference import TwistReference
+from pichs_drake.errors import UnreachableError
+from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, verdict
+from pichs_drake.modes import contacts as ct
+from pichs_drake.modes.solve import Mode
+from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+from pichs_drake.world.station import StationConfig, make_station
+
+
+@dataclass
+class EvalResult:
+    """One rollout's outcome: (s', dT, dJ), success and why, the gap's width before and after."""
+
+    success: bool
+    reason: str
+    between: tuple[str, str]
+    gap_width_before: float
+    gap_width_after: float
+    time_s: float  # dT: transit + push + settle
+    effort: float  # dJ [J]
+    final_poses: dict[str, tuple[float, float, float]]
+    wall_ms: float
+    simulated: bool = True
+    transit: dict[str, np.ndarray] = field(default_factory=dict)  # robot -> (k, 2) waypoints [m]
+
+    def to_json(self) -> dict:
+        """The `pichs evalsim --json` object."""
+        return {"success": self.success, "reason": self.reason, "between": list(self.between),
+                "gap_width_before": round(self.gap_width_before, 6), "gap_width_after": round(self.gap_width_after, 6),
+                "time_s": round(self.time_s, 4), "effort": round(self.effort, 4),
+                "final_poses": {k: [float(x) for x in v] for k, v in self.final_poses.items()},
+                "wall_ms": round(self.wall_ms, 2)}
+
+
+@dataclass
+class _Rig:
+    """One rollout diagram: a station for (a part of) the scene, the controller and the reference."""
+
+    scene: Scene
+    station: object
+    controller: PushController
+    reference: TwistReference
+    diagram: object
+    base: object  # context at the scene's poses
+
+    @staticmethod
+    def build(scene: Scene, cfg: EvalSimConfig, meshcat=None) -> "_Rig":
+        """Station + controller + reference for `scene`, and a context at its poses."""
+        st = make_station(scene, StationConfig(time_step_s=cfg.time_step_s), meshcat=meshcat)
+        b = DiagramBuilder()
+        b.AddSystem(st.diagram)
+        ctrl = b.AddSystem(PushController(scene, cfg.mpc))
+        ref = b.AddSystem(TwistReference())
+        d = st.diagram
+        b.Connect(d.GetOutputPort("obstacle_poses_W"), ctrl.GetInputPort("obstacle_poses_W"))
+        b.Connect(d.GetOutputPort("robot_poses_W"), ctrl.GetInputPort("robot_poses_W"))
+        b.Connect(ref.get_output_port(0), ctrl.GetInputPort("obstacle_ref_W"))
+        b.Connect(ctrl.GetOutputPort("robot_cmd_W"), d.GetInputPort("robot_cmd_W"))
+        diagram = b.Build()
+        base = diagram.CreateDefaultContext()
+        st.set_poses(base, scene.poses())
+        return _Rig(scene, st, ctrl, ref, diagram, base)
+
+
+class EvalSim:
+    """Rollouts of candidate pushes in one scene.
+
+    The full-scene diagram is built once. With `cfg.near_m` > 0 (and no Meshcat), a rollout
+    simulates only the obstacles within near_m of the pushed one or of the gap's other side (plus
+    every robot): the others are left out of the plant (a diagram per such set, cached). If a
+    simulated body comes within `guard_m` of a left-out obstacle, the rollout continues from the
+    check before on a diagram that has the approached obstacles too (`_Live`; after guard_retries
+    handovers, on the whole scene), so leaving bodies out never changes a verdict silently."""
+
+    def __init__(self, scene: Scene, cfg: EvalSimConfig | None = None, meshcat=None):
+        self.scene = scene
+        self.cfg = cfg or EvalSimConfig()
+        self._meshcat = meshcat
+        self._full = _Rig.build(scene, self.cfg, meshcat)
+        self.station, self.controller = self._full.station, self._full.controller
+        self._rigs: dict[frozenset, _Rig] = {}
+        self._lock = threading.Lock()  # rollouts run in parallel threads
+        self.planner = TransitPlanner(scene, self.cfg.transit)
+        self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
+
+    def _near_set(self, state: Scene, obstacle: str, gap: tuple[str, str]) -> frozenset:
+        """Names of the obstacles a rollout simulates: those within near_m of the pushed obstacle
+        or of the gap's other side."""
+        keys = [geo.footprint(state.obstacle(obstacle))]
+        if not gap[1].startswith("wall"):
+            keys.append(geo.footprint(state.obstacle(gap[1])))
+        keep = {obstacle, gap[1]} - {gap[1]} if gap[1].startswith("wall") else {obstacle, gap[1]}
+        fps = [geo.footprint(o) for o in state.obstacles]
+        d = np.min([shapely.distance(k, fps) for k in keys], axis=0)
+        keep.update(o.name for o, di in zip(state.obstacles, d) if di <= self.cfg.near_m)
+        return frozenset(keep)
+
+    def _rig_for(self, names: frozenset) -> _Rig:
+        with self._lock:
+            if names not in self._rigs:
+                if len(self._rigs) >= 32:
+                    self._rigs.pop(next(iter(self._rigs)))
+                sub = replace(self.scene, obstacles=tuple(o for o in self.scene.obstacles if o.name in names))
+                self._rigs[names] = _Rig.build(sub, self.cfg)
+            return self._rigs[names]
+
+    def rollout(self, obstacle: str, twist_W, mode: Mode, robots: list[str], gap: tuple[str, str],
+                on_context=None, state: Scene | None = None, opened=None) -> EvalResult:
+        """Push `obstacle` with `mode` (robots[i] on mode contact i) along world twist `twist_W` to
+        open the passage `gap` = (obstacle, other), from `state` (the scene's poses by default;
+        the same bodies, other poses: a search node). `opened(scene) -> bool`, if given, is a second
+        test of success (the search passes "the gap's far side joined the start's face at W + margin",
+        which also covers passages whose both sides are one component, such as a door in a doorway)."""
+        sc = self.scene if state is None else state
+        rig, names = self._full, frozenset(o.name for o in sc.obstacles)
+        if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
+            names = self._near_set(sc, obstacle, gap)
+            if len(names) < len(sc.obstacles):
+                rig = self._rig_for(names)
+        t_wall = time.perf_counter()
+        try:
+            pre, contacts, paths = self._transit(sc, obstacle, mode, robots)
+        except UnreachableError as e:
+            before = geo.gap_width(sc, gap)
+            return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
+                              1e3 * (time.perf_counter() - t_wall), simulated=False)
+        res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened)
+        res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
+        return res
+
+    def _transit(self, sc: Scene, obstacle: str, mode: Mode, robots: list[str]):
+        """Pre-contact poses, contacts (body frame) and the team's transit paths to them (raises
+        UnreachableError): planned once per rollout, whatever body set simulates it."""
+        pre, contacts = ct.team_precontact_W(sc, sc.obstacle(obstacle), robots, mode.points_B, mode.normals_B,
+                                             self.cfg.standoff_m)
+        planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
+        return pre, contacts, plan_team_transit(sc, pre, planner=planner)
+
+    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened
+             ) -> EvalResult:
+        """One rollout from `sc` with the robots at their pre-contact poses `pre`: push, then settle.
+        It starts on `rig`; when a moving body comes near an obstacle left out of it, the run hands
+        over to a rig that has that obstacle too (`_Live`), from the last check before."""
+        cfg = self.cfg
+        o = sc.obstacle(obstacle)
+        before = geo.gap_width(sc, gap)
+        transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
+        start = sc.with_poses({k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
+        live = _Live(self, start, o, contacts, np.asarray(twist_W, float), rig, on_context)
+
+        def held_now(now: Scene) -> bool:
+            return contact_held(now, obstacle, contacts, cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m,
+                                 sc)
+
+        monitor = PushMonitor(sc, obstacle, gap, cfg, opened, held_now)
+        t, effort, reason, success = push_phase(live, monitor, cfg)
+        held = held_now(live.scene())
+        live.stop_robots()
+        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda now: live.at_rest(cfg.rest_speed))  # settle
+        final = sc.with_poses(live.scene().poses())
+        with self._lock:
+            self.stats["reduced" if live.rig is not self._full else "full"] += 1
+            self.stats["fallbacks"] += live.handovers
+        after = geo.gap_width(final, gap)
+        X, Y = sc.workspace.size
+        inside = all(geo.inside_room(q, (X, Y)) for q in final.obstacles)
+        is_open = opened is not None and opened(final)
+        target = sc.vehicle.width + cfg.safety_margin_m
+        success, reason = verdict(success, reason, held, before, after, target, inside, is_open, cfg)
+        return EvalResult(success, reason, gap, before, after, transit_s + t, effort,
+                          final.poses(), 0.0,  # wall_ms: set by rollout
+                          transit={k: p.points for k, p in paths.items()})
+
+
+def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig) -> tuple[float, float, str, bool]:
+    """Advance a started push (mode and reference set) in checks of cfg.chunk_s until a
+    PushMonitor rule stops it or the horizon ends, measuring the effort. Returns (end time,
+    effort [J], reason, reached)."""
+    effort, end = 0.0, ["horizon reached", False]
+
+    def check(now: Scene) -> bool:
+        nonlocal effort
+        effort += live.power_W() * cfg.chunk_s
+        stop, success, reason = monitor.check(now)
+        if stop:
+            end[:] = [reason, success]
+        return stop
+
+    t = live.advance(0.0, cfg.horizon_s, cfg.chunk_s, check)
+    return t, effort, end[0], end[1]
+
+
+class _Live:
+    """A rollout in progress: the rig that simulates it, its context and its simulator.
+
+    `advance` moves it on in checks. When the guard trips (a body that has moved came within
+    guard_m of an obstacle left out of the rig), the run goes back to the previous check, where
+    every moving body was still guard_m clear of the left-out ones (so none can have touched them
+    yet), and continues from there on a rig that also has the approached obstacles (after
+    cfg.guard_retries such handovers: on the whole scene). The simulated bodies' poses and
+    velocities and the controller's held command carry over; the joining obstacles start at rest
+    where they were. Nothing simulated is thrown away."""
+
+    def __init__(self, ev: "EvalSim", start: Scene, o, contacts: dict, twist_W: np.ndarray, rig: _Rig,
+                 on_context=None):
+        self.ev, self.start, self.o, self.contacts, self.twist_W = ev, start, o, contacts, twist_W
+        self.pushing, self.handovers = True, 0
+        self._enter(rig, None, on_context)
+
+    def _enter(self, rig: _Rig, snap=None, on_context=None) -> None:
+        """Start simulating on `rig`: from the rollout's start, or from `snap` (a `_snapshot`)."""
+        st, ctrl = rig.station, rig.controller
+        ctx = rig.base.Clone()
+        st.set_poses(ctx, self.start.poses())
+        t = 0.0
+        if snap is not None:
+            t, bodies, u = snap
+            pc = st.plant_context(ctx)
+            models = {**st.obstacle_models, **st.robot_models}
+            for name, (q, v) in bodies.items():
+                st.plant.SetPositions(pc, models[name], q)
+                st.plant.SetVelocities(pc, models[name], v)
+            ctrl.GetMyMutableContextFromRoot(ctx).SetDiscreteState(u)
+        ctrl.set_mode(ctx, self.o, self.contacts if self.pushing else {})
+        rig.reference.set(ctx, np.array(self.o.pose), self.twist_W, 0.0)
+        if on_context is not None:
+            on_context(ctx)
+        ctx.SetTime(t)
+        self.rig, self.ctx = rig, ctx
+        self.sim = Simulator(rig.diagram, ctx)
+        self.sim.Initialize()
+        simulated = {p.name for p in rig.scene.obstacles}
+        left_out = {q.name: geo.shape2d(q) for q in self.start.obstacles if q.name not in simulated}
+        full = rig is self.ev._full
+        self.guard = None if full or not left_out else _Guard(left_out, self.ev.cfg.guard_m, self.start)
+
+    def _snapshot(self, t: float):
+        """(t, {body: (q, v)}, controller state): what a handover carries over; None without a guard."""
+        if self.guard is None:
+            return None
+        st = self.rig.station
+        pc = st.plant_context(self.ctx)
+        bodies = {n: (st.plant.GetPositions(pc, m), st.plant.GetVelocities(pc, m))
+                  for n, m in {**st.obstacle_models, **st.robot_models}.items()}
+        u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state_vector().CopyToVector()
+        return t, bodies, u
+
+    def _handover(self, snap) -> None:
+        names = frozenset(p.name for p in self.rig.scene.obstacles) | self.guard.near
+        self.handovers += 1
+        grow = self.handovers <= self.ev.cfg.guard_retries and len(names) < len(self.start.obstacles)
+        self._enter(self.ev._rig_for(names) if grow else self.ev._full, snap)
+
+    def scene(self) -> Scene:
+        """Every body's pose now (obstacles left out of the rig where they started)."""
+        return self.start.with_poses(self.rig.station.scene_at(self.ctx).poses())
+
+    def power_W(self) -> float:
+        """sum_i |F_i . v_i| now: the drive's (capped) forces times the robots' velocities [W]."""
+        st, ctrl = self.rig.station, self.rig.controller
+        x = st.plant.GetPositionsAndVelocities(st.plant_context(self.ctx))
+        cmd = ctrl.GetOutputPort("robot_cmd_W").Eval(ctrl.GetMyContextFromRoot(self.ctx))
+        F = st.drive.forces(x, cmd.reshape(-1, 3))
+        v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(self.ctx)).reshape(-1, 3)
+        return float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum())
+
+    def at_rest(self, speed: float) -> bool:
+        """Every joint of the rig's plant slower than `speed` [m/s or rad/s]."""
+        st = self.rig.station
+        return float(np.abs(st.plant.GetVelocities(st.plant_context(self.ctx))).max(initial=0.0)) < speed
+
+    def stop_robots(self) -> None:
+        """From now on no robot pushes (also on a rig handed over to later)."""
+        self.pushing = False
+        self.rig.controller.set_mode(self.ctx, self.o, {})
+
+    def advance(self, t: float, t_end: float, chunk_s: float, check=None) -> float:
+        """Simulate from t to t_end in steps of chunk_s, calling `check(scene) -> stop` after each
+        (never on a step that the guard rejected). Returns the time reached."""
+        snap = self._snapshot(t)
+        while t < t_end - 1e-9:
+            t_next = round(min(t + chunk_s, t_end), 9)
+            self.sim.AdvanceTo(t_next)
+            now = self.scene()
+            if self.guard is not None and self.guard(now):
+                self._handover(snap)
+                continue
+            t = t_next
+            if check is not None and check(now):
+                return t
+            snap = self._snapshot(t)
+        return t
+
+
+class _Guard:
+    """Trips when a simulated body that has moved (more than 1 cm) is within margin_m of an
+    obstacle left out of the plant: from then on the reduced rollout could differ from the full one.
+    `near` collects the left-out obstacles that were approached (simulated after the handover)."""
+
+    def __init__(self, left_out: dict, margin_m: float, start: Scene):
+        self._left = {n: (s, *geo.bounds(s)) for n, s in left_out.items()}  # name -> (Shape2d, lower, upper)
+        self._margin = margin_m
+        self._start = {**{o.name: o.pose for o in start.obstacles}, **{r.name: r.pose for r in start.robots}}
+        self.near: set[str] = set()
+
+    @property
+    def tripped(self) -> bool:
+        return bool(self.near)
+
+    def _moved(self, name: str, pose) -> bool:
+        p0 = self._start[name]
+        return math.dist(p0[:2], pose[:2]) > 0.01 or abs(p0[2] - pose[2]) > 0.02
+
+    def __call__(self, now: Scene) -> bool:
+        moving = [geo.shape2d(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
+        moving += [geo.disk(r.pose[:2], r.radius) for r in now.robots
+                   if r.name in self._start and self._moved(r.name, r.pose)]
+        if not moving:
+            return self.tripped
+        b = np.array([np.concatenate(geo.bounds(m)) for m in moving])  # (M, 4): lower x, y, upper x, y
+        d = self._margin
+        for name, (fp, lo, hi) in self._left.items():
+            close = (lo[0] - d < b[:, 2]) & (lo[1] - d < b[:, 3]) & (b[:, 0] < hi[0] + d) & (b[:, 1] < hi[1] + d)
+            if any(geo.distance(moving[i], fp) < d for i in np.flatnonzero(close)):
+                self.near.add(name)
+        return self.tripped

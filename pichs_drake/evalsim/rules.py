@@ -1,0 +1,120 @@
+"""The rules of a rollout, shared by EvalSim and the execution: its settings, the stop rules of a
+running push (PushMonitor) and the verdict on how it ended."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pichs_drake.control.push_mpc import PushMpcConfig
+from pichs_drake.modes.transit import TransitConfig
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+
+
+@dataclass
+class EvalSimConfig:
+    """Rollout rules and numerics (the paper's width margin; a 10 ms step, docs/physics.md)."""
+
+    time_step_s: float = 0.01  # [s] plant step of rollouts
+    horizon_s: float = 8.0  # [s] longest push
+    chunk_s: float = 0.25  # [s] checks (gap, stall, contact) run this often
+    stall_window_s: float = 1.5  # [s] ... the obstacle must have moved in this window
+    stall_move_m: float = 0.01  # [m] ... by at least this much
+    safety_margin_m: float = 0.1  # [m] the gap must reach W + this
+    min_widening_m: float = 0.05  # [m] success needs at least this much widening otherwise
+    contact_tol_m: float = 0.03  # [m] a robot this far off its face (or slipped this much beyond the
+    # controller's slip dead band along it) has lost its contact: the push stops there
+    partial_widening_m: float = 0.1  # [m] a push cut short (contact lost, stalled) still succeeds if the
+    # gap widened this much: the state it leaves is a real, simulated step toward the corridor
+    settle_s: float = 0.5  # [s] settling after the push at most ...
+    settle_check_s: float = 0.1  # [s] ... checked this often: it ends when every body is at rest
+    rest_speed: float = 0.01  # [m/s, rad/s] at rest: every joint speed of the plant below this
+    standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
+    near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
+    guard_m: float = 0.05  # [m] ... and add an obstacle once a moving body comes this close to it:
+    guard_retries: int = 8  # [-] ... hand the run over this many times to a diagram with the approached ones, then to the whole scene
+    mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
+    transit: TransitConfig = field(default_factory=TransitConfig)
+
+
+def verdict(reached: bool, reason: str, held: bool, before: float, after: float, target: float,
+            inside: bool, is_open: bool, cfg: EvalSimConfig) -> tuple[bool, str]:
+    """A rollout's success and why, from how its push ended (`reached`: the gap got to `target`
+    during the push; `reason`: push_phase's) and the settled scene (gap width `after`, every
+    obstacle `inside` the room, the passage `is_open`). A push cut short (contact lost, stalled)
+    counts if it widened the gap by cfg.partial_widening_m; one held to the horizon by min_widening_m."""
+    widened = after - before
+    whole = reason == "horizon reached" and held  # pushed to the end with the contacts held
+    if not inside:
+        return False, "an obstacle left the room"
+    if not reached and is_open:
+        return True, f"passage open at W + {cfg.safety_margin_m:g} m"
+    if not reached:
+        if widened >= (cfg.min_widening_m if whole else cfg.partial_widening_m):
+            return True, f"gap widened by {widened:.3f} m" + ("" if whole else f" ({reason})")
+        return False, reason if reason != "horizon reached" or held else "contact lost during the push"
+    if widened < cfg.min_widening_m and after < target and not is_open:
+        return False, "the gap did not widen"
+    return True, reason
+
+
+class PushMonitor:
+    """The stop rules of a running push, checked every cfg.chunk_s (EvalSim and the execution
+    supervisor share them): the gap reached W + margin or `opened` holds (success), an obstacle
+    left the room, `held(scene)` failed two checks in a row (contact lost), or the obstacle stalled (moved under
+    stall_move_m in stall_window_s). The horizon is the caller's. A value object: it lives in the
+    supervisor's state, so `copy` copies its history."""
+
+    def __init__(self, sc: Scene, obstacle: str, gap: tuple[str, str], cfg: EvalSimConfig, opened=None, held=None):
+        self.obstacle, self.gap, self.opened, self.held = obstacle, gap, opened, held
+        self.target_m = sc.vehicle.width + cfg.safety_margin_m
+        self.margin_m, self.stall_move_m = cfg.safety_margin_m, cfg.stall_move_m
+        self.k = int(round(cfg.stall_window_s / cfg.chunk_s))
+        self.size = sc.workspace.size
+        self.history = [np.array(sc.obstacle(obstacle).pose[:2])]
+        self.misses = 0
+        X, Y = self.size
+        self._start = {o.name: (o.pose, geo.inside_room(o, (X, Y))) for o in sc.obstacles}  # an unmoved one stays as it was
+
+    def __copy__(self):
+        out = object.__new__(PushMonitor)
+        out.__dict__.update(self.__dict__)
+        out.history = list(self.history)
+        return out
+
+    def _was_inside(self, q) -> bool:
+        start = self._start.get(q.name)
+        return start[1] if start is not None and tuple(q.pose) == tuple(start[0]) else geo.inside_room(q, self.size)
+
+    def check(self, now: Scene) -> tuple[bool, bool, str]:
+        """(stop, success, reason) at one check; `now` holds every body's observed pose."""
+        if not all(self._was_inside(q) for q in now.obstacles):
+            return True, False, "an obstacle left the room"
+        if geo.gap_width(now, self.gap) >= self.target_m:
+            return True, True, f"gap reached W + {self.margin_m:g} m"
+        if self.opened is not None and self.opened(now):
+            return True, True, f"passage open at W + {self.margin_m:g} m"
+        if self.held is not None:
+            self.misses = 0 if self.held(now) else self.misses + 1
+            if self.misses >= 2:
+                return True, False, "contact lost during the push"
+        self.history.append(np.array(now.obstacle(self.obstacle).pose[:2]))
+        h, k = self.history, self.k
+        if len(h) > k and np.linalg.norm(h[-1] - h[-1 - k]) < self.stall_move_m:
+            return True, False, "stalled: the obstacle stopped moving"
+        return False, False, ""
+
+
+def contact_held(scene: Scene, obstacle: str, contacts: dict, tol_normal_m: float, tol_along_m: float,
+                 base: Scene) -> bool:
+    """Every robot still touches its face (within tol_normal_m) near its contact point (within
+    tol_along_m along the face: the controller tolerates some slip there)."""
+    o = scene.obstacle(obstacle)
+    R = geo.rot2(o.pose[2])
+    for name, (p_B, n_B) in contacts.items():
+        r = base.robot(name).radius
+        d_B = R.T @ (np.array(scene.robot(name).pose[:2]) - np.array(o.pose[:2])) - (p_B - n_B * r)
+        if abs(float(d_B @ n_B)) > tol_normal_m or abs(float(d_B @ [-n_B[1], n_B[0]])) > tol_along_m:
+            return False
+    return True

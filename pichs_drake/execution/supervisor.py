@@ -1,0 +1,440 @@
+"""The execution supervisor as a Drake system: the plan and its progress are its state (abstract,
+in the Context); a periodic unrestricted update (every tick_s) reads the observed poses from its
+input ports and moves the plan on; its outputs drive the controllers.
+
+    station.obstacle_poses_W -+-> SupervisorSystem -> push_mode        -> PushController
+    station.robot_poses_W    -+                  -> reference_params -> TwistReference -> PushController
+                                                 -> paths            -> TransitFollower
+
+Phases (`Progress.phase`):
+  next    - the planner's goal holds (a corridor W + 2 corridor_margin_m wide): end (then park, enter, drive); else take the next task of the
+            queue, or replan from the observed state when it is empty (at most max_replans times);
+  transit - the robots follow paths planned from the observed poses, one after another;
+  push    - the same controller and stop rules as EvalSim (evalsim.PushMonitor every chunk_s, up to
+            push_horizon_s), then settle (settle_s);
+  judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
+            (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
+  park    - idle robots in the vehicle's swept corridor move aside;
+  enter   - waits until the vehicle stands at its start (outside the room until then: the runner,
+            `runner.ExecutionRunner`, brings it there; on hardware nobody drives a vehicle);
+  drive   - the vehicle follows the widest corridor to its goal disk; a touch is recorded;
+  done    - status and reason final.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import shapely
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pichs_drake.control.reference import TwistReference
+from pichs_drake.control.transit_follower import paths_done, timed_path
+from pichs_drake.errors import UnreachableError
+from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor
+from pichs_drake.modes import contacts as ct
+from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Robot, Scene
+from pichs_drake.search.plan import PushTask
+from pichs_drake.wccg.graph import WCCG
+
+VEHICLE = "vehicle"
+
+
+@dataclass
+class ExecConfig:
+    """controllers/execution.yaml"""
+
+    time_step_s: float = 0.005  # [s] world plant step (finer than EvalSim's 10 ms)
+    tick_s: float = 0.05  # [s] the supervisor's update period
+    push_horizon_s: float = 10.0  # [s] longest push
+    transit_timeout_s: float = 60.0  # [s]
+    arrive_tol_m: float = 0.03  # [m] a robot has arrived at its pre-contact pose
+    replan_dist_m: float = 0.3  # [m] deviation from the prediction that triggers a replan
+    replan_angle_rad: float = math.pi / 4  # [rad]
+    gap_tol_m: float = 0.05  # [m] the gap "did not open" when this much short of its prediction
+    max_replans: int = 3  # [-]
+    vehicle_speed_mps: float = 0.4  # [m/s]
+    vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
+    drive_timeout_s: float = 120.0  # [s]
+    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
+    drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
+    park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
+    adapt_stuck_fraction: float = 0.5  # [-] a pushed obstacle that moved less than this fraction of its
+    # predicted displacement is harder to push than the planner believes: ...
+    adapt_mass_factor: float = 1.5  # [-] ... replans assume it this much heavier,
+    adapt_max_factor: float = 3.0  # [-] ... up to this multiple of its modelled mass
+    mismatch: float = 0.0  # [-] relative perturbation of mass, floor friction and force limit
+    seed: int = 0  # [-] draws the perturbation's signs
+
+
+def with_vehicle(scene: Scene) -> Scene:
+    """The scene plus the vehicle as a drivable disk body, parked outside the room (left of it)."""
+    R = scene.vehicle.radius
+    park = (-R - 1.0, 0.5 * scene.workspace.size[1], 0.0)
+    return replace(scene, robots=scene.robots + (Robot(VEHICLE, R, park, max_speed=1.0, max_force=400.0),))
+
+
+def widest_corridor(scene: Scene, lo_m: float, hi_m: float, tol_m: float = 0.01):
+    """(margin, corridor query) for the widest corridor W + 2 margin with lo_m <= margin <= hi_m
+    (bisection to tol_m over the WCCG's connectivity), or (0, None) when even lo_m has none. A
+    shortest corridor hugs the obstacles it passes; its margin is the vehicle's room at the corners."""
+    def query(m):
+        q = WCCG(scene, scene.vehicle.width + 2 * m).query(corridor=True)
+        return q if q.connected and q.corridor else None
+
+    best = query(lo_m)
+    if best is None:
+        return 0.0, None
+    top = query(hi_m)
+    if top is not None:
+        return hi_m, top
+    a, b = lo_m, hi_m  # connected at a, not at b
+    while b - a > tol_m:
+        m = 0.5 * (a + b)
+        q = query(m)
+        if q is not None:
+            a, best = m, q
+        else:
+            b = m
+    return a, best
+
+
+def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, after: Scene,
+                 cfg: ExecConfig) -> tuple[Scene, str | None]:
+    """The planner's belief after one push: its obstacle made adapt_mass_factor heavier (at most
+    adapt_max_factor times its mass in `model`) when it moved less than adapt_stuck_fraction of the
+    displacement EvalSim predicted: the world resists more than the model. Returns (belief, why or None)."""
+    name = task.obstacle
+    pred = task.predicted.get("poses", {}).get(name)
+    if pred is None:
+        return belief, None
+    p0, p1 = before.obstacle(name).pose, after.obstacle(name).pose
+    want, got = math.dist(pred[:2], p0[:2]), math.dist(p1[:2], p0[:2])
+    m0, m = model.obstacle(name).mass, belief.obstacle(name).mass
+    if want < 0.05 or got >= cfg.adapt_stuck_fraction * want or m >= cfg.adapt_max_factor * m0 - 1e-9:
+        return belief, None
+    m_new = min(m * cfg.adapt_mass_factor, cfg.adapt_max_factor * m0)
+    belief = replace(belief, obstacles=tuple(replace(o, mass=m_new) if o.name == name else o for o in belief.obstacles))
+    return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass"
+
+
+def park_goals(obs: Scene, corridor: list[tuple[float, float]], clearance_m: float,
+               planner: TransitPlanner) -> dict[str, np.ndarray]:
+    """Where idle robots standing in the vehicle's swept corridor go: the nearest free 10 cm grid
+    cell at least (vehicle radius + robot radius + clearance_m) from the corridor's centre line,
+    clear of the other robots (where they stand and where they park)."""
+    line = shapely.LineString(corridor)
+    R = obs.vehicle.radius
+    X, Y = obs.workspace.size
+    gx, gy = np.meshgrid(np.arange(0.1, X, 0.1), np.arange(0.1, Y, 0.1))
+    cells = np.column_stack([gx.ravel(), gy.ravel()])
+    off_line = shapely.distance(shapely.points(cells), line)
+    goals = {}
+    for r in obs.robots:
+        need = R + r.radius + clearance_m
+        if line.distance(shapely.Point(r.pose[:2])) >= need:
+            continue
+        others = [(np.array(q.pose[:2]), q.radius + planner.cfg.margin_m) for q in obs.robots if q.name != r.name]
+        others += [(g, r.radius + planner.cfg.margin_m) for g in goals.values()]  # (the others stand still or park)
+        ok = planner.clear(cells, r.radius + planner.cfg.margin_m, others) & (off_line >= need)
+        if ok.any():
+            cand = cells[ok]
+            goals[r.name] = cand[np.argmin(np.hypot(*(cand - np.array(r.pose[:2])).T))]
+    return goals
+
+
+@dataclass
+class Progress:
+    """The SupervisorSystem's state: where the plan stands. Scenes, tasks and arrays in it are never
+    mutated in place (they are replaced), so a copy copies only the containers."""
+
+    phase: str = "idle"  # idle | next | transit | push | settle | judge | park | enter | drive | done
+    queue: list = field(default_factory=list)  # PushTasks still to run
+    belief: Scene | None = None  # the planner's model (masses adapted from what the pushes did)
+    executed: list = field(default_factory=list)  # PushTasks run
+    snapshots: list = field(default_factory=list)  # observed after each task
+    replans: int = 0
+    sims: int = 0  # simulation calls of the replans
+    reasons: list = field(default_factory=list)  # why each replan happened
+    task: PushTask | None = None  # the one running
+    before: Scene | None = None  # observed when it began
+    contacts: dict = field(default_factory=dict)  # robot -> (p_B, n_B) of the running push
+    t0_s: float = 0.0  # [s] the push's start
+    until_s: float = math.inf  # [s] deadline (transit, park, drive) or next check (push) or end (settle)
+    paths: dict = field(default_factory=dict)  # robot index -> TimedPath (output `paths`)
+    mode: np.ndarray | None = None  # output `push_mode` (None: nobody pushes)
+    ref: np.ndarray = field(default_factory=lambda: np.zeros(7))  # output `reference_params`
+    monitor: PushMonitor | None = None
+    task_ok: bool = False
+    task_reason: str = ""
+    status: str = ""  # success | execution_failed, once the clearing has ended
+    reason: str = ""
+    corridor: list | None = None  # the vehicle's
+    corridor_exists: bool = False
+    clearing_time_s: float = 0.0
+    reached: bool = False
+    touched: bool = False
+
+    def __deepcopy__(self, memo):
+        out = copy.copy(self)
+        for k in ("queue", "executed", "snapshots", "reasons"):
+            setattr(out, k, list(getattr(self, k)))
+        out.paths, out.contacts, out.monitor = dict(self.paths), dict(self.contacts), copy.copy(self.monitor)
+        return out
+
+
+class SupervisorSystem(LeafSystem):
+    """Holds a plan as state and runs it (see the module docstring).
+
+    .. pydrake_system::
+
+        name: SupervisorSystem
+        input_ports:
+        - obstacle_poses_W   (3 per obstacle of the world)
+        - robot_poses_W      (3 per robot of the world, the vehicle last)
+        output_ports:
+        - push_mode          (PushController.mode_vector; zero: nobody pushes)
+        - reference_params   (TwistReference's input)
+        - paths              (abstract {robot index: TimedPath}, TransitFollower's input)
+
+    `world` is the scene the station simulates (with the vehicle); `scene` the planner's model;
+    `controller` the PushController it drives (for its mode vectors); `drive` False on hardware."""
+
+    def __init__(self, scene: Scene, world: Scene, planner, controller, cfg: ExecConfig, push_cfg: EvalSimConfig,
+                 drive: bool = True):
+        super().__init__()
+        self.scene, self.world, self.cfg, self.push_cfg, self.drive = scene, world, cfg, push_cfg, drive
+        self._planners = {self._masses(scene): planner}  # a cache: the planner follows from the belief
+        self._controller = controller
+        self._names_obs = [o.name for o in world.obstacles]
+        self._names_rob = [r.name for r in world.robots]
+        self._index = {n: i for i, n in enumerate(self._names_rob)}
+        self._obs_in = self.DeclareVectorInputPort("obstacle_poses_W", 3 * len(world.obstacles))
+        self._rob_in = self.DeclareVectorInputPort("robot_poses_W", 3 * len(world.robots))
+        self._state = self.DeclareAbstractState(AbstractValue.Make(Progress()))
+        state_only = {self.abstract_state_ticket(self._state)}
+        n_mode = controller.GetInputPort("push_mode").size()
+        self.DeclareVectorOutputPort("push_mode", n_mode, self._calc_mode, prerequisites_of_calc=state_only)
+        self.DeclareVectorOutputPort("reference_params", 7, self._calc_ref, prerequisites_of_calc=state_only)
+        self.DeclareAbstractOutputPort("paths", lambda: AbstractValue.Make({}), self._calc_paths,
+                                       prerequisites_of_calc=state_only)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(cfg.tick_s, 0.0, self._tick)
+
+    # ------------------------------------------------------------------------------------ access
+
+    @staticmethod
+    def _masses(scene: Scene) -> tuple:
+        return tuple(o.mass for o in scene.obstacles)
+
+    def planner_for(self, belief: Scene):
+        """The planner for a belief (the scene's planner rebuilt for its masses, `Pichs.with_scene`;
+        cached per set of masses: derived from the state, not state of its own)."""
+        key = self._masses(belief)
+        if key not in self._planners:
+            self._planners[key] = next(iter(self._planners.values())).with_scene(belief)
+        return self._planners[key]
+
+    def start(self, root_context, plan: list[PushTask]) -> None:
+        """Load a plan into the supervisor's state in `root_context`; it starts at the next tick."""
+        ctx = self.GetMyMutableContextFromRoot(root_context)
+        ctx.get_mutable_abstract_state(self._state).set_value(Progress(phase="next", queue=list(plan), belief=self.scene))
+
+    def progress(self, root_context) -> Progress:
+        """The state in `root_context` (read only)."""
+        return self.GetMyContextFromRoot(root_context).get_abstract_state(self._state).get_value()
+
+    def _calc_mode(self, context, out: BasicVector) -> None:
+        m = context.get_abstract_state(self._state).get_value().mode
+        out.SetFromVector(np.zeros(out.size()) if m is None else m)
+
+    def _calc_ref(self, context, out: BasicVector) -> None:
+        out.SetFromVector(context.get_abstract_state(self._state).get_value().ref)
+
+    def _calc_paths(self, context, out) -> None:
+        out.set_value(dict(context.get_abstract_state(self._state).get_value().paths))
+
+    # ---------------------------------------------------------------------------------- the tick
+
+    def _tick(self, context, state) -> None:
+        p = state.get_mutable_abstract_state(self._state).get_value()  # the Simulator's copy
+        if p.phase in ("idle", "done"):
+            return
+        t = context.get_time()
+        q_obs = self._obs_in.Eval(context).reshape(-1, 3)
+        q_rob = self._rob_in.Eval(context).reshape(-1, 3)
+        poses = {n: tuple(map(float, q)) for n, q in zip(self._names_obs, q_obs)}
+        poses.update({n: tuple(map(float, q)) for n, q in zip(self._names_rob, q_rob)})
+        for _ in range(6):  # phases that end at once hand on within the tick
+            phase = p.phase
+            getattr(self, "_" + phase)(p, t, poses, q_rob)
+            if p.phase == phase or p.phase == "done":
+                break
+
+    @staticmethod
+    def _observed(p: Progress, poses: dict) -> Scene:
+        return p.belief.with_poses({k: v for k, v in poses.items() if k != VEHICLE})
+
+    def _next(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        cfg = self.cfg
+        obs = self._observed(p, poses)
+        if self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:  # the planner's goal (W + 2 margin)
+            return self._end(p, t, obs, "success", "corridor open", drive=True)
+        if not p.queue:
+            if p.replans >= cfg.max_replans:
+                return self._end(p, t, obs, "execution_failed", "the corridor is still closed", drive=False)
+            p.replans += 1
+            new = self.planner_for(p.belief).plan(state=obs)
+            p.sims += new.sim_calls
+            if new.status not in ("success", "already_clear"):
+                return self._end(p, t, obs, "execution_failed", f"replan: {new.status} ({new.reason})", drive=False)
+            p.queue = list(new.plan)
+            return
+        task = p.queue.pop(0)
+        p.task, p.before = task, obs
+        pre, p.contacts = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
+                                               [c[0] for c in task.contacts_B], [c[1] for c in task.contacts_B],
+                                               self.push_cfg.standoff_m)
+        try:
+            paths = plan_team_transit(obs, pre, self.push_cfg.transit)
+        except UnreachableError as e:
+            p.task_ok, p.task_reason, p.phase = False, f"transit: {e}", "judge"
+            return
+        p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
+        p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
+        p.phase = "transit"
+
+    def _timed(self, paths: dict[str, np.ndarray], speed_mps: float, t: float) -> dict:
+        """Robots' waypoint paths timed one after another from t."""
+        out = {}
+        for name, pts in paths.items():
+            out[self._index[name]] = tp = timed_path(pts, speed_mps, t)
+            t = tp.end_time_s
+        return out
+
+    def _transit(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        if paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m):
+            p.paths = {}
+            obs = self._observed(p, poses)
+            o = obs.obstacle(p.task.obstacle)
+            p.mode = self._controller.mode_vector(o, p.contacts)
+            p.ref = TwistReference.params(o.pose, p.task.twist_W, t)
+            opened = self.planner_for(p.belief).task_opened(obs, p.task)
+            p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, self.push_cfg, opened)
+            p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
+        elif t >= p.until_s:
+            p.paths = {}
+            p.task_ok, p.task_reason, p.phase = False, "transit: the robots did not arrive", "judge"
+
+    def _push(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        if t < p.until_s - 1e-6:
+            return
+        now = with_vehicle(p.belief).with_poses(poses)
+        stop, ok, reason = p.monitor.check(now)
+        if not stop and t >= p.t0_s + self.cfg.push_horizon_s - 1e-6:
+            stop, reason = True, "horizon reached"
+        if stop:
+            p.task_ok, p.task_reason, p.mode, p.monitor = ok, reason, None, None
+            p.until_s, p.phase = t + self.push_cfg.settle_s, "settle"
+        else:
+            p.until_s += self.push_cfg.chunk_s
+
+    def _settle(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        if t >= p.until_s - 1e-6:
+            p.phase = "judge"
+
+    def _judge(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        obs = self._observed(p, poses)
+        task = p.task
+        p.executed.append(task)
+        p.snapshots.append(obs)
+        transit_failed = not p.task_ok and p.task_reason.startswith("transit")
+        learned = None
+        if not transit_failed:  # a push that never started says nothing about the obstacle's mass
+            p.belief, learned = adapt_belief(self.scene, p.belief, task, p.before, obs, self.cfg)
+        # a push cut short is judged by its result against the prediction (EvalSim accepts partial pushes)
+        why = p.task_reason if transit_failed else self.deviated(task, obs)
+        if why is not None and not self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:
+            p.queue = []  # replan from what is observed (at `next`)
+            p.reasons.append(f"after {task.obstacle}: {why}" + (f"; {learned}" if learned else ""))
+        p.task, p.phase = None, "next"
+
+    def deviated(self, task: PushTask, obs: Scene) -> str | None:
+        """Why the world departs from the task's prediction (an obstacle more than replan_dist_m or
+        replan_angle_rad from it, or the gap did not open), or None."""
+        now = {o.name: o.pose for o in obs.obstacles}
+        for name, pr in task.predicted["poses"].items():
+            if name not in now:
+                continue  # a robot
+            q = now[name]
+            if math.dist(pr[:2], q[:2]) > self.cfg.replan_dist_m or \
+                    abs(math.remainder(pr[2] - q[2], 2 * math.pi)) > self.cfg.replan_angle_rad:
+                return f"{name} is {math.dist(pr[:2], q[:2]):.2f} m from its predicted pose"
+        opened = self.planner_for(obs).task_opened(obs, task)
+        if opened is not None and opened(obs):
+            return None
+        if task.predicted.get("gap_width_after") is not None and task.gap[0] != task.gap[1]:
+            want = min(task.predicted["gap_width_after"], obs.vehicle.width + self.push_cfg.safety_margin_m)
+            if geo.gap_width(obs, task.gap) < want - self.cfg.gap_tol_m:
+                return "the gap did not open"
+        elif opened is not None:
+            return "the push did not open the way"
+        return None
+
+    # ------------------------------------------------------------------------- the end, the drive
+
+    def _end(self, p: Progress, t: float, obs: Scene, status: str, reason: str, drive: bool) -> None:
+        """The clearing is over: record the corridor; on success (and when there is a vehicle to
+        drive) park the idle robots and send the vehicle, else done."""
+        p.status, p.reason, p.clearing_time_s = status, reason, t
+        corridor = WCCG(obs).query(corridor=True)
+        if corridor.connected:  # drive with as much room to spare as there is
+            _, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
+            if roomy is not None:
+                corridor = roomy
+        p.corridor_exists, p.corridor = bool(corridor.connected), corridor.corridor
+        if not (drive and self.drive and corridor.connected and corridor.corridor):
+            p.phase = "done"
+            return
+        planner = TransitPlanner(obs, self.push_cfg.transit)
+        goals = park_goals(obs, p.corridor, self.cfg.park_clearance_m, planner)
+        p.phase = "enter"
+        if goals:
+            try:
+                paths = plan_team_transit(obs, goals, self.push_cfg.transit)
+            except UnreachableError:
+                return  # the vehicle may still pass; a touch would show in the drive
+            p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
+            p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
+            p.phase = "park"
+
+    def _park(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        if paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m) or t >= p.until_s:
+            p.paths, p.phase = {}, "enter"
+
+    def _enter(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        v = self.scene.vehicle
+        if math.dist(poses[VEHICLE][:2], v.start) > self.cfg.arrive_tol_m:
+            return  # not there yet
+        path = timed_path(np.array(p.corridor), self.cfg.vehicle_speed_mps, t, self.cfg.vehicle_dwell_s)
+        p.paths = {self._index[VEHICLE]: path}
+        p.until_s, p.phase = path.end_time_s + self.cfg.drive_timeout_s, "drive"
+
+    def _drive(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        v = self.scene.vehicle
+        c = poses[VEHICLE][:2]
+        disk = shapely.Point(c).buffer(v.radius, quad_segs=32)
+        obs = self._observed(p, poses)
+        if any(disk.distance(geo.footprint(o)) <= 0.0 for o in obs.obstacles):
+            p.touched = True
+        path = p.paths[self._index[VEHICLE]]
+        p.reached = math.dist(c, v.goal) <= v.goal_radius and t >= path.end_time_s
+        if p.reached or t >= p.until_s:
+            p.paths, p.phase = {}, "done"
+            if not p.reached or p.touched:
+                p.status, p.reason = "execution_failed", ("the vehicle touched an obstacle" if p.touched
+                                                          else "the vehicle did not reach its goal")

@@ -1,0 +1,75 @@
+"""Motion intents for an obstacle beside a frontier gap: a few twists biased toward opening the gap,
+and the best (twist, mode) pairs among them."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pichs_drake.errors import InfeasibleModeError, NoFrontierGapError
+from pichs_drake.modes import mechanics as mech
+from pichs_drake.modes.solve import Mode, ModeConfig, solve_mode
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Obstacle, Scene
+
+# translation directions relative to "away from the gap"; +-90 slides the obstacle out of a
+# passage whose both sides belong to one component (a door in a doorway)
+TURNS_DEG = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0)
+
+
+@dataclass(frozen=True)
+class Intent:
+    """A candidate motion of one obstacle: its twist at the pose origin in world and body frames, and a label."""
+
+    obstacle: str
+    twist_W: tuple[float, float, float]  # [m/s, m/s, rad/s] at the obstacle's pose origin
+    twist_B: tuple[float, float, float]
+    label: str
+
+
+def opening_direction(gap, obstacle: str) -> np.ndarray:
+    """Unit direction that moves `obstacle` away from the gap's other side (world frame)."""
+    (a, b), names = gap.bridge.points, gap.bridge.obstacles
+    if obstacle not in names:
+        raise NoFrontierGapError(f"{obstacle} does not border the gap {names[0]} | {names[1]}")
+    mine, other = (np.array(a), np.array(b)) if names[0] == obstacle else (np.array(b), np.array(a))
+    d = mine - other
+    n = float(np.linalg.norm(d))
+    return d / n if n > 1e-9 else np.array([1.0, 0.0])
+
+
+def intents_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None) -> list[Intent]:
+    """Away from the gap's other side, oblique variants (+-30, +-60, +-90 deg), and two turning pushes."""
+    cfg = cfg or ModeConfig()
+    d = opening_direction(gap, obstacle.name)
+    out = []
+    for turn in TURNS_DEG:
+        u = geo.rotate(d, math.radians(turn))
+        out.append(_intent(obstacle, (*(cfg.push_speed_mps * u), 0.0), f"away{turn:+.0f}deg"))
+    for sg in (1.0, -1.0):
+        out.append(_intent(obstacle, (*(cfg.push_speed_mps * d), sg * cfg.intent_rotation_radps),
+                           f"away-turn{'+' if sg > 0 else '-'}"))
+    return out
+
+
+def _intent(o: Obstacle, v_W, label: str) -> Intent:
+    v_B = mech.twist_to_body(np.asarray(v_W, float), o.pose[2])
+    return Intent(o.name, tuple(float(x) for x in v_W), tuple(float(x) for x in v_B), label)
+
+
+def best_modes_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None, table=None
+                       ) -> list[tuple[Intent, Mode]]:
+    """The `keep_best` (intent, mode) pairs of lowest J_MF for pushing `obstacle` to open `gap`."""
+    cfg = cfg or ModeConfig()
+    found = []
+    for it in intents_for_gap(scene, obstacle, gap, cfg):
+        v_B = np.array(it.twist_B)
+        try:
+            mode = table.get_or_solve(scene, obstacle, v_B, cfg) if table is not None else \
+                solve_mode(scene, obstacle, v_B, cfg)
+        except InfeasibleModeError:
+            continue
+        found.append((it, mode))
+    found.sort(key=lambda im: im[1].J_MF)
+    return found[:cfg.keep_best]

@@ -1,0 +1,158 @@
+"""Collision-free robot transit to pre-contact poses (the first step of every push).
+
+A robot of radius r plans on a grid (5 cm by default) of the room: a cell is free when a disk of
+radius r + margin at its centre touches no obstacle, no wall and no other robot (exact clearances,
+compiled kernel). Dijkstra over the 8-connected free cells, then the path is pulled taut by
+shortcuts checked exactly along the segment. An unreachable goal raises UnreachableError before
+anything is simulated.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from pichs_drake.errors import UnreachableError
+from pichs_drake.scene import kernels as kn
+from pichs_drake.scene.batch import scene_arrays
+from pichs_drake.scene.model import Scene
+
+
+@dataclass
+class TransitConfig:
+    """Transit planning (controllers/transit.yaml)."""
+
+    cell_m: float = 0.05  # [m] planning grid
+    margin_m: float = 0.02  # [m] extra clearance around the robot disk (less than the 3 cm pre-contact standoff)
+    speed_mps: float = 0.5  # [m/s] transit speed
+    check_step_m: float = 0.01  # [m] spacing of the exact checks along a shortcut
+
+
+@dataclass(frozen=True)
+class TransitPath:
+    """A planned transit for one robot: its waypoints (k, 2) [m], path length [m] and travel time [s]."""
+
+    robot: str
+    points: np.ndarray  # (k, 2) waypoints, start to goal [m]
+    length_m: float
+    time_s: float
+
+
+class TransitPlanner:
+    """Free-space oracle and planner for one scene (obstacles at their scene poses)."""
+
+    def __init__(self, scene: Scene, cfg: TransitConfig | None = None):
+        self.scene = scene
+        self.cfg = cfg or TransitConfig()
+        self._arrays = scene_arrays(scene) if scene.obstacles else None
+
+    def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
+        """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""
+        P = np.ascontiguousarray(np.atleast_2d(pts), dtype=float)
+        X, Y = self.scene.workspace.size
+        ok = (P[:, 0] >= radius) & (P[:, 1] >= radius) & (P[:, 0] <= X - radius) & (P[:, 1] <= Y - radius)
+        if self._arrays is not None:
+            sa, cen, bound, _ = self._arrays
+            skip = np.full((len(P), 1), -1, dtype=np.int64)
+            ok &= ~kn.covered(sa.V, sa.E, sa.rho, sa.k, cen, bound, P, skip, radius)
+        for c, r in others:
+            ok &= np.hypot(P[:, 0] - c[0], P[:, 1] - c[1]) >= radius + r
+        return ok
+
+    def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, others=()) -> bool:
+        """Whether a disk of `radius` [m] fits at every check point (check_step_m apart) on segment a-b."""
+        n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / self.cfg.check_step_m)) + 1)
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return bool(self.clear(a + t * (b - a), radius, others).all())
+
+    def plan(self, robot: str, goal_xy, others: list[tuple[np.ndarray, float]] = (),
+             start_xy=None) -> TransitPath:
+        """Shortest (grid, then shortcut) collision-free path for `robot` to `goal_xy`."""
+        rob = self.scene.robot(robot)
+        r = rob.radius + self.cfg.margin_m
+        a = np.asarray(rob.pose[:2] if start_xy is None else start_xy, float)
+        b = np.asarray(goal_xy, float)
+        if not self.clear(b[None], r, others)[0]:
+            raise UnreachableError(f"{robot}: the pose ({b[0]:.3f}, {b[1]:.3f}) is not free for the robot")
+        if self.segment_clear(a, b, r, others):
+            pts = np.array([a, b])
+        else:
+            pts = self._grid_path(a, b, r, others, robot)
+        length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+        return TransitPath(robot, pts, length, length / self.cfg.speed_mps)
+
+    def _grid_path(self, a, b, r, others, robot) -> np.ndarray:
+        X, Y = self.scene.workspace.size
+        h = self.cfg.cell_m
+        nx, ny = int(X / h), int(Y / h)
+        xs, ys = (np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * h
+        gx, gy = np.meshgrid(xs, ys)
+        free = self.clear(np.column_stack([gx.ravel(), gy.ravel()]), r, others).reshape(ny, nx)
+        idx = np.arange(nx * ny).reshape(ny, nx)
+        rows, cols, w = [], [], []
+        for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
+            i0, i1 = max(0, -di), ny - max(0, di)
+            j0, j1 = max(0, -dj), nx - max(0, dj)
+            ok = free[i0:i1, j0:j1] & free[i0 + di:i1 + di, j0 + dj:j1 + dj]
+            rows.append(idx[i0:i1, j0:j1][ok])
+            cols.append(idx[i0 + di:i1 + di, j0 + dj:j1 + dj][ok])
+            w.append(np.full(int(ok.sum()), h * math.hypot(di, dj)))
+        G = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(nx * ny, nx * ny)).tocsr()
+        ends = []
+        # a robot that ended a push touching its obstacle may back out of the margin (its own disk,
+        # 1 cm slimmer, must still clear everything on the way to the first free cell)
+        r_a = r if self.clear(a[None], r, others)[0] else self.scene.robot(robot).radius - 0.01
+        for p, rr in ((a, r_a), (b, r)):  # the nearest free cell that the exact check connects to p
+            d = np.hypot(gx - p[0], gy - p[1])
+            d[~free] = np.inf
+            order = np.argsort(d, axis=None)[:50]
+            for k in order:
+                if np.isinf(d.flat[k]):
+                    break
+                c = np.array([gx.flat[k], gy.flat[k]])
+                if self.segment_clear(p, c, rr, others):
+                    ends.append(int(k))
+                    break
+            else:
+                raise UnreachableError(f"{robot}: no free grid cell next to ({p[0]:.3f}, {p[1]:.3f})")
+        dist, pred = dijkstra(G, directed=False, indices=ends[0], return_predecessors=True)
+        if not np.isfinite(dist[ends[1]]):
+            raise UnreachableError(f"{robot}: no collision-free path to ({b[0]:.3f}, {b[1]:.3f})")
+        cells = [ends[1]]
+        while cells[-1] != ends[0]:
+            cells.append(int(pred[cells[-1]]))
+        cells.reverse()
+        pts = [a] + [np.array([gx.flat[c], gy.flat[c]]) for c in cells] + [b]
+        return self._shortcut(pts, r, others)
+
+    def _shortcut(self, pts: list[np.ndarray], r: float, others) -> np.ndarray:
+        out, i = [pts[0]], 0
+        while i < len(pts) - 1:
+            j = len(pts) - 1
+            while j > i + 1 and not self.segment_clear(pts[i], pts[j], r, others):
+                j -= 1
+            out.append(pts[j])
+            i = j
+        return np.array(out)
+
+
+def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: TransitConfig | None = None,
+                      planner: TransitPlanner | None = None) -> dict[str, TransitPath]:
+    """Paths for several robots, one after another: each avoids the final poses of those already
+    moved and the current poses of the others (a prioritised scheme: the robots move in sequence,
+    so the team's transit time is the sum of the paths' times). Raises UnreachableError."""
+    planner = planner or TransitPlanner(scene, cfg)
+    out: dict[str, TransitPath] = {}
+    for name in goals:
+        others = []
+        for r in scene.robots:
+            if r.name == name:
+                continue
+            where = goals[r.name] if r.name in out else r.pose[:2]
+            others.append((np.asarray(where, float), r.radius))
+        out[name] = planner.plan(name, goals[name], others)
+    return out

@@ -1,0 +1,85 @@
+"""Kinematic look-ahead for ranking push intents: how far must an obstacle travel along an intent
+before the gap it borders opens at W?
+
+The obstacle is moved rigidly along the intent's constant twist in steps; the motion stops at the
+first contact with another obstacle, a wall or the vehicle's start or goal disk (what lies beyond
+is for the simulation to find out).
+After each step the WCCG of the moved scene says whether the face that lay beyond the gap (grid
+points of it, taken at W before the push) has joined the start's face at W + margin, or the
+corridor exists. This is geometry only; it orders the candidates, EvalSim decides.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+from pichs_drake.wccg.graph import WCCG
+
+STEPS_M = (0.2, 0.4, 0.6, 0.8, 1.0, 1.25, 1.5, 1.75, 2.0)  # [m] travel distances tried
+
+
+def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
+    """Pose after travelling d_m along a constant world twist (the origin's path length)."""
+    v = math.hypot(twist_W[0], twist_W[1])
+    return tuple(geo.twist_motion(pose, twist_W, d_m / v if v > 1e-9 else 0.0)[0])
+
+
+def far_side_samples(scene: Scene, far_point, width: float, cell_m: float = 0.1) -> np.ndarray | None:
+    """Grid points of the face beyond a gap (the face of its far-side probe at `width`); None when
+    the probe is not free (a side plugged by further obstacles)."""
+    X, Y = scene.workspace.size
+    gx, gy = np.meshgrid(np.arange(0.5 * cell_m, X, cell_m), np.arange(0.5 * cell_m, Y, cell_m))
+    P = np.column_stack([gx.ravel(), gy.ravel()])
+    w = WCCG(scene, width)
+    far = np.asarray(far_point, float)
+    if w.face_ids(far[None])[0] < 0:
+        return None
+    ids = w.face_ids(P, ref=far)
+    return P[ids == 0]
+
+
+def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
+    """Whether the start's face at `width` now reaches any of `samples` (the face that lay beyond a
+    gap, see far_side_samples), or the corridor exists: the gap is open."""
+    w = WCCG(scene, width)
+    if w.query(corridor=False).connected:
+        return True
+    return bool(len(samples) and (w.face_ids(samples) == 0).any())
+
+
+def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, samples: np.ndarray | None,
+                      steps=STEPS_M) -> list[float]:
+    """For each intent twist, the shortest travel in `steps` after which `gap` is open at `width`;
+    inf when it does not open before the obstacle would touch something (or within the last step).
+    Open: the face beyond (`samples`, from far_side_samples) joins the start's; for a gap whose far
+    side is plugged by further obstacles (`samples` None: no face to join), the two sides' distance
+    reaches `width`."""
+    names = gap.bridge.obstacles
+    pair = (obstacle, names[1] if names[0] == obstacle else names[0])
+    o = scene.obstacle(obstacle)
+    v = scene.vehicle
+    others = [geo.footprint(p) for p in scene.obstacles if p.name != obstacle]
+    others += [shapely.Point(v.start).buffer(v.radius), shapely.Point(v.goal).buffer(v.radius)]  # keep them free
+    block = shapely.union_all(others)
+    X, Y = scene.workspace.size
+    room = shapely.box(0.0, 0.0, X, Y)
+
+    def one(twist_W) -> float:
+        for d in steps:
+            pose = moved_pose(o.pose, twist_W, d)
+            fp = geo.footprint(o, pose)
+            if not room.contains(fp) or fp.intersects(block):
+                return math.inf
+            moved = scene.with_poses({obstacle: pose})
+            if samples is not None and len(samples):
+                if passage_open(moved, samples, width):
+                    return d
+            elif geo.gap_width(moved, pair) >= width:
+                return d
+        return math.inf
+
+    return [one(t) for t in twists_W]

@@ -1,0 +1,352 @@
+"""PICHS: selective expansion search over validated pushes (Algorithm 1 of the paper).
+
+A node holds a state (every body's pose), the partial plan that reached it and its realised cost
+chi. Popping a node whose state has a W-clear corridor ends the search. Otherwise its frontier
+gaps (WCCG) are ranked by Cost(g) = C(g | L, SR) + C_pre(g):
+
+* C: the nearest robot's transit time to the gap plus the estimated time and effort to widen it
+  (sliding the lightest movable obstacle beside it by the missing width: mu m g d joules);
+* C_pre (presearch, `cost_to_go.py`): the cheapest way from the gap's far side to the goal over a
+  grid where crossing space blocked at W by a movable obstacle costs that obstacle's sliding work.
+
+Expansion is selective: a popped node expands its next-ranked gap only and goes back into the
+queue with the one after (up to `gaps_per_node`), at f = chi + Cost(that gap). For the gap, each
+movable obstacle's best modes (through the ModeTable unless it is switched off) are rolled
+out by EvalSim in order until one succeeds (the obstacles' next candidates `workers` at a
+time in parallel processes, `evalsim/pool.py`; the first success in order counts, every rollout counts
+as a simulation call): that push is a child with
+chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
+rounded) are pruned. Time and simulation budgets end the search with an honest status.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import shapely
+
+from pichs_drake.errors import PichsError
+from pichs_drake.evalsim.pool import RolloutPool
+from pichs_drake.evalsim.rollout import EvalResult, EvalSim
+from pichs_drake.evalsim.rules import EvalSimConfig
+from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
+from pichs_drake.modes.report import mode_robots
+from pichs_drake.modes.solve import ModeConfig
+from pichs_drake.modes.table import ModeTable
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+from pichs_drake.search.cost_to_go import CostToGo
+from pichs_drake.search.lookahead import (
+    far_side_samples,
+    opening_distances,
+    passage_open,
+)
+from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task, state_key
+from pichs_drake.search.push_out import push_out
+from pichs_drake.wccg.graph import WCCG, FrontierGap
+
+
+@dataclass
+class SearchConfig:
+    """controllers/search.yaml"""
+
+    time_limit_s: float = 100.0  # [s] planning budget (wall time)
+    max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
+    gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
+    alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
+    heuristic_weight: float = 4.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
+    presearch: bool = True  # [-] add C_pre (cost to go beyond the gap) to the gap ranking
+    mode_table: bool = True  # [-] reuse modes through a ModeTable
+    pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
+    pose_res_rad: float = 0.1  # [rad]
+    max_depth: int = 10  # [-] pushes in one plan at most
+    workers: int = 2  # [-] rollouts run in parallel (this process and workers - 1 forked ones; read in order)
+    modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
+    grid_m: float = 0.1  # [m] presearch grid
+    vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
+    corridor_margin_m: float = 0.02  # [m] the goal: a corridor this much wider than W on each side
+    # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W)
+
+
+@dataclass
+class _Lane:
+    """One movable obstacle's candidates during an expansion: the next to try, and the first success."""
+
+    name: str
+    cands: list
+    k: int = 0
+    hit: tuple | None = None  # (candidate, EvalResult, trace index)
+
+    @property
+    def done(self) -> bool:
+        return self.hit is not None or self.k >= len(self.cands)
+
+
+@dataclass(order=True)
+class _Node:
+    f: float
+    tie: int
+    chi: float = field(compare=False)
+    state: Scene = field(compare=False)
+    plan: list = field(compare=False)
+    gaps: list | None = field(compare=False)  # ranked (gap, C, C_pre); None: the corridor is open
+    k: int = field(default=0, compare=False)  # the next gap of `gaps` to expand
+    nid: int = field(default=0, compare=False)  # the state's id (the same when it re-enters the queue)
+
+
+def fixed_only_blocked(scene: Scene, width_m: float | None = None) -> bool:
+    """True when no corridor `width_m` wide (W by default) exists even with every movable obstacle
+    removed: nothing can help."""
+    fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
+    return not WCCG(fixed, width_m).query(corridor=False).connected
+
+
+class Pichs:
+    """The planner for one scene (one EvalSim diagram, one ModeTable, shared by replans)."""
+
+    def __init__(self, scene: Scene, cfg: SearchConfig | None = None, mode_cfg: ModeConfig | None = None,
+                 eval_cfg: EvalSimConfig | None = None, table: ModeTable | None = None):
+        self.scene = scene
+        self.cfg = cfg or SearchConfig()
+        self.mode_cfg = mode_cfg or ModeConfig()
+        self.evalsim = EvalSim(scene, eval_cfg)
+        self.table = (table or ModeTable()) if self.cfg.mode_table else None
+        self._mode_solves = 0
+
+    # ------------------------------------------------------------------------------------ ranking
+
+    def rank(self, state: Scene, gaps: list[FrontierGap]) -> list[tuple[FrontierGap, float, float]]:
+        """Gaps with a movable side, best first, with their C and C_pre."""
+        cfg, W = self.cfg, state.vehicle.width
+        need_W = W + self.evalsim.cfg.safety_margin_m
+        ctg = CostToGo(state, cfg.grid_m, cfg.alpha_s_per_J, cfg.vehicle_speed_mps,
+                       self.mode_cfg.push_speed_mps) if cfg.presearch else None
+        speed = self.evalsim.cfg.transit.speed_mps
+        out = []
+        for g in gaps:
+            if not g.movable:
+                continue
+            mid = np.mean(np.array(g.bridge.points), axis=0)
+            transit = min(math.dist(r.pose[:2], mid) for r in state.robots) / speed
+            miss = max(0.0, need_W - g.width)
+            o = min((state.obstacle(n) for n in g.movable), key=lambda o: o.mass)
+            work = state.physics.mu_ground * o.mass * state.physics.gravity * miss
+            C = transit + miss / self.mode_cfg.push_speed_mps + cfg.alpha_s_per_J * work
+            C_pre = ctg.at(g.beyond_side) if ctg is not None else 0.0
+            if math.isfinite(C_pre):
+                out.append((g, C, C_pre))
+        out.sort(key=lambda t: t[1] + t[2])
+        return out
+
+    def goal_width(self, scene: Scene) -> float:
+        """The corridor width a plan opens: W + 2 corridor_margin_m."""
+        return scene.vehicle.width + 2 * self.cfg.corridor_margin_m
+
+    def goal_wccg(self, scene: Scene) -> WCCG:
+        """The WCCG of the goal test and the frontier: at `goal_width`."""
+        return WCCG(scene, self.goal_width(scene))
+
+    def with_scene(self, scene: Scene) -> Pichs:
+        """The same planner (class, configurations) for a scene with other physics (its own
+        EvalSim and ModeTable: both depend on the masses)."""
+        return type(self)(scene, self.cfg, self.mode_cfg, self.evalsim.cfg)
+
+    # ------------------------------------------------------------------------------------- search
+
+    def budget(self) -> Budget:
+        """A fresh budget from the configuration: time_limit_s from now, max_sim_calls rollouts."""
+        return Budget.starting_now(self.cfg.time_limit_s, self.cfg.max_sim_calls)
+
+    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None) -> SearchResult:
+        """Algorithm 1 from `state` (the scene by default), within `budget` (default: a fresh one,
+        `budget()`). `progress(dict)` is called per expansion."""
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        budget = budget or self.budget()
+        root = state or self.scene
+        sims = expansions = 0
+        self._mode_solves = 0
+        hits0 = self.table.hits if self.table is not None else 0
+
+        def done(status, node_plan, st, reason="", ranked=()):
+            return SearchResult(status, node_plan, st, time.perf_counter() - t0, sims, expansions, len(seen),
+                                self._mode_solves, (self.table.hits - hits0) if self.table is not None else 0,
+                                reason, list(ranked), trace)
+
+        trace: list[dict] = []
+
+        seen: set = {state_key(root, cfg.pose_res_m, cfg.pose_res_rad)}
+        q = self.goal_wccg(root).query(corridor=False)
+        if q.connected:
+            return done("already_clear", [], root, "the corridor exists")
+        if fixed_only_blocked(root, self.goal_width(root)):
+            return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
+        if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
+            return self.clear_ends(root, budget, progress)
+        tie = itertools.count()
+        ranked0 = self.rank(root, q.frontier_gaps)
+        heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
+                      [], ranked0)]
+        with RolloutPool(self, cfg.workers) as pool:
+            while heap:
+                node = heapq.heappop(heap)
+                if node.gaps is None:  # goal test on pop
+                    return done("success", node.plan, node.state, "corridor open", ranked0)
+                if len(node.plan) >= cfg.max_depth:
+                    continue
+                # selective expansion: one gap per pop; the node returns with its next-ranked gap
+                g = node.gaps[node.k][0]
+                if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
+                    _, c, p = node.gaps[node.k + 1]
+                    heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
+                                               node.state, node.plan, node.gaps, node.k + 1, node.nid))
+                expansions += 1
+                if progress is not None:
+                    progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
+                              "elapsed_s": time.perf_counter() - t0})
+                samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
+                lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
+                sims_left = budget.sim_calls - sims
+                used, stopped = self._roll_lanes(pool, node, lanes, samples, trace,
+                                                 lambda n: budget.out_of_time() or n >= sims_left)
+                sims += used
+                if stopped:
+                    return done("budget_exhausted", [], root,
+                                "time limit" if sims < budget.sim_calls else "simulation budget", ranked0)
+                for ln in lanes:  # children in lane order: one validated push per obstacle and gap
+                    if ln.hit is None:
+                        continue
+                    (it, mode, robots, other), res, i_trace = ln.hit
+                    child = node.state.with_poses(res.final_poses)
+                    key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
+                    if key not in seen:
+                        seen.add(key)
+                        chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
+                        plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side)]
+                        cq = self.goal_wccg(child).query(corridor=False)
+                        if cq.start_free and cq.goal_free:  # else the push parked something on them
+                            cid = next(tie)
+                            trace[i_trace]["child"] = cid
+                            if cq.connected:
+                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid))
+                            else:
+                                ranked = self.rank(child, cq.frontier_gaps)
+                                if ranked:
+                                    h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
+                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
+        return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
+
+    def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, trace: list,
+                    over_budget) -> tuple[int, bool]:
+        """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
+        or no candidates left. Each round takes every open lane's next candidate, `workers` at a time
+        (a lone lane takes every slot), read in order; every rollout goes into `trace`. Returns the
+        simulation calls used and whether `over_budget(calls used so far)` stopped it."""
+        used = 0
+        while True:
+            jobs = [(ln, ln.cands[ln.k + j]) for j in range(self.cfg.workers) for ln in lanes
+                    if not ln.done and ln.k + j < len(ln.cands)][:self.cfg.workers]
+            if not jobs:
+                return used, False
+            if over_budget(used):
+                return used, True
+            results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples) for ln, c in jobs])
+            used += sum(r.simulated for r in results)
+            for (ln, (it, _, robots, other)), r in zip(jobs, results):
+                spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
+                trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                              "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                              "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
+                              "spare": spare})
+                if not spare:
+                    ln.k += 1
+                    if r.success:
+                        ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
+
+    def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
+                    samples: np.ndarray | None) -> EvalResult:
+        """One EvalSim rollout of a search candidate (a RolloutPool job: plain, picklable arguments)."""
+        return self.evalsim.rollout(name, np.array(twist_W), mode, robots, (name, other), state=state,
+                                    opened=self.opened_test(state, samples))
+
+    def clear_ends(self, root: Scene, budget: Budget, progress=None) -> SearchResult:
+        """Push the movable obstacles off the vehicle's start and goal disks first (they may land
+        there in execution; the WCCG has no start face then), each out to W/2 + margin/2 of the
+        disk's centre, validated by EvalSim; then plan from there (this planner's `plan`, with
+        what is left of `budget`). The plan starts with those pushes."""
+        t0 = time.perf_counter()
+        R = root.vehicle.radius
+        clear = R + self.evalsim.cfg.safety_margin_m / 2
+        s, tasks, sims = root, [], 0
+        for end in (root.vehicle.start, root.vehicle.goal):
+            route = [tuple(end), (end[0] + 1e-3, end[1])]
+            for o in root.obstacles:
+                o = s.obstacle(o.name)
+                if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
+                    continue
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, stop=budget.out_of_time)
+                sims += n
+                if out is None:
+                    return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
+                                        reason=f"{o.name} sits on the vehicle's start or goal disk and could not be "
+                                               "pushed off")
+                it, mode, robots, res = out
+                tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
+                s = s.with_poses(res.final_poses)
+        q = self.goal_wccg(s).query(corridor=False)
+        if not (q.start_free and q.goal_free):
+            return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
+                                reason="pushing one obstacle off the start or goal disk put another on it")
+        rest = self.plan(state=s, progress=progress, budget=budget.spent(sims))
+        return replace(rest, plan=tasks + rest.plan if rest.status in ("success", "already_clear") else [],
+                       status="success" if rest.status == "already_clear" else rest.status,
+                       planning_time_s=time.perf_counter() - t0, sim_calls=rest.sim_calls + sims,
+                       expansions=rest.expansions + len(tasks), visited=rest.visited + len(tasks))
+
+    def task_opened(self, state: Scene, task: PushTask):
+        """The push-success test of a plan's task in `state` (used by execution): off the route for
+        a route task, the gap's far face joined otherwise; None: the gap width alone decides."""
+        if task.route is not None:
+            line = shapely.LineString(task.route)
+            clear = state.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
+            return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
+        if task.beyond_side is None:
+            return None
+        return self.opened_test(state, far_side_samples(state, task.beyond_side, self.goal_width(state)))
+    def opened_test(self, state: Scene, samples: np.ndarray | None):
+        """EvalSim's second success test for a gap of `state`: the face beyond it (`samples`, from
+        far_side_samples) joins the start's face at W + margin; None for a side plugged by further
+        obstacles (`samples` None: the gap width decides)."""
+        if samples is None or not len(samples):
+            return None
+        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+        return lambda s: passage_open(s, samples, width)
+
+    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
+        """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
+        (Part 3), ordered: modes that balance the friction first, then by the kinematic look-ahead
+        (shortest travel that opens the gap at W + margin), then J_MF; the first
+        `modes_per_obstacle` of them."""
+        o = state.obstacle(name)
+        other = g.other(name)
+        misses = self.table.misses if self.table is not None else 0
+        n_int = len(intents_for_gap(state, o, g, self.mode_cfg))
+        try:
+            best = best_modes_for_gap(state, o, g, replace(self.mode_cfg, keep_best=n_int), table=self.table)
+        except PichsError:
+            return []
+        self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
+        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+        dist = opening_distances(state, name, g, [it.twist_W for it, _ in best], width, samples)
+        order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
+        out = []
+        for i in order[:self.cfg.modes_per_obstacle]:
+            it, mode = best[i]
+            if len(mode.contacts) > len(state.robots):
+                continue
+            out.append((it, mode, mode_robots(state, o, mode, self.mode_cfg.standoff_m), other))
+        return out

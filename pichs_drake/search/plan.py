@@ -1,0 +1,104 @@
+"""What a search returns and spends: the plan's push tasks, the result with its counts, and the
+budget (a wall-clock deadline and simulation calls) that every planner honours."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+from pichs_drake.evalsim.rollout import EvalResult
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene.model import Scene
+from pichs_drake.wccg.graph import FrontierGap
+
+
+@dataclass(frozen=True)
+class Budget:
+    """What a search may still spend: until `deadline_s` (a time.perf_counter() reading [s]) and
+    `sim_calls` EvalSim rollouts. Passed down explicitly, so a planner holds no budget of its own."""
+
+    deadline_s: float
+    sim_calls: int
+
+    @staticmethod
+    def starting_now(time_limit_s: float, sim_calls: int) -> "Budget":
+        """A budget of `time_limit_s` [s] from now and `sim_calls` rollouts."""
+        return Budget(time.perf_counter() + time_limit_s, int(sim_calls))
+
+    def out_of_time(self) -> bool:
+        """The deadline has passed."""
+        return time.perf_counter() > self.deadline_s
+
+    def spent(self, sim_calls: int) -> "Budget":
+        """What is left after `sim_calls` more rollouts (the deadline stays)."""
+        return replace(self, sim_calls=max(0, self.sim_calls - int(sim_calls)))
+
+
+@dataclass
+class PushTask:
+    """One push of a plan, as it was validated in EvalSim."""
+
+    gap: tuple[str, str]  # the passage it opens (obstacle, other side)
+    obstacle: str
+    intent: str
+    twist_W: tuple[float, float, float]  # [m/s, m/s, rad/s]
+    robots: list[str]
+    contacts_B: list[tuple[tuple[float, float], tuple[float, float]]]  # (p_B, n_B) per robot
+    transit: dict[str, list[tuple[float, float]]]  # robot -> waypoints [m]
+    predicted: dict  # gap_width_before/after [m], time_s, effort [J], poses {name: [x, y, theta]}
+    beyond_side: tuple[float, float] | None = None  # a free point beyond the gap [m]
+    route: list[tuple[float, float]] | None = None  # sl-push: the route the obstacle must leave [m]
+
+    def to_json(self) -> dict:
+        """JSON-ready dict (the `plan` entries of `pichs plan --json`)."""
+        return {"gap": list(self.gap), "obstacle": self.obstacle, "intent": self.intent,
+                "twist_W": [float(x) for x in self.twist_W], "robots": list(self.robots),
+                "contacts_B": [[list(map(float, p)), list(map(float, n))] for p, n in self.contacts_B],
+                "transit": {k: [list(map(float, q)) for q in v] for k, v in self.transit.items()},
+                "predicted": self.predicted,
+                "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side)),
+                "route": None if self.route is None else [list(map(float, q)) for q in self.route]}
+
+
+@dataclass
+class SearchResult:
+    """A search's outcome: status, the plan and its predicted end state, and the counts."""
+
+    status: str  # success | already_clear | infeasible | budget_exhausted
+    plan: list[PushTask]
+    state: Scene  # the predicted state at the end of the plan (the start when none)
+    planning_time_s: float
+    sim_calls: int
+    expansions: int
+    visited: int
+    mode_solves: int = 0
+    table_hits: int = 0
+    reason: str = ""
+    ranked: list[tuple[FrontierGap, float, float]] = field(default_factory=list)  # root: (gap, C, C_pre)
+    trace: list[dict] = field(default_factory=list)  # every rollout: node, child, gap, obstacle, intent, outcome
+    # (and `spare`: rolled out beside an earlier candidate of its obstacle that succeeded; not used)
+
+    @property
+    def pushes(self) -> int:
+        """Pushes in the plan."""
+        return len(self.plan)
+
+
+def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
+    """Movable obstacles' poses rounded: two states with equal keys are the same for the search."""
+    return tuple((o.name, round(o.pose[0] / res_m), round(o.pose[1] / res_m),
+                  round(geo.wrap_angle(o.pose[2]) / res_rad)) for o in scene.obstacles if o.movable)
+
+
+def make_task(name: str, gap: tuple[str, str], intent, mode, robots: list[str], res: EvalResult | None,
+              beyond=None, route=None) -> PushTask:
+    """The plan entry for pushing `name` with `mode` along `intent`, as rollout `res` validated it
+    (None: not simulated, rec-namo)."""
+    return PushTask(
+        gap=gap, obstacle=name, intent=intent.label, twist_W=tuple(intent.twist_W), robots=list(robots),
+        contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
+        transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()} if res is not None else {},
+        predicted=({} if res is None else
+                   {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
+                    "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
+                    "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
+        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route)
