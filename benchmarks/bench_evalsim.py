@@ -2,7 +2,7 @@
 
     python benchmarks/bench_evalsim.py [--scenes 5] [--near 0.3]
 
-For each scene: the narrowest frontier gap with a movable obstacle, its best intent (Part 3) and
+For each scene: the narrowest frontier gap with a movable obstacle, its best intent (modes/) and
 the rollout (transit check, push, settle) at the rollout step (10 ms). Prints the median and the
 outcomes. The diagram is built once per scene; its build time is reported separately.
 """

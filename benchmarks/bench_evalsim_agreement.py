@@ -3,7 +3,7 @@
     python benchmarks/bench_evalsim_agreement.py [--scenes 20] [--fine-step 0.002]
 
 Candidates: for generated nominal scenes (15 obstacles), up to 3 frontier gaps each and the best
-2 intents of Part 3 for the gap's first movable obstacle. Each candidate is rolled out with the
+2 intents (modes/) for the gap's first movable obstacle. Each candidate is rolled out with the
 rollout settings (10 ms step, only the bodies near the push simulated) and with a fine step (2 ms)
 on the full scene. Agreement: the
 same success, the final gap width within 5 cm, the pushed obstacle's final pose within 5 cm and

@@ -1,4 +1,4 @@
-# Execution in the world (pichs_drake.execute.ExecConfig).
+# Execution in the world (pichs_drake.execution.supervisor.ExecConfig).
 time_step_s: 0.005             # [s] world plant step (finer than EvalSim's 10 ms)
 tick_s: 0.05                   # [s] the supervisor system's update period
 push_horizon_s: 10.0           # [s] longest push

@@ -1,5 +1,5 @@
-# Pushing-mode parameters (pichs_drake.modes.ModeConfig). Defaults from the authors' configuration
-# (../shared/reference/parameters.md). Load with pichs_drake.config.load_config(ModeConfig, path).
+# Pushing-mode parameters (pichs_drake.modes.solve.ModeConfig). Defaults from the authors' configuration.
+# Load with pichs_drake.config.load_config(ModeConfig, path).
 residual_weights: [1.0, 1.0, 1.5]   # [-] fx, fy, tau weights of the L1 residual in J_F
 direction_weight: 10.0              # [-] beta of the desired twist in J_MF
 neighbour_weight_2_robots: 0.0      # [-] 2 robots: the desired direction only

@@ -1,4 +1,4 @@
-# PICHS search (pichs_drake.search.SearchConfig).
+# PICHS search (pichs_drake.search.pichs.SearchConfig).
 time_limit_s: 100.0            # [s] planning budget (wall time)
 max_sim_calls: 200             # [-] simulation budget (EvalSim rollouts)
 gaps_per_node: 8               # [-] ranked frontier gaps a node may expand (best first, one per pop)

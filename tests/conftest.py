@@ -9,6 +9,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # tests/raster_ref.py 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 SCENARIOS = ROOT / "models" / "scenarios"
+TEST_SCENES = Path(__file__).resolve().parent / "scenes"  # small hand-made scenes of the tests
 
 
 @pytest.fixture

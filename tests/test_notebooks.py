@@ -1,12 +1,12 @@
 """Every notebook runs top to bottom in a fresh kernel, with short settings passed as parameters
 (a cell inserted after the one tagged `parameters`), and is committed without outputs."""
-from pathlib import Path
+import re
 
 import nbformat
 import pytest
+from conftest import ROOT
 from nbclient import NotebookClient
 
-ROOT = Path(__file__).resolve().parent.parent
 SHORT = {
     "01_wccg.ipynb": "scenes = ['nominal.yaml', 'hardware_5x6.yaml']",
     "02_pushing_modes.ipynb": "n_intents = 8",
@@ -27,6 +27,11 @@ def test_notebook_runs(name, tmp_path):
     assert not errors
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     checks = {"01_wccg.ipynb": "connected = False", "02_pushing_modes.ipynb": "hits 1",
-              "03_pichs_search.ipynb": "success vehicle reached goal: True", "04_push_controller_tuning.ipynb": "# tuned in notebooks/04_push_controller_tuning.ipynb",
+              "03_pichs_search.ipynb": "success vehicle reached goal: True",
               "05_hardware_loop.ipynb": "'status': 'success'"}
-    assert checks[name] in text
+    if name == "04_push_controller_tuning.ipynb":
+        # two robots recover from the kick (0.6 m/s, 0.9 rad/s) to within 2 cm of the reference
+        errs = [float(x) for x in re.findall(r"after the kick, final position error ([0-9.]+) cm", text)]
+        assert errs and max(errs) < 2.0, text
+    else:
+        assert checks[name] in text

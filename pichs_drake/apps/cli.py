@@ -502,11 +502,16 @@ class _NoDeformableHalfSpaceNotice(logging.Filter):
         return "half spaces are not currently supported for deformable contact" not in record.getMessage()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
+def install_log_filters() -> None:
+    """Drop the library notices that say nothing about this project's worlds (once per process)."""
     drake_log = logging.getLogger("drake")
     if not any(isinstance(f, _NoDeformableHalfSpaceNotice) for f in drake_log.filters):
         drake_log.addFilter(_NoDeformableHalfSpaceNotice())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
+    install_log_filters()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

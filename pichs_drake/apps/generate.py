@@ -1,4 +1,4 @@
-"""Seeded random scenes for the benchmark suites (the paper's distributions, see ../shared/reference).
+"""Seeded random scenes for the benchmark suites (the paper's distributions).
 
 Each suite is a `SuiteSpec`. A scene is drawn obstacle by obstacle: some uniformly over the middle of
 the room, the others inside the region through which the vehicle could still pass, so the clutter

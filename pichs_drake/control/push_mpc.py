@@ -5,7 +5,7 @@ Model (body frame of the pushed obstacle, linearised about its observed heading)
   contacts: for each contact's two friction-cone edges e, the twist the ellipsoidal limit surface
   gives for the wrench of e (mechanics.limit_surface_twist_B). Any twist in that cone can be pushed
   quasi-statically with the robots' forces inside their friction cones; the force budget itself was
-  certified when the mode was chosen (Part 3);
+  certified when the mode was chosen (modes/solve.py);
 * pose x_{k+1} = x_k + B(theta) nu_k dt;
 * each contact point's speed is at most the robot's max_speed (box bound per axis).
 Cost: sum_k |x_k - x_ref,k|_Q^2 + |nu_k - nu_ref,k|_R^2 over the horizon, solved with OSQP through
@@ -13,11 +13,11 @@ Drake's MathematicalProgram. The robots then move with their contact points (fee
 first twist) plus feedback that keeps them on the contact: along the normal toward a point
 `press_m` inside the face, tangentially toward the contact point.
 
-Measured (tests/test_push_mpc.py): a straight 1.2 m reference is tracked within 3 cm by one robot;
+Measured (tests/control/test_push_mpc.py): a straight 1.2 m reference is tracked within 3 cm by one robot;
 two robots recover from a 0.6 m/s, 0.9 rad/s kick to within 2 cm. Known limitation: contacts are
 held (sticking) and the model is linearised per solve, so a curved reference (radius 2.5 m, 1.5 m
 long) lags about 20 cm laterally even with two robots; sliding-contact modes are not modelled yet.
-The QP is rebuilt every period (about 1-2 ms); EvalSim will need the program reused.
+One QP per horizon size and thread is built once and reused; each period updates its coefficients.
 """
 from __future__ import annotations
 
@@ -31,6 +31,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pichs_drake.modes import mechanics as mech
 from pichs_drake.modes.contacts import face_extent_B
+from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Obstacle, Scene
 
 
@@ -79,10 +80,6 @@ def _block_diagonal(B: np.ndarray, n: int) -> np.ndarray:
     for k in range(n):
         out[k * r:(k + 1) * r, k * c:(k + 1) * c] = B
     return out
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class PushController(LeafSystem):
@@ -170,7 +167,7 @@ class PushController(LeafSystem):
             q = self._rob.Eval(context).reshape(-1, 3)
             ref = self._ref.Eval(context)
             th = x[2]
-            R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+            R = geo.rot2(th)
             # where each robot touches its face now (offset along the face from the planned point,
             # clipped to the face): slipped contacts act there, not at the planned point
             offs = [self._touch_offset(x, R, q[i, :2], p_B, n_B, self._radii[i], ext) for i, p_B, n_B, ext in robots]
@@ -268,12 +265,12 @@ class PushController(LeafSystem):
         m = G.shape[1]
         v = ref[3:]
         e0 = x - ref[:3]
-        e0[2] = _wrap(e0[2])
+        e0[2] = geo.wrap_angle(e0[2])
         a = np.array([-v[1] * dt, v[0] * dt])
         k = np.arange(H)
         th = ref[2] + v[2] * dt * k  # reference headings r_0 .. r_{H-1}
         c, sn = np.cos(th), np.sin(th)
-        e2 = e0[2] - _wrap(v[2] * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
+        e2 = e0[2] - geo.wrap_angle(v[2] * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
         e01 = e0[:2] + np.cumsum(a[None] * e2[:H, None] - v[:2] * dt, axis=0)  # e_1 .. e_H
         f = np.column_stack([e01, e2[1:]]).ravel()
         nu_ref = np.column_stack([c * v[0] + sn * v[1], -sn * v[0] + c * v[1], np.full(H, v[2])]).ravel()
@@ -292,7 +289,7 @@ class PushController(LeafSystem):
         m = G.shape[1]
         r_pose, r_twist = self._preview(ref, t, 0.0)
         e = x - r_pose
-        e[2] = _wrap(e[2])
+        e[2] = geo.wrap_angle(e[2])
         M = np.zeros((3, H * m))  # sensitivity of e_k to mu
         S = np.empty((3 * H, H * m))
         f = np.empty(3 * H)
@@ -307,7 +304,7 @@ class PushController(LeafSystem):
             A[1, 2] = (c * nu_r[0] - sn * nu_r[1]) * dt
             r_next, tw_next = self._preview(ref, t, (k + 1) * dt)
             step = r_next - r_pose
-            step[2] = _wrap(step[2])
+            step[2] = geo.wrap_angle(step[2])
             e = A @ e - step  # the reference's own motion, exactly
             M = A @ M
             M[:, k * m:(k + 1) * m] += Rk @ G * dt

@@ -1,5 +1,5 @@
 """The push controller on one box in the Drake world: step and curved-reference responses for
-tuning (`notebooks/04_push_controller_tuning.ipynb`, `tests/test_push_mpc.py`)."""
+tuning (`notebooks/04_push_controller_tuning.ipynb`, `tests/control/test_push_mpc.py`)."""
 from __future__ import annotations
 
 import math
@@ -11,6 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from pichs_drake.control.push_mpc import PushController, PushMpcConfig, ReferenceSource
 from pichs_drake.control.reference import TimedPath
+from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.format import parse_scene
 from pichs_drake.scene.model import Scene
 from pichs_drake.world.station import make_station
@@ -94,6 +95,6 @@ def closed_loop(scene: Scene, path: TimedPath, cfg: PushMpcConfig | None = None,
         r, _ = path.sample(t)
         ts.append(t)
         pe.append(math.hypot(*(p[:2] - r[:2])))
-        he.append(abs(math.degrees(math.remainder(p[2] - r[2], 2 * math.pi))))
+        he.append(abs(math.degrees(geo.wrap_angle(p[2] - r[2]))))
         P.append(p)
     return Response(np.array(ts), np.array(pe), np.array(he), np.array(P), st.scene_at(ctx))

@@ -7,7 +7,7 @@
    other robots (plan_team_transit: one after another); none -> failure before any simulation.
    The paths' times count in dT. The rollout then starts the
    robots at their pre-contact poses: transit is planned clear of every obstacle, so it cannot change
-   the obstacles' physics (execution, Part 5, drives it in the simulation);
+   the obstacles' physics (the execution drives it in the simulation);
 2. push: the controller pushes the obstacle along the intent until the target gap reaches W plus the
    safety margin (success), progress stalls, or the horizon ends;
 3. settle: the robots stop and the scene comes to rest (until every joint is slower than
@@ -124,9 +124,9 @@ class EvalSim:
         """Names of the obstacles a rollout simulates: those within near_m of the pushed obstacle
         or of the gap's other side."""
         keys = [geo.footprint(state.obstacle(obstacle))]
-        if not gap[1].startswith("wall"):
+        if not geo.is_wall(gap[1]):
             keys.append(geo.footprint(state.obstacle(gap[1])))
-        keep = {obstacle, gap[1]} - {gap[1]} if gap[1].startswith("wall") else {obstacle, gap[1]}
+        keep = {obstacle} if geo.is_wall(gap[1]) else {obstacle, gap[1]}
         fps = [geo.footprint(o) for o in state.obstacles]
         d = np.min([shapely.distance(k, fps) for k in keys], axis=0)
         keep.update(o.name for o, di in zip(state.obstacles, d) if di <= self.cfg.near_m)

@@ -372,7 +372,7 @@ class SupervisorSystem(LeafSystem):
                 continue  # a robot
             q = now[name]
             if math.dist(pr[:2], q[:2]) > self.cfg.replan_dist_m or \
-                    abs(math.remainder(pr[2] - q[2], 2 * math.pi)) > self.cfg.replan_angle_rad:
+                    abs(geo.wrap_angle(pr[2] - q[2])) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(pr[:2], q[:2]):.2f} m from its predicted pose"
         opened = self.planner_for(obs).task_opened(obs, task)
         if opened is not None and opened(obs):

@@ -328,7 +328,7 @@ class Pichs:
 
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
         """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
-        (Part 3), ordered: modes that balance the friction first, then by the kinematic look-ahead
+        (modes/), ordered: modes that balance the friction first, then by the kinematic look-ahead
         (shortest travel that opens the gap at W + margin), then J_MF; the first
         `modes_per_obstacle` of them."""
         o = state.obstacle(name)

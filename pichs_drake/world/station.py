@@ -1,7 +1,7 @@
 """The Drake world of a scene: MultibodyPlant + SceneGraph, robot drives, and pose outputs.
 
 `make_station(scene)` builds one diagram per scene. Rollouts and executions restore contexts of it
-rather than rebuilding (see ../shared/DRAKE_NOTES.md). Contact set-up, as measured there:
+rather than rebuilding (docs/physics.md). Contact set-up, as measured there:
 
 * discrete plant, `lagged` contact approximation (boxes slide without hopping or rocking);
 * movable obstacles are 4-DOF: a light prismatic-z carriage (so the floor carries their weight) and
@@ -60,7 +60,7 @@ FIXED_RGBA = (0.35, 0.35, 0.40, 1.0)
 
 @dataclass
 class StationConfig:
-    """Numerics of the Drake world (defaults measured in ../shared/DRAKE_NOTES.md)."""
+    """Numerics of the Drake world (the defaults' measurements: docs/physics.md)."""
 
     time_step_s: float = 0.005  # [s] discrete plant step; 0.01 is ~2x faster, ~4% short on slides
     floor_modulus_Pa: float = 5.0e7  # [Pa] hydroelastic modulus of the compliant floor
@@ -74,7 +74,7 @@ class StationConfig:
     max_yaw_torque_Nm: float = 20.0  # [N m]
     wall_thickness_m: float = 0.2  # [m] walls sit outside the room
     rigid_resolution_m: float = 0.1  # [m] edge length of the rigid cylinders' contact meshes: a 16-gon
-    # at r = 0.25 m (spin-down within 1 % of the round disk's, tests/test_physics.py; 0.05 m doubles a
+    # at r = 0.25 m (spin-down within 1 % of the round disk's, tests/world/test_physics.py; 0.05 m doubles a
     # cylinder's step cost, 0.2 m is 8 % off)
 
 

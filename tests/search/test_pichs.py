@@ -3,11 +3,11 @@ execution in the world checked by an independent raster."""
 import json
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 import raster_ref
+from conftest import TEST_SCENES
 
 from pichs_drake.apps.cli import main
 from pichs_drake.apps.plan import RunOptions, run_plan
@@ -16,7 +16,7 @@ from pichs_drake.search.cost_to_go import CostToGo
 from pichs_drake.search.lookahead import moved_pose
 from pichs_drake.search.pichs import Pichs, SearchConfig
 
-SCENES = Path(__file__).resolve().parent / "scenes"
+SCENES = TEST_SCENES
 
 
 def test_already_clear_scene_needs_no_push(tmp_path):

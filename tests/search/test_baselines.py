@@ -1,7 +1,7 @@
 """The baselines are real planners run under the same rules as PICHS."""
-from pathlib import Path
 
 import raster_ref
+from conftest import TEST_SCENES
 
 from pichs_drake.apps.plan import RunOptions, run_plan
 from pichs_drake.scene.format import load_scene
@@ -13,7 +13,7 @@ from pichs_drake.search.baselines import (
     swept_route,
 )
 
-SCENES = Path(__file__).resolve().parent / "scenes"
+SCENES = TEST_SCENES
 
 
 def test_centred_mode_pushes_through_the_face_middle():

@@ -92,7 +92,8 @@ def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
     for r in rows:
         assert r["status"] in ok, r
         assert float(r["planning_time_s"]) <= limit + 3.0, r  # a rollout or mode batch may finish past the limit
-        assert (r["success"] == "True") == (r["status"] in ("success", "already_clear"))
+        if r["success"] == "True":  # success is the world's verdict: the vehicle drove to its goal
+            assert r["vehicle_reached_goal"] == "True" and float(r["execution_time_s"]) > 0, r
         if r["method"] == "rec-namo":
             assert r["sim_calls"] == "0"
     assert (tmp_path / "table.md").read_text().count("| pichs") >= 1

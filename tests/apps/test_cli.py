@@ -1,10 +1,11 @@
-"""`pichs show` and `pichs demo` write real files from real work."""
+"""`pichs show` and `pichs demo` write real files from real work; the command line's log filters."""
 
 import numpy as np
-from conftest import SCENARIOS
+from conftest import SCENARIOS, base_scene_dict
 from matplotlib.image import imread
 
-from pichs_drake.apps.cli import main
+from pichs_drake.apps.cli import install_log_filters, main
+from pichs_drake.scene.format import parse_scene
 
 
 def test_show_writes_a_picture(tmp_path, capsys):
@@ -40,3 +41,21 @@ def test_demo_runs_the_pipeline_in_drake(tmp_path, capsys):
     html = (tmp_path / "demo.html").read_text()
     assert len(html) > 100_000 and "<html" in html.lower()
     assert imread(tmp_path / "demo.png").shape[1] > 500 and (tmp_path / "ranked_gaps.png").exists()
+
+
+def test_only_the_deformable_half_space_notice_is_silenced(caplog):
+    """The command line drops Drake's notice about rigid half spaces and deformable contact (printed
+    once per process, at the first station); other Drake warnings still pass."""
+    import logging
+
+    from pichs_drake.world.station import make_station
+
+    install_log_filters()
+    with caplog.at_level(logging.INFO, logger="drake"):
+        make_station(parse_scene(base_scene_dict()))
+        logging.getLogger("drake").warning("Rigid (non-deformable) half spaces are not currently supported for "
+                                           "deformable contact; registration is allowed, but no contact data will be reported.")
+        logging.getLogger("drake").warning("some other drake warning")
+    msgs = [r.getMessage() for r in caplog.records]
+    assert "some other drake warning" in msgs
+    assert not any("deformable" in m for m in msgs)

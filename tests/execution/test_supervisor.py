@@ -1,7 +1,7 @@
 """The execution supervisor is a Drake system whose state (the plan and its progress) lives in the Context."""
 import math
-from pathlib import Path
 
+from conftest import TEST_SCENES
 from pydrake.systems.analysis import Simulator
 
 from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
@@ -9,7 +9,7 @@ from pichs_drake.scene.format import load_scene
 from pichs_drake.search.pichs import Pichs
 from pichs_drake.wccg.graph import WCCG
 
-SCENES = Path(__file__).parent / "scenes"
+SCENES = TEST_SCENES
 
 
 def _advance_until(sim, sup, phases, t_max_s: float) -> str:

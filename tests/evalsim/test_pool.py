@@ -1,15 +1,15 @@
 """RolloutPool: rollouts in forked processes give what the calling process would, in job order."""
 import os
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
+from conftest import TEST_SCENES
 
 from pichs_drake.evalsim.pool import FORK, RolloutPool
 from pichs_drake.scene.format import load_scene
 from pichs_drake.search.pichs import Pichs, SearchConfig
 
-SCENES = Path(__file__).resolve().parent / "scenes"
+SCENES = TEST_SCENES
 
 
 class _Echo:

@@ -200,18 +200,3 @@ def test_obstacles_pushed_together_do_not_interpenetrate():
     assert s.obstacle("b").pose[0] > 3.5  # a pushed b along
     assert geo.distance(geo.shape2d(s.obstacle("a")), geo.shape2d(s.obstacle("b"))) > -0.01
     assert worst_robot > -0.01
-
-
-def test_only_the_deformable_half_space_notice_is_silenced(caplog):
-    """Drake's notice about rigid half spaces and deformable contact (printed once per process, at
-    the first station) is dropped; other Drake warnings still pass."""
-    import logging
-
-    with caplog.at_level(logging.INFO, logger="drake"):
-        make_station(one_box_scene())
-        logging.getLogger("drake").warning("Rigid (non-deformable) half spaces are not currently supported for "
-                                           "deformable contact; registration is allowed, but no contact data will be reported.")
-        logging.getLogger("drake").warning("some other drake warning")
-    msgs = [r.getMessage() for r in caplog.records]
-    assert "some other drake warning" in msgs
-    assert not any("deformable" in m for m in msgs)
