@@ -1,6 +1,6 @@
 """Benchmark: do fast rollouts agree with fine ones?
 
-    python benchmarks/bench_evalsim_agreement.py [--scenes 20] [--fine-step 0.002]
+    python benchmarks/bench_evalsim_agreement.py [--scenes 20] [--fine-step 0.002] [--step 0.01]
 
 Candidates: for generated nominal scenes (15 obstacles), up to 3 frontier gaps each and the best
 2 intents (modes/) for the gap's first movable obstacle. Each candidate is rolled out with the
@@ -12,7 +12,9 @@ same success, the final gap width within 5 cm, the pushed obstacle's final pose 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -25,13 +27,17 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenes", type=int, default=20)
     ap.add_argument("--fine-step", type=float, default=0.002)
+    ap.add_argument("--step", type=float, default=EvalSimConfig().time_step_s, help="the rollouts' step [s]")
     ap.add_argument("--max-candidates", type=int, default=100)
+    ap.add_argument("--verbose", action="store_true", help="print every candidate that disagrees")
+    ap.add_argument("--json", default=None, help="write every candidate's figures here")
     a = ap.parse_args()
     n = agree = same_success = 0
+    rows = []
     gap_err, pos_err, yaw_err, fast_ms, fine_ms = [], [], [], [], []
     for seed in range(a.scenes):
         s = generate("nominal", seed, obstacles=15)
-        fast, fine = EvalSim(s), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step, near_m=0.0))
+        fast, fine = EvalSim(s, EvalSimConfig(time_step_s=a.step)), EvalSim(s, EvalSimConfig(time_step_s=a.fine_step, near_m=0.0))
         for name, other, it, mode, robots in frontier_candidates(s, 3, 2):
             r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
             if not r1.simulated:
@@ -42,6 +48,12 @@ def main() -> None:
             pe = float(np.hypot(*(p1[:2] - p2[:2])))
             ye = abs(math.degrees((p1[2] - p2[2] + math.pi) % (2 * math.pi) - math.pi))
             ok = r1.success == r2.success and ge <= 0.05 and pe <= 0.05 and ye <= 5.0
+            rows.append({"scene": s.name, "obstacle": name, "intent": it.label, "agree": bool(ok),
+                         "fast": [r1.success, r1.reason, round(r1.time_s, 2)], "fine": [r2.success, r2.reason, round(r2.time_s, 2)],
+                         "gap_diff_m": ge, "pos_diff_m": pe, "yaw_diff_deg": ye})
+            if a.verbose and not ok:
+                print(f"  {s.name} {name} {it.label}: fast {r1.success} '{r1.reason}' {r1.time_s:.2f} s | fine {r2.success} "
+                      f"'{r2.reason}' {r2.time_s:.2f} s | gap {ge:.3f} pos {pe:.3f} yaw {ye:.1f}", flush=True)
             n += 1
             agree += ok
             same_success += r1.success == r2.success
@@ -59,6 +71,8 @@ def main() -> None:
     print(f"  pushed obstacle: position |diff| median {np.median(pos_err):.3f} m, p90 {np.percentile(pos_err, 90):.3f} m;"
           f" heading median {np.median(yaw_err):.1f} deg, p90 {np.percentile(yaw_err, 90):.1f} deg")
     print(f"  wall per rollout: fast median {np.median(fast_ms):.0f} ms, fine median {np.median(fine_ms):.0f} ms")
+    if a.json:
+        Path(a.json).write_text(json.dumps(rows, indent=1))
 
 
 if __name__ == "__main__":

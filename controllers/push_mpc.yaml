@@ -13,5 +13,5 @@ cone_fraction: 0.7             # [-] friction cone used by the model, as a fract
 slip_deadband_m: 0.05          # [m] slip along the face tolerated in contact; beyond it the robot re-seats
 reseat_gap_m: 0.01             # [m] how far off the face a re-seating robot slides back
 max_speed_mps: 0.5             # [m/s] robot speed limit
-approach_speed_mps: 0.1        # [m/s] closing speed before contact (no bumping)
+approach_speed_mps: 0.1        # [m/s] closing speed on the face before contact, relative to it (no bumping)
 contact_band_m: 0.01           # [m] within this of its contact target a robot counts as in contact

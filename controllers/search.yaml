@@ -9,7 +9,8 @@ mode_table: true               # [-] reuse modes through a ModeTable
 pose_res_m: 0.05               # [m] states closer than this (and pose_res_rad) are the same state
 pose_res_rad: 0.1              # [rad]
 max_depth: 10                  # [-] pushes in one plan at most
-workers: 2                     # [-] rollouts run in parallel (this process and workers - 1 forked ones; read in order)
+rollouts_per_round: 2          # [-] candidates rolled out side by side in each round of an expansion (read in order)
+workers: 0                     # [-] processes running a round's rollouts (this one and workers - 1 forked ones); 0: one per core
 modes_per_obstacle: 3          # [-] (intent, mode) candidates simulated per obstacle and gap, at most
 grid_m: 0.1                    # [m] presearch grid
 vehicle_speed_mps: 0.5         # [m/s] the vehicle's cruise speed (presearch travel cost)

@@ -13,7 +13,9 @@ import sys
 import traceback
 from pathlib import Path
 
+from pichs_drake.apps import bench
 from pichs_drake.apps.bench_report import save_plots, table_md
+from pichs_drake.apps.generate import generate
 from pichs_drake.config import SCENARIOS_DIR
 from pichs_drake.errors import (
     InputError,
@@ -22,6 +24,7 @@ from pichs_drake.errors import (
     UnknownObstacleError,
 )
 from pichs_drake.scene.format import load_scene, save_scene
+from pichs_drake.wccg.graph import WCCG
 
 DEFAULT_SCENE = "models/scenarios/nominal.yaml"
 
@@ -63,7 +66,6 @@ def cmd_show(args) -> int:
 
 def cmd_generate(args) -> int:
     """`pichs generate`: write a seeded random scene of a benchmark suite to a scenario file."""
-    from pichs_drake.apps.generate import generate
 
     if args.seed < 0:
         raise InputError(f"--seed must not be negative, got {args.seed}")
@@ -144,7 +146,6 @@ def cmd_bench(args) -> int:
     """`pichs bench`: run methods on a suite's scenes; write results.csv, table.md and plots to --out."""
     from tqdm import tqdm
 
-    from pichs_drake.apps import bench
 
 
     methods = bench.parse_methods(args.methods)
@@ -276,7 +277,6 @@ def cmd_demo(args) -> int:
 
 def cmd_wccg(args) -> int:
     """`pichs wccg`: W-clearance connectivity of a scene: corridor or frontier gaps, as text or JSON, optional PNG."""
-    from pichs_drake.wccg.graph import WCCG
 
     scene = load_scene(args.scene)
     if args.width is not None and not args.width > 0:

@@ -21,9 +21,10 @@ def gap_beside(scene: Scene, obstacle: str) -> FrontierGap:
     return min(gaps, key=lambda g: g.width)
 
 
-def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1):
+def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1, with_gap: bool = False):
     """(obstacle, other side, intent, mode, robots) for the first movable obstacle of each of the
-    first `n_gaps` frontier gaps and its best `n_intents` intents."""
+    first `n_gaps` frontier gaps and its best `n_intents` intents (and the FrontierGap last, with
+    `with_gap`)."""
     standoff = ModeConfig().standoff_m
     out = []
     for g in WCCG(scene).query(corridor=False).frontier_gaps[:n_gaps]:
@@ -36,5 +37,6 @@ def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1):
         except PichsError:
             continue
         for it, mode in best[:n_intents]:
-            out.append((name, g.other(name), it, mode, mode_robots(scene, o, mode, standoff)))
+            c = (name, g.other(name), it, mode, mode_robots(scene, o, mode, standoff))
+            out.append(c + (g,) if with_gap else c)
     return out

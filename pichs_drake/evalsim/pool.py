@@ -13,10 +13,19 @@ of a batch run in threads.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import sys
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 
 _PLANNER = None  # a worker process's planner (inherited through fork)
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system tells it)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
 FORK = sys.platform.startswith("linux")  # worker processes by fork; else threads
 
 

@@ -22,7 +22,6 @@ dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampl
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -39,8 +38,10 @@ from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, 
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.solve import Mode
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
+from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
-from pichs_drake.scene.model import Scene
+from pichs_drake.scene import kernels as kn
+from pichs_drake.scene.model import Obstacle, Scene
 from pichs_drake.world.station import StationConfig, make_station
 
 
@@ -118,6 +119,7 @@ class EvalSim:
         self._rigs: dict[frozenset, _Rig] = {}
         self._lock = threading.Lock()  # rollouts run in parallel threads
         self.planner = TransitPlanner(scene, self.cfg.transit)
+        self._planners: dict[Scene, TransitPlanner] = {scene: self.planner}
         self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
 
     def _near_set(self, state: Scene, obstacle: str, gap: tuple[str, str]) -> frozenset:
@@ -170,8 +172,19 @@ class EvalSim:
         UnreachableError): planned once per rollout, whatever body set simulates it."""
         pre, contacts = ct.team_precontact_W(sc, sc.obstacle(obstacle), robots, mode.points_B, mode.normals_B,
                                              self.cfg.standoff_m)
-        planner = self.planner if sc is self.scene else TransitPlanner(sc, self.cfg.transit)
-        return pre, contacts, plan_team_transit(sc, pre, planner=planner)
+        return pre, contacts, plan_team_transit(sc, pre, planner=self._planner_for(sc))
+
+    def _planner_for(self, sc: Scene) -> TransitPlanner:
+        """The transit planner of a state (kept for the last few: a search node's candidates all
+        start from its state, and a planner keeps its free grid per robot radius)."""
+        with self._lock:
+            planner = self._planners.pop(sc, None)
+            if planner is None:
+                planner = TransitPlanner(sc, self.cfg.transit)
+            self._planners[sc] = planner  # most recent last
+            while len(self._planners) > 8:
+                self._planners.pop(next(iter(self._planners)))
+            return planner
 
     def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened
              ) -> EvalResult:
@@ -185,16 +198,18 @@ class EvalSim:
         start = sc.with_poses({k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
         live = _Live(self, start, o, contacts, np.asarray(twist_W, float), rig, on_context)
 
-        def held_now(now: Scene) -> bool:
-            return contact_held(now, obstacle, contacts, cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m,
-                                 sc)
+        radii = {name: sc.robot(name).radius for name in contacts}
+
+        def held_now(poses: dict) -> bool:
+            return contact_held(poses, obstacle, contacts, radii, cfg.contact_tol_m,
+                                cfg.contact_tol_m + cfg.mpc.slip_deadband_m)
 
         monitor = PushMonitor(sc, obstacle, gap, cfg, opened, held_now)
         t, effort, reason, success = push_phase(live, monitor, cfg)
-        held = held_now(live.scene())
+        held = held_now(live.poses())
         live.stop_robots()
-        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda now: live.at_rest(cfg.rest_speed))  # settle
-        final = sc.with_poses(live.scene().poses())
+        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda poses: live.at_rest(cfg.rest_speed))  # settle
+        final = sc.with_poses(live.poses())
         with self._lock:
             self.stats["reduced" if live.rig is not self._full else "full"] += 1
             self.stats["fallbacks"] += live.handovers
@@ -215,10 +230,10 @@ def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig) -> tuple
     effort [J], reason, reached)."""
     effort, end = 0.0, ["horizon reached", False]
 
-    def check(now: Scene) -> bool:
+    def check(poses: dict) -> bool:
         nonlocal effort
         effort += live.power_W() * cfg.chunk_s
-        stop, success, reason = monitor.check(now)
+        stop, success, reason = monitor.check(poses)
         if stop:
             end[:] = [reason, success]
         return stop
@@ -241,6 +256,7 @@ class _Live:
     def __init__(self, ev: "EvalSim", start: Scene, o, contacts: dict, twist_W: np.ndarray, rig: _Rig,
                  on_context=None):
         self.ev, self.start, self.o, self.contacts, self.twist_W = ev, start, o, contacts, twist_W
+        self._start_poses = {q.name: q.pose for q in start.obstacles}
         self.pushing, self.handovers = True, 0
         self._enter(rig, None, on_context)
 
@@ -267,9 +283,10 @@ class _Live:
         self.sim = Simulator(rig.diagram, ctx)
         self.sim.Initialize()
         simulated = {p.name for p in rig.scene.obstacles}
-        left_out = {q.name: geo.shape2d(q) for q in self.start.obstacles if q.name not in simulated}
-        full = rig is self.ev._full
-        self.guard = None if full or not left_out else _Guard(left_out, self.ev.cfg.guard_m, self.start)
+        self._rig_obstacles = [p.name for p in rig.scene.obstacles]
+        self._robots = [r.name for r in rig.scene.robots]
+        full = rig is self.ev._full or len(simulated) == len(self.start.obstacles)
+        self.guard = None if full else _Guard(self.start, simulated, self.ev.cfg.guard_m)
 
     def _snapshot(self, t: float):
         """(t, {body: (q, v)}, controller state): what a handover carries over; None without a guard."""
@@ -279,7 +296,7 @@ class _Live:
         pc = st.plant_context(self.ctx)
         bodies = {n: (st.plant.GetPositions(pc, m), st.plant.GetVelocities(pc, m))
                   for n, m in {**st.obstacle_models, **st.robot_models}.items()}
-        u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state_vector().CopyToVector()
+        u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state().Clone()
         return t, bodies, u
 
     def _handover(self, snap) -> None:
@@ -288,9 +305,14 @@ class _Live:
         grow = self.handovers <= self.ev.cfg.guard_retries and len(names) < len(self.start.obstacles)
         self._enter(self.ev._rig_for(names) if grow else self.ev._full, snap)
 
-    def scene(self) -> Scene:
-        """Every body's pose now (obstacles left out of the rig where they started)."""
-        return self.start.with_poses(self.rig.station.scene_at(self.ctx).poses())
+    def poses(self) -> dict:
+        """Every body's pose now, {name: (x, y, theta)} (obstacles left out of the rig where they started)."""
+        po = self.rig.station.pose_outputs
+        sub = po.GetMyContextFromRoot(self.ctx)
+        out = dict(self._start_poses)
+        out.update(zip(self._rig_obstacles, map(tuple, po.get_output_port(0).Eval(sub).reshape(-1, 3).tolist())))
+        out.update(zip(self._robots, map(tuple, po.get_output_port(1).Eval(sub).reshape(-1, 3).tolist())))
+        return out
 
     def power_W(self) -> float:
         """sum_i |F_i . v_i| now: the drive's (capped) forces times the robots' velocities [W]."""
@@ -312,13 +334,13 @@ class _Live:
         self.rig.controller.set_mode(self.ctx, self.o, {})
 
     def advance(self, t: float, t_end: float, chunk_s: float, check=None) -> float:
-        """Simulate from t to t_end in steps of chunk_s, calling `check(scene) -> stop` after each
+        """Simulate from t to t_end in steps of chunk_s, calling `check(poses) -> stop` after each
         (never on a step that the guard rejected). Returns the time reached."""
         snap = self._snapshot(t)
         while t < t_end - 1e-9:
             t_next = round(min(t + chunk_s, t_end), 9)
             self.sim.AdvanceTo(t_next)
-            now = self.scene()
+            now = self.poses()
             if self.guard is not None and self.guard(now):
                 self._handover(snap)
                 continue
@@ -330,34 +352,45 @@ class _Live:
 
 
 class _Guard:
-    """Trips when a simulated body that has moved (more than 1 cm) is within margin_m of an
-    obstacle left out of the plant: from then on the reduced rollout could differ from the full one.
-    `near` collects the left-out obstacles that were approached (simulated after the handover)."""
+    """Trips when a simulated body that has moved (more than 1 cm or 0.02 rad) is within margin_m of
+    an obstacle left out of the plant: from then on the reduced rollout could differ from the full
+    one. `near` collects the left-out obstacles that were approached (simulated after the
+    handover). Every body's exact shape is kept in one set of arrays (robots as disks), so a check
+    is a few compiled loops: move the moved bodies, prefilter pairs by bounding circles, exact
+    clearances of the rest."""
 
-    def __init__(self, left_out: dict, margin_m: float, start: Scene):
-        self._left = {n: (s, *geo.bounds(s)) for n, s in left_out.items()}  # name -> (Shape2d, lower, upper)
+    def __init__(self, start: Scene, simulated: set[str], margin_m: float):
+        left = [o for o in start.obstacles if o.name not in simulated]
+        movers = [o for o in start.obstacles if o.name in simulated]
+        movers += [Obstacle(r.name, "cylinder", r.pose, radius=r.radius) for r in start.robots]
+        self._names = [o.name for o in left + movers]
+        self._n_left = len(left)
+        self._sa = gb.ShapeArrays.from_scene(replace(start, obstacles=tuple(left + movers)))
+        n = len(self._names)
+        self._cen, self._bound = np.zeros((n, 2)), np.zeros(n)
+        kn.centres(self._sa.V, self._sa.k, self._sa.rho, np.arange(n), self._cen, self._bound)
+        self._movers = np.arange(self._n_left, n)
+        self._p0 = self._sa.poses[self._movers].copy()
         self._margin = margin_m
-        self._start = {**{o.name: o.pose for o in start.obstacles}, **{r.name: r.pose for r in start.robots}}
         self.near: set[str] = set()
 
     @property
     def tripped(self) -> bool:
         return bool(self.near)
 
-    def _moved(self, name: str, pose) -> bool:
-        p0 = self._start[name]
-        return math.dist(p0[:2], pose[:2]) > 0.01 or abs(p0[2] - pose[2]) > 0.02
-
-    def __call__(self, now: Scene) -> bool:
-        moving = [geo.shape2d(o) for o in now.obstacles if o.name in self._start and self._moved(o.name, o.pose)]
-        moving += [geo.disk(r.pose[:2], r.radius) for r in now.robots
-                   if r.name in self._start and self._moved(r.name, r.pose)]
-        if not moving:
+    def __call__(self, poses: dict) -> bool:
+        P = np.array([poses[self._names[i]] for i in self._movers], dtype=float)
+        moved = (np.hypot(*(P[:, :2] - self._p0[:, :2]).T) > 0.01) | (np.abs(P[:, 2] - self._p0[:, 2]) > 0.02)
+        if not moved.any():
             return self.tripped
-        b = np.array([np.concatenate(geo.bounds(m)) for m in moving])  # (M, 4): lower x, y, upper x, y
-        d = self._margin
-        for name, (fp, lo, hi) in self._left.items():
-            close = (lo[0] - d < b[:, 2]) & (lo[1] - d < b[:, 3]) & (b[:, 0] < hi[0] + d) & (b[:, 1] < hi[1] + d)
-            if any(geo.distance(moving[i], fp) < d for i in np.flatnonzero(close)):
-                self.near.add(name)
+        idx = self._movers[moved]
+        sa = self._sa
+        sa.set_poses(idx, P[moved])
+        kn.centres(sa.V, sa.k, sa.rho, idx, self._cen, self._bound)
+        I = np.repeat(idx, self._n_left)
+        J = np.tile(np.arange(self._n_left), len(idx))
+        q = kn.near_pairs(self._cen, self._bound, I, J, self._margin)
+        if len(q):
+            d, _, _ = kn.pair_clearance(sa.V, sa.E, sa.rho, sa.k, I[q], J[q])
+            self.near.update(self._names[j] for j in J[q][d < self._margin])
         return self.tripped

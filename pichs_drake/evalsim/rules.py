@@ -18,7 +18,10 @@ class EvalSimConfig:
 
     time_step_s: float = 0.01  # [s] plant step of rollouts
     horizon_s: float = 8.0  # [s] longest push
-    chunk_s: float = 0.25  # [s] checks (gap, stall, contact) run this often
+    chunk_s: float = 0.05  # [s] the stop rules (gap, contact, stall) are checked this often: every control period
+    slow_check_s: float = 0.25  # [s] ... and those that need the whole scene (an obstacle left the room, the
+    # passage beyond the gap open: a clearance graph) this often
+    contact_lost_s: float = 0.3  # [s] a push whose contacts were off their faces this long has lost them
     stall_window_s: float = 1.5  # [s] ... the obstacle must have moved in this window
     stall_move_m: float = 0.01  # [m] ... by at least this much
     safety_margin_m: float = 0.1  # [m] the gap must reach W + this
@@ -61,21 +64,23 @@ def verdict(reached: bool, reason: str, held: bool, before: float, after: float,
 
 class PushMonitor:
     """The stop rules of a running push, checked every cfg.chunk_s (EvalSim and the execution
-    supervisor share them): the gap reached W + margin or `opened` holds (success), an obstacle
-    left the room, `held(scene)` failed two checks in a row (contact lost), or the obstacle stalled (moved under
-    stall_move_m in stall_window_s). The horizon is the caller's. A value object: it lives in the
-    supervisor's state, so `copy` copies its history."""
+    supervisor share them): the gap reached W + margin or `opened(scene)` holds (success), an
+    obstacle left the room, `held(poses)` failed for cfg.contact_lost_s (contact lost), or the
+    obstacle stalled (moved under stall_move_m in stall_window_s). The rules that need the whole
+    scene (an obstacle left the room, `opened`) run every cfg.slow_check_s. The horizon is the
+    caller's. A value object: it lives in the supervisor's state, so `copy` copies its history."""
 
     def __init__(self, sc: Scene, obstacle: str, gap: tuple[str, str], cfg: EvalSimConfig, opened=None, held=None):
-        self.obstacle, self.gap, self.opened, self.held = obstacle, gap, opened, held
+        self.scene, self.obstacle, self.gap, self.opened, self.held = sc, obstacle, gap, opened, held
         self.target_m = sc.vehicle.width + cfg.safety_margin_m
         self.margin_m, self.stall_move_m = cfg.safety_margin_m, cfg.stall_move_m
-        self.k = int(round(cfg.stall_window_s / cfg.chunk_s))
-        self.size = sc.workspace.size
+        self.k = max(1, int(round(cfg.stall_window_s / cfg.chunk_s)))
+        self.slow_every = max(1, int(round(cfg.slow_check_s / cfg.chunk_s)))
+        self.miss_limit = max(1, int(round(cfg.contact_lost_s / cfg.chunk_s)))
         self.history = [np.array(sc.obstacle(obstacle).pose[:2])]
-        self.misses = 0
-        X, Y = self.size
-        self._start = {o.name: (o.pose, geo.inside_room(o, (X, Y))) for o in sc.obstacles}  # an unmoved one stays as it was
+        self.misses = self.count = 0
+        size = sc.workspace.size
+        self._start = {o.name: (o.pose, geo.inside_room(o, size)) for o in sc.obstacles}  # an unmoved one stays as it was
 
     def __copy__(self):
         out = object.__new__(PushMonitor)
@@ -83,38 +88,43 @@ class PushMonitor:
         out.history = list(self.history)
         return out
 
-    def _was_inside(self, q) -> bool:
-        start = self._start.get(q.name)
-        return start[1] if start is not None and tuple(q.pose) == tuple(start[0]) else geo.inside_room(q, self.size)
+    def _was_inside(self, name: str, pose) -> bool:
+        start_pose, inside = self._start[name]
+        if tuple(pose) == tuple(start_pose):
+            return inside
+        return geo.inside_room(self.scene.obstacle(name).with_pose(pose), self.scene.workspace.size)
 
-    def check(self, now: Scene) -> tuple[bool, bool, str]:
-        """(stop, success, reason) at one check; `now` holds every body's observed pose."""
-        if not all(self._was_inside(q) for q in now.obstacles):
+    def check(self, poses: dict) -> tuple[bool, bool, str]:
+        """(stop, success, reason) at one check; `poses` ({name: (x, y, theta)}) holds every body's
+        observed pose (bodies not in it: where they were)."""
+        slow = self.count % self.slow_every == 0
+        self.count += 1
+        if slow and not all(self._was_inside(n, poses.get(n, p0)) for n, (p0, _) in self._start.items()):
             return True, False, "an obstacle left the room"
-        if geo.gap_width(now, self.gap) >= self.target_m:
+        if geo.gap_width(self.scene, self.gap, poses) >= self.target_m:
             return True, True, f"gap reached W + {self.margin_m:g} m"
-        if self.opened is not None and self.opened(now):
+        if slow and self.opened is not None and self.opened(self.scene.with_poses(poses)):
             return True, True, f"passage open at W + {self.margin_m:g} m"
         if self.held is not None:
-            self.misses = 0 if self.held(now) else self.misses + 1
-            if self.misses >= 2:
+            self.misses = 0 if self.held(poses) else self.misses + 1
+            if self.misses >= self.miss_limit:
                 return True, False, "contact lost during the push"
-        self.history.append(np.array(now.obstacle(self.obstacle).pose[:2]))
+        self.history.append(np.array(poses.get(self.obstacle, self.history[-1])[:2]))
         h, k = self.history, self.k
         if len(h) > k and np.linalg.norm(h[-1] - h[-1 - k]) < self.stall_move_m:
             return True, False, "stalled: the obstacle stopped moving"
         return False, False, ""
 
 
-def contact_held(scene: Scene, obstacle: str, contacts: dict, tol_normal_m: float, tol_along_m: float,
-                 base: Scene) -> bool:
+def contact_held(poses: dict, obstacle: str, contacts: dict, radii: dict, tol_normal_m: float,
+                 tol_along_m: float) -> bool:
     """Every robot still touches its face (within tol_normal_m) near its contact point (within
-    tol_along_m along the face: the controller tolerates some slip there)."""
-    o = scene.obstacle(obstacle)
-    R = geo.rot2(o.pose[2])
+    tol_along_m along the face: the controller tolerates some slip there). `poses` {name: pose},
+    `contacts` {robot: (p_B, n_B)}, `radii` {robot: radius [m]}."""
+    x = poses[obstacle]
+    R = geo.rot2(x[2])
     for name, (p_B, n_B) in contacts.items():
-        r = base.robot(name).radius
-        d_B = R.T @ (np.array(scene.robot(name).pose[:2]) - np.array(o.pose[:2])) - (p_B - n_B * r)
+        d_B = R.T @ (np.array(poses[name][:2]) - np.array(x[:2])) - (p_B - n_B * radii[name])
         if abs(float(d_B @ n_B)) > tol_normal_m or abs(float(d_B @ [-n_B[1], n_B[0]])) > tol_along_m:
             return False
     return True

@@ -10,7 +10,7 @@ Phases (`Progress.phase`):
   next    - the planner's goal holds (a corridor W + 2 corridor_margin_m wide): end (then park, enter, drive); else take the next task of the
             queue, or replan from the observed state when it is empty (at most max_replans times);
   transit - the robots follow paths planned from the observed poses, one after another;
-  push    - the same controller and stop rules as EvalSim (evalsim.PushMonitor every chunk_s, up to
+  push    - the same controller and stop rules as EvalSim (evalsim.rules.PushMonitor every chunk_s, up to
             push_horizon_s), then settle (settle_s);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
             (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
@@ -25,6 +25,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 import shapely
@@ -34,7 +35,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor
+from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
@@ -324,7 +325,11 @@ class SupervisorSystem(LeafSystem):
             p.mode = self._controller.mode_vector(o, p.contacts)
             p.ref = TwistReference.params(o.pose, p.task.twist_W, t)
             opened = self.planner_for(p.belief).task_opened(obs, p.task)
-            p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, self.push_cfg, opened)
+            c = self.push_cfg
+            radii = {name: obs.robot(name).radius for name in p.contacts}
+            held = partial(contact_held, obstacle=p.task.obstacle, contacts=dict(p.contacts), radii=radii,
+                           tol_normal_m=c.contact_tol_m, tol_along_m=c.contact_tol_m + c.mpc.slip_deadband_m)
+            p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, c, opened, held)
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
             p.paths = {}
@@ -333,8 +338,7 @@ class SupervisorSystem(LeafSystem):
     def _push(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if t < p.until_s - 1e-6:
             return
-        now = with_vehicle(p.belief).with_poses(poses)
-        stop, ok, reason = p.monitor.check(now)
+        stop, ok, reason = p.monitor.check(poses)
         if not stop and t >= p.t0_s + self.cfg.push_horizon_s - 1e-6:
             stop, reason = True, "horizon reached"
         if stop:

@@ -79,6 +79,44 @@ def friction_patch(o: Obstacle, mu: float, gravity: float = 9.81, n: int = GRID_
     return FrictionPatch(pts[keep], float(o.mass), float(mu), float(gravity))
 
 
+FLOOR_POINTS = 4  # equal-weight points of the floor contact that stand in for the pressure patch
+
+
+def patch_quadrature_B(o: Obstacle, k: int = FLOOR_POINTS, inset_m: float = 0.0) -> np.ndarray:
+    """k body-frame points (k, 2) [m] of equal weight standing in for the obstacle's uniform-pressure
+    footprint (the world's floor contacts): the centroids of the footprint's k angular sectors about
+    its centroid (the first sector starting on the principal axis), moved so that their mean is the
+    centroid and scaled about it so that their mean distance from it is the patch's. Then a pure
+    translation and a pure spin about the centroid meet exactly the uniform patch's friction force
+    mu m g and torque (FrictionPatch.tau_max_Nm); other motions approximately (a few per cent of
+    mu m g in the median). The scale is reduced where a point would come within inset_m of the
+    footprint's edge (thin shapes)."""
+    P = friction_patch(o, 1.0).p_B
+    c = P.mean(axis=0)
+    d = P - c
+    w, V = np.linalg.eigh(d.T @ d)
+    phi0 = math.atan2(V[1, -1], V[0, -1])  # the long principal axis
+    ang = np.mod(np.arctan2(d[:, 1], d[:, 0]) - phi0, 2 * math.pi)
+    sector = np.minimum((ang / (2 * math.pi / k)).astype(int), k - 1)
+    pts = np.array([d[sector == j].mean(axis=0) if np.any(sector == j) else np.zeros(2) for j in range(k)])
+    pts -= pts.mean(axis=0)
+    arm = float(np.linalg.norm(d, axis=1).mean())
+    scale = arm / max(float(np.linalg.norm(pts, axis=1).mean()), 1e-12)
+    core = geo.core_vertices_B(o)
+    for _ in range(60):  # keep every point inset_m inside the footprint
+        q = c + scale * pts
+        if o.shape == "cylinder":
+            inside = np.hypot(q[:, 0], q[:, 1]) <= float(o.radius) - inset_m
+        else:
+            e = np.roll(core, -1, axis=0) - core
+            nrm = np.column_stack([-e[:, 1], e[:, 0]]) / np.linalg.norm(e, axis=1, keepdims=True)
+            inside = (((q[:, None, :] - core[None]) * nrm[None]).sum(-1) >= inset_m).all(axis=1)
+        if inside.all():
+            break
+        scale *= 0.97
+    return c + scale * pts
+
+
 @lru_cache(maxsize=1024)
 def _patch_cached(shape: str, size, vertices, radius, mass: float, mu: float, gravity: float) -> FrictionPatch:
     o = Obstacle(name="_", shape=shape, pose=(0.0, 0.0, 0.0), mass=mass, size=size, vertices=vertices, radius=radius)

@@ -48,6 +48,11 @@ class TransitPlanner:
         self.scene = scene
         self.cfg = cfg or TransitConfig()
         self._arrays = scene_arrays(scene) if scene.obstacles else None
+        X, Y = scene.workspace.size
+        h = self.cfg.cell_m
+        nx, ny = int(X / h), int(Y / h)
+        self._gx, self._gy = np.meshgrid((np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * h)
+        self._free: dict[float, np.ndarray] = {}  # radius -> grid cells clear of the room and obstacles
 
     def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
         """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""
@@ -84,13 +89,23 @@ class TransitPlanner:
         length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
         return TransitPath(robot, pts, length, length / self.cfg.speed_mps)
 
+    def _grid_free(self, r: float, others) -> np.ndarray:
+        """The grid cells (ny, nx) where a disk of radius r fits: the room and the obstacles' part
+        is computed once per radius (a planner serves every rollout from its scene), the other
+        robots' disks are taken out each time."""
+        gx, gy = self._gx, self._gy
+        if r not in self._free:
+            self._free[r] = self.clear(np.column_stack([gx.ravel(), gy.ravel()]), r).reshape(gx.shape)
+        free = self._free[r].copy()
+        for c, rr in others:
+            free &= np.hypot(gx - c[0], gy - c[1]) >= r + rr
+        return free
+
     def _grid_path(self, a, b, r, others, robot) -> np.ndarray:
-        X, Y = self.scene.workspace.size
         h = self.cfg.cell_m
-        nx, ny = int(X / h), int(Y / h)
-        xs, ys = (np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * h
-        gx, gy = np.meshgrid(xs, ys)
-        free = self.clear(np.column_stack([gx.ravel(), gy.ravel()]), r, others).reshape(ny, nx)
+        gx, gy = self._gx, self._gy
+        ny, nx = gx.shape
+        free = self._grid_free(r, others)
         idx = np.arange(nx * ny).reshape(ny, nx)
         rows, cols, w = [], [], []
         for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):

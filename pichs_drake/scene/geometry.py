@@ -15,6 +15,7 @@ from typing import Sequence
 import numpy as np
 from shapely.geometry import Point, Polygon
 
+from pichs_drake.scene import kernels as kn
 from pichs_drake.scene.model import Obstacle, Scene
 
 # Number of segments per quarter circle when a disk is drawn or rasterised by shapely.
@@ -163,8 +164,13 @@ def closest_points(a: Shape2d, b: Shape2d) -> tuple[float, np.ndarray, np.ndarra
 
 
 def distance(a: Shape2d, b: Shape2d) -> float:
-    """Signed clearance between two shapes: > 0 apart, 0 touching, < 0 overlapping."""
-    return closest_points(a, b)[0]
+    """Signed clearance between two shapes: > 0 apart, 0 touching, < 0 overlapping (minus the
+    penetration depth of intersecting cores, as `closest_points`). Disjoint cores take the
+    compiled vertex-edge distance (the checks of a running rollout call this often)."""
+    d, intersect = kn.core_clearance(np.ascontiguousarray(a.core_W, dtype=float), np.ascontiguousarray(b.core_W, dtype=float))
+    if intersect:
+        return closest_points(a, b)[0]
+    return d - a.rho - b.rho
 
 
 def overlap_depth(a: Shape2d, b: Shape2d) -> float:
@@ -184,15 +190,19 @@ def wall_distances(s: Shape2d, size: Sequence[float]) -> np.ndarray:
     return np.array([c[:, 0].min(), c[:, 1].min(), X - c[:, 0].max(), Y - c[:, 1].max()]) - s.rho
 
 
-def gap_width(scene: Scene, names: tuple[str, str]) -> float:
+def gap_width(scene: Scene, names: tuple[str, str], poses: dict | None = None) -> float:
     """Clearance [m] between two obstacles, or an obstacle and a wall side ("wall:left", ...; the
-    nearest side for plain "wall")."""
-    a = shape2d(scene.obstacle(names[0]))
+    nearest side for plain "wall"), at their poses in `scene` or in `poses` ({name: pose}) when given."""
+    def at(name: str) -> Shape2d:
+        o = scene.obstacle(name)
+        return shape2d(o, None if poses is None else poses.get(name, o.pose))
+
+    a = at(names[0])
     if is_wall(names[1]):
         side = wall_side(names[1])
         d = wall_distances(a, scene.workspace.size)
         return float(d[side] if side is not None else d.min())
-    return distance(a, shape2d(scene.obstacle(names[1])))
+    return distance(a, at(names[1]))
 
 
 def bounds(s: Shape2d) -> tuple[np.ndarray, np.ndarray]:

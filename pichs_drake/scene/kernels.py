@@ -54,6 +54,47 @@ def _inside_core(V, E, k, j, px, py):
 
 
 @njit(**_NOPY)
+def _separated(A, B):
+    """Whether some edge normal of A or B (k >= 3) separates the two convex cores (SAT); a point core
+    is separated from a polygon unless it lies inside it."""
+    for P, Q in ((A, B), (B, A)):
+        n = P.shape[0]
+        if n < 3:
+            continue
+        for e in range(n):
+            w = (e + 1) % n
+            nx, ny = P[w, 1] - P[e, 1], P[e, 0] - P[w, 0]  # outward for CCW
+            if nx == 0.0 and ny == 0.0:
+                continue  # a repeated vertex: no axis
+            pmax = -np.inf
+            for v in range(n):
+                pmax = max(pmax, P[v, 0] * nx + P[v, 1] * ny)
+            qmin = np.inf
+            for v in range(Q.shape[0]):
+                qmin = min(qmin, Q[v, 0] * nx + Q[v, 1] * ny)
+            if qmin > pmax:
+                return True
+    return A.shape[0] < 3 and B.shape[0] < 3
+
+
+@njit(**_NOPY)
+def core_clearance(A, B):
+    """(distance between two convex cores A (ka, 2) and B (kb, 2), CCW, whether they intersect):
+    the least vertex-to-edge distance either way, exact when they are apart."""
+    best = np.inf
+    for P, Q in ((A, B), (B, A)):
+        n = Q.shape[0]
+        for v in range(P.shape[0]):
+            for e in range(n):
+                w = (e + 1) % n
+                d, _, _ = _pt_seg(P[v, 0], P[v, 1], Q[e, 0], Q[e, 1], Q[w, 0] - Q[e, 0], Q[w, 1] - Q[e, 1])
+                best = min(best, d)
+    if best > 0.0 and _separated(A, B):
+        return best, False
+    return best, True
+
+
+@njit(**_NOPY)
 def pair_clearance(V, E, rho, k, I, J):
     """Clearances (m,) and closest points (m, 2) x 2 of obstacle pairs (I, J); negative if they overlap."""
     m = len(I)

@@ -12,7 +12,7 @@ gaps (WCCG) are ranked by Cost(g) = C(g | L, SR) + C_pre(g):
 Expansion is selective: a popped node expands its next-ranked gap only and goes back into the
 queue with the one after (up to `gaps_per_node`), at f = chi + Cost(that gap). For the gap, each
 movable obstacle's best modes (through the ModeTable unless it is switched off) are rolled
-out by EvalSim in order until one succeeds (the obstacles' next candidates `workers` at a
+out by EvalSim in order until one succeeds (the obstacles' next candidates `rollouts_per_round` at a
 time in parallel processes, `evalsim/pool.py`; the first success in order counts, every rollout counts
 as a simulation call): that push is a child with
 chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
@@ -30,7 +30,7 @@ import numpy as np
 import shapely
 
 from pichs_drake.errors import PichsError
-from pichs_drake.evalsim.pool import RolloutPool
+from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.evalsim.rollout import EvalResult, EvalSim
 from pichs_drake.evalsim.rules import EvalSimConfig
 from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
@@ -64,7 +64,9 @@ class SearchConfig:
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
     pose_res_rad: float = 0.1  # [rad]
     max_depth: int = 10  # [-] pushes in one plan at most
-    workers: int = 2  # [-] rollouts run in parallel (this process and workers - 1 forked ones; read in order)
+    rollouts_per_round: int = 2  # [-] candidates rolled out side by side in each round of an expansion (read in
+    # order: the plan depends on this, not on the machine)
+    workers: int = 0  # [-] processes that run a round's rollouts (this one and workers - 1 forked ones); 0: one per core
     modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
@@ -191,7 +193,7 @@ class Pichs:
         ranked0 = self.rank(root, q.frontier_gaps)
         heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
                       [], ranked0)]
-        with RolloutPool(self, cfg.workers) as pool:
+        with RolloutPool(self, cfg.workers or available_cores()) as pool:
             while heap:
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
@@ -243,13 +245,14 @@ class Pichs:
     def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, trace: list,
                     over_budget) -> tuple[int, bool]:
         """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
-        or no candidates left. Each round takes every open lane's next candidate, `workers` at a time
-        (a lone lane takes every slot), read in order; every rollout goes into `trace`. Returns the
+        or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
+        at a time (a lone lane takes every slot), read in order; every rollout goes into `trace`. Returns the
         simulation calls used and whether `over_budget(calls used so far)` stopped it."""
         used = 0
         while True:
-            jobs = [(ln, ln.cands[ln.k + j]) for j in range(self.cfg.workers) for ln in lanes
-                    if not ln.done and ln.k + j < len(ln.cands)][:self.cfg.workers]
+            per_round = self.cfg.rollouts_per_round
+            jobs = [(ln, ln.cands[ln.k + j]) for j in range(per_round) for ln in lanes
+                    if not ln.done and ln.k + j < len(ln.cands)][:per_round]
             if not jobs:
                 return used, False
             if over_budget(used):

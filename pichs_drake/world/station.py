@@ -3,16 +3,21 @@
 `make_station(scene)` builds one diagram per scene. Rollouts and executions restore contexts of it
 rather than rebuilding (docs/physics.md). Contact set-up, as measured there:
 
-* discrete plant, `lagged` contact approximation (boxes slide without hopping or rocking);
-* movable obstacles are 4-DOF: a light prismatic-z carriage (so the floor carries their weight) and
-  a planar joint (x, y, yaw); their collision is rigid hydroelastic, pressed into a compliant floor
-  half-space registered on the world body, so floor friction acts over a pressure patch;
+* discrete plant, `lagged` contact approximation;
+* movable obstacles are planar bodies (x, y, yaw: a planar joint at a fixed height). The floor (a
+  half-space on the world body) touches each only at `floor_points` small spheres under its
+  footprint, the equal-weight quadrature of the uniform-pressure patch (mechanics.patch_quadrature_B):
+  they press into the floor by the depth at which their compliant point contacts carry the
+  obstacle's weight, and with the height held by the joint those normal loads stay equal and
+  constant. So the floor friction is that of the patch: exact for a slide and for a spin about the
+  centroid (the modes' friction model), within a few per cent of mu m g otherwise. The prism's own
+  collision is lifted off the floor and touches obstacles, robots and walls (point contact);
 * fixed obstacles and the room's walls are geometry on the world body (welded);
 * robots are holonomic disks (prismatic x, y and a yaw joint) with rigid collision cylinders, driven
   by `RobotDrive`: a velocity servo whose planar force is capped at the robot's `max_force`.
 
 Drake combines two friction coefficients as 2 m1 m2 / (m1 + m2); `friction_materials` picks
-per-material values so that box-floor, robot-box and box-box pairs get the scene's `mu_ground`,
+per-material values so that floor-contact, robot-box and box-box pairs get the scene's `mu_ground`,
 `mu_contact` and `mu_obstacle`.
 """
 from __future__ import annotations
@@ -26,7 +31,6 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import (
-    AddCompliantHydroelasticPropertiesForHalfSpace,
     AddContactMaterial,
     Box,
     Convex,
@@ -50,10 +54,11 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 
 from pichs_drake.config import MODELS_DIR
-from pichs_drake.scene import geometry as geo
+from pichs_drake.modes.mechanics import patch_quadrature_B
 from pichs_drake.scene.model import Obstacle, Physics, Scene
 from pichs_drake.world.systems import PoseOutputs, RobotDrive
 
+FLOOR_STIFFNESS_N_PER_M = 1e12  # the floor's own point stiffness: in series with a floor contact's, nothing
 MOVABLE_RGBA = (0.80, 0.62, 0.38, 1.0)
 FIXED_RGBA = (0.35, 0.35, 0.40, 1.0)
 
@@ -62,10 +67,14 @@ FIXED_RGBA = (0.35, 0.35, 0.40, 1.0)
 class StationConfig:
     """Numerics of the Drake world (the defaults' measurements: docs/physics.md)."""
 
-    time_step_s: float = 0.005  # [s] discrete plant step; 0.01 is ~2x faster, ~4% short on slides
-    floor_modulus_Pa: float = 5.0e7  # [Pa] hydroelastic modulus of the compliant floor
-    floor_slab_m: float = 0.05  # [m] slab thickness of the compliant floor half-space
-    floor_dissipation_s_per_m: float = 1.0  # [s/m] Hunt-Crossley dissipation of the floor
+    time_step_s: float = 0.005  # [s] discrete plant step
+    contact_approximation: str = "lagged"  # Drake's discrete contact approximation (lagged, similar, sap)
+    floor_points: int = 4  # [-] floor contacts per movable obstacle (the patch's quadrature points)
+    floor_stiffness_N_per_m_kg: float = 3.0e4  # [N/m per kg] point stiffness of each floor contact, per kg of
+    # the obstacle (so every obstacle sinks the same 9.81 / (floor_points x this) = 0.08 mm, far from Drake's
+    # near-rigid regime whatever its mass)
+    floor_sphere_m: float = 0.005  # [m] radius of the floor-contact spheres
+    prism_lift_m: float = 0.01  # [m] the prism's collision starts this far above the floor
     obstacle_height_m: float = 0.5  # [m] height of every obstacle prism
     robot_mass_kg: float = 20.0  # [kg]
     robot_height_m: float = 0.30  # [m] collision cylinder height (bottom 2 cm above the floor)
@@ -73,29 +82,24 @@ class StationConfig:
     drive_yaw_gain_Nm_per_radps: float = 20.0  # [N m/(rad/s)]
     max_yaw_torque_Nm: float = 20.0  # [N m]
     wall_thickness_m: float = 0.2  # [m] walls sit outside the room
-    rigid_resolution_m: float = 0.1  # [m] edge length of the rigid cylinders' contact meshes: a 16-gon
-    # at r = 0.25 m (spin-down within 1 % of the round disk's, tests/world/test_physics.py; 0.05 m doubles a
-    # cylinder's step cost, 0.2 m is 8 % off)
 
 
 def friction_materials(ph: Physics) -> tuple[float, float, float, float]:
-    """Per-material friction (floor, obstacle, robot) realising the scene's pair coefficients.
+    """Per-material friction (floor and floor contacts, obstacle, robot) realising the scene's pair
+    coefficients.
 
-    With Drake's rule h(a, b) = 2ab/(a+b): obstacle = mu_obstacle, floor solves h(obstacle, floor) =
-    mu_ground, robot solves h(obstacle, robot) = mu_contact. That needs mu_obstacle > max/2 of the
-    other two; otherwise mu_obstacle is raised just enough (returned as the 4th value, with a warning).
+    With Drake's rule h(a, b) = 2ab/(a+b): the floor and the obstacles' floor contacts both mu_ground
+    (they touch only each other), obstacle = mu_obstacle, robot solves h(obstacle, robot) =
+    mu_contact. That needs mu_obstacle > mu_contact / 2; otherwise mu_obstacle is raised just enough
+    (returned as the 4th value, with a warning).
     """
-    need = 0.5 * max(ph.mu_ground, ph.mu_contact) * 1.02
+    need = 0.5 * ph.mu_contact * 1.02
     mu_o = ph.mu_obstacle
     if mu_o <= need:
         mu_o = need
         warnings.warn(f"mu_obstacle={ph.mu_obstacle} cannot be realised with Drake's friction combination "
-                      f"beside mu_ground={ph.mu_ground}, mu_contact={ph.mu_contact}; using {mu_o:.3f}")
-
-    def solve(target: float) -> float:
-        return target * mu_o / (2.0 * mu_o - target)
-
-    return solve(ph.mu_ground), mu_o, solve(ph.mu_contact), mu_o
+                      f"beside mu_contact={ph.mu_contact}; using {mu_o:.3f}")
+    return ph.mu_ground, mu_o, ph.mu_contact * mu_o / (2.0 * mu_o - ph.mu_contact), mu_o
 
 
 def combined_friction(a: float, b: float) -> float:
@@ -136,11 +140,9 @@ class Station:
         for name, pose in poses.items():
             if name in self.obstacle_models:
                 m = self.obstacle_models[name]
-                o = self.scene.obstacle(name)
-                z = -equilibrium_depth(o, self.config)
-                self.plant.SetPositions(pc, m, [z, pose[0], pose[1], pose[2]])
+                self.plant.SetPositions(pc, m, list(pose))
                 if zero_velocity:
-                    self.plant.SetVelocities(pc, m, np.zeros(4))
+                    self.plant.SetVelocities(pc, m, np.zeros(3))
             elif name in self.robot_models:
                 m = self.robot_models[name]
                 self.plant.SetPositions(pc, m, list(pose))
@@ -150,7 +152,7 @@ class Station:
     def set_obstacle_velocity(self, ctx: Context, name: str, v_W: tuple[float, float, float]) -> None:
         """Set a movable obstacle's planar velocity (vx, vy, wz) [m/s, m/s, rad/s]."""
         pc = self.plant_context(ctx)
-        self.plant.SetVelocities(pc, self.obstacle_models[name], [0.0, *v_W])
+        self.plant.SetVelocities(pc, self.obstacle_models[name], list(v_W))
 
     def obstacle_poses(self, ctx: Context) -> dict[str, tuple[float, float, float]]:
         """Every obstacle's planar pose (x [m], y [m], theta [rad]) in `ctx`, by name (fixed ones constant)."""
@@ -169,13 +171,10 @@ class Station:
         return self.scene.with_poses(poses)
 
 
-def equilibrium_depth(o: Obstacle, cfg: StationConfig, gravity: float = 9.81) -> float:
-    """How deep a rigid prism rests in the compliant floor [m]: m g t / (E A).
-
-    Starting boxes at this depth avoids the first-step impulse (and the crash of a face lying exactly
-    on the half-space)."""
-    area = geo.footprint(o).area
-    return max(o.mass * gravity * cfg.floor_slab_m / (cfg.floor_modulus_Pa * area), 1e-7)
+def floor_depth_m(cfg: StationConfig, gravity: float = 9.81) -> float:
+    """How far an obstacle's floor contacts press into the floor [m] so that their point contacts
+    carry its weight: m g / (floor_points x stiffness), the stiffness being per kg of it."""
+    return gravity / (cfg.floor_points * cfg.floor_stiffness_N_per_m_kg)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -241,17 +240,21 @@ def planar_inertia(o: Obstacle, height: float) -> tuple[np.ndarray, float]:
 _URDF_CACHE: dict = {}  # (obstacle at the origin, config, mu) -> URDF text: rollouts build many stations
 
 
-def obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
+def obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float, mu_ground: float, gravity: float = 9.81) -> str:
     """URDF text for a movable obstacle, made from models/box.urdf (the pose is not in it)."""
-    key = (replace(o, pose=(0.0, 0.0, 0.0)), repr(cfg), mu_obstacle)
+    key = (replace(o, pose=(0.0, 0.0, 0.0)), repr(cfg), mu_obstacle, mu_ground, gravity)
     if key not in _URDF_CACHE:
         if len(_URDF_CACHE) > 4096:
             _URDF_CACHE.clear()
-        _URDF_CACHE[key] = _obstacle_urdf(o, cfg, mu_obstacle)
+        _URDF_CACHE[key] = _obstacle_urdf(o, cfg, mu_obstacle, mu_ground, gravity)
     return _URDF_CACHE[key]
 
 
-def _obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
+def _drake(tag: str) -> str:
+    return f"{{http://drake.mit.edu}}{tag}"
+
+
+def _obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float, mu_ground: float, gravity: float) -> str:
     ET.register_namespace("drake", "http://drake.mit.edu")
     tree = ET.parse(MODELS_DIR / "box.urdf")
     root = tree.getroot()
@@ -265,15 +268,30 @@ def _obstacle_urdf(o: Obstacle, cfg: StationConfig, mu_obstacle: float) -> str:
     ET.SubElement(inertial, "origin", xyz=f"{float(com[0])!r} {float(com[1])!r} 0")
     inertial.find("mass").set("value", repr(float(o.mass)))
     inertial.find("inertia").attrib.update(ixx=repr(ixy), iyy=repr(ixy), izz=repr(izz))
-    for tag in ("visual", "collision"):
-        el = body.find(tag)
-        el.remove(el.find("geometry"))
-        el.insert(0, _geometry_element(o, h))
-    props = body.find("collision").find("{http://drake.mit.edu}proximity_properties")
-    props.find("{http://drake.mit.edu}mesh_resolution_hint").set("value", repr(cfg.rigid_resolution_m))
+    vis, col = body.find("visual"), body.find("collision")
+    vis.remove(vis.find("geometry"))
+    vis.insert(0, _geometry_element(o, h))
+    col.remove(col.find("geometry"))
+    col.append(_geometry_element(o, h - cfg.prism_lift_m))  # lifted off the floor
+    col.find("origin").set("xyz", f"0 0 {0.5 * cfg.prism_lift_m!r}")
+    props = col.find(_drake("proximity_properties"))
+    col.remove(props)
+    col.append(props)  # URDF order: origin, geometry, properties
     for tag in ("mu_dynamic", "mu_static"):
-        props.find(f"{{http://drake.mit.edu}}{tag}").set("value", repr(mu_obstacle))
-    root.find("joint[@name='z']").find("origin").set("xyz", f"0 0 {0.5 * h!r}")
+        props.find(_drake(tag)).set("value", repr(mu_obstacle))
+    r = cfg.floor_sphere_m
+    stiffness = cfg.floor_stiffness_N_per_m_kg * o.mass
+    for k, (x, y) in enumerate(patch_quadrature_B(o, cfg.floor_points, inset_m=r)):
+        c = ET.SubElement(body, "collision", name=f"floor_contact_{k}")
+        ET.SubElement(c, "origin", xyz=f"{float(x)!r} {float(y)!r} {-0.5 * h + r!r}")
+        ET.SubElement(ET.SubElement(c, "geometry"), "sphere", radius=repr(r))
+        pp = ET.SubElement(c, _drake("proximity_properties"))
+        ET.SubElement(pp, _drake("point_contact_stiffness"), value=repr(stiffness))
+        ET.SubElement(pp, _drake("hunt_crossley_dissipation"), value="0.0")
+        for tag in ("mu_dynamic", "mu_static"):
+            ET.SubElement(pp, _drake(tag), value=repr(mu_ground))
+    z = 0.5 * h - floor_depth_m(cfg, gravity)  # the floor contacts press in by their equilibrium depth
+    root.find("joint[@name='planar']").find("origin").set("xyz", f"0 0 {z!r}")
     return ET.tostring(root, encoding="unicode")
 
 
@@ -351,14 +369,15 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
     mu_floor, mu_obst, mu_robot, mu_obst_eff = friction_materials(scene.physics)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=cfg.time_step_s, discrete_contact_approximation="lagged"), builder)
+        MultibodyPlantConfig(time_step=cfg.time_step_s, discrete_contact_approximation=cfg.contact_approximation), builder)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -scene.physics.gravity])
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))
 
-    # Floor: compliant hydroelastic half-space on the world body.
-    floor = _proximity(mu_floor, cfg.floor_dissipation_s_per_m)
-    AddCompliantHydroelasticPropertiesForHalfSpace(cfg.floor_slab_m, cfg.floor_modulus_Pa, floor)
+    # Floor: a half-space on the world body.
+    floor = ProximityProperties()  # touched only by the obstacles' floor contacts: rigid against them
+    AddContactMaterial(dissipation=0.0, point_stiffness=FLOOR_STIFFNESS_N_PER_M, friction=CoulombFriction(mu_floor, mu_floor),
+                       properties=floor)
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "floor", floor)
     X, Y = scene.workspace.size
     plant.RegisterVisualGeometry(plant.world_body(), RigidTransform([0.5 * X, 0.5 * Y, -0.01]),
@@ -378,7 +397,7 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
     obstacle_models: dict[str, ModelInstanceIndex] = {}
     for o in scene.obstacles:
         if o.movable:
-            (m,) = parser.AddModelsFromString(obstacle_urdf(o, cfg, mu_obst), "urdf")
+            (m,) = parser.AddModelsFromString(obstacle_urdf(o, cfg, mu_obst, mu_floor, scene.physics.gravity), "urdf")
             obstacle_models[o.name] = m
         else:
             X_WG = RigidTransform(RotationMatrix.MakeZRotation(o.pose[2]), [o.pose[0], o.pose[1], 0.5 * h])

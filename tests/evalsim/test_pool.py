@@ -31,13 +31,12 @@ def test_jobs_after_the_first_run_in_another_process_and_come_back_in_order():
 
 
 def test_the_search_is_the_same_with_one_process_or_two():
-    """Two doors, two pushes: the plan, its predictions and the trace agree whether the rollouts
-    ran here or in a forked worker (a worker rebuilds its own reduced diagrams)."""
+    """Two doors, two pushes: the plan, its predictions and the whole trace are the same whether a
+    round's rollouts ran here, one after another, or here and in a forked worker (which rebuilds
+    its own reduced diagrams): parallel equals serial."""
     s = load_scene(SCENES / "two_doors.yaml")
-    one = Pichs(s, SearchConfig(workers=1)).plan()
-    two = Pichs(s, replace(SearchConfig(), workers=2)).plan()
+    one = Pichs(s, SearchConfig(workers=1, rollouts_per_round=2)).plan()
+    two = Pichs(s, replace(SearchConfig(), workers=2, rollouts_per_round=2)).plan()
     assert one.status == two.status == "success"
     assert [t.predicted for t in one.plan] == [t.predicted for t in two.plan]
-    assert not any(t["spare"] for t in one.trace)
-    assert [(t["obstacle"], t["intent"], t["success"]) for t in one.trace] == \
-        [(t["obstacle"], t["intent"], t["success"]) for t in two.trace if not t["spare"]]
+    assert one.trace == two.trace and one.sim_calls == two.sim_calls

@@ -249,7 +249,7 @@ def test_budgets_end_the_search_honestly():
     s = load_scene(SCENES / "two_doors.yaml")
     r = Pichs(s, SearchConfig(max_sim_calls=1)).plan()
     assert r.status == "budget_exhausted" and r.reason == "simulation budget"
-    assert 1 <= r.sim_calls <= SearchConfig().workers  # a batch started under the budget may finish
+    assert 1 <= r.sim_calls <= SearchConfig().rollouts_per_round  # a round started under the budget may finish
     assert r.sim_calls == sum(t["simulated"] for t in r.trace)
     r = Pichs(s, SearchConfig(time_limit_s=0.0)).plan()
     assert r.status == "budget_exhausted" and r.reason == "time limit" and r.sim_calls == 0

@@ -63,8 +63,8 @@ def test_launched_obstacle_stops_after_coulomb_distance(shape):
 def test_spun_obstacle_stops_after_the_pressure_patch_time(shape):
     """Spun in place at w0, a uniform pressure patch brakes with torque mu m g k (k the patch's mean
     distance from the centre: 2R/3 for a disk, numerically for a rectangle), so it stops after
-    t = Izz w0 / (mu m g k). The contact mesh must approximate the patch: a coarse polygon for the
-    cylinder (rigid_resolution_m), or a single point (which never stops), would miss this."""
+    t = Izz w0 / (mu m g k). The floor contacts must stand in for the patch: a single point (which
+    never stops) or the footprint's corners (30 % early) would miss this."""
     scene = one_box_scene(shape=shape)
     o = scene.obstacle("b")
     if shape == "cylinder":
@@ -80,13 +80,11 @@ def test_spun_obstacle_stops_after_the_pressure_patch_time(shape):
     sim = Simulator(st.diagram, ctx)
     expected = izz * w0 / (0.4 * o.mass * 9.81 * k)
     t, dt = 0.0, 0.005
-    while st.plant.GetVelocities(st.plant_context(ctx), st.obstacle_models["b"])[3] > 0.05 * w0 and t < 3.0:
+    while st.plant.GetVelocities(st.plant_context(ctx), st.obstacle_models["b"])[2] > 0.05 * w0 and t < 3.0:
         t += dt
         sim.AdvanceTo(t)
     stopped = t / 0.95  # linear decay: 95 % of the spin is gone at 0.95 of the stop time
-    # Drake's rigid box mesh puts the patch's pressure on 4 triangles about the centre: ~14 % less
-    # spin friction than the uniform patch (measured 16 % later stop); the cylinder's 16-gon 1 %
-    assert abs(stopped - expected) / expected < (0.20 if shape == "box" else 0.05), (stopped, expected)
+    assert abs(stopped - expected) / expected < 0.05, (stopped, expected)
 
 
 def test_stop_distance_scales_with_friction():
@@ -105,7 +103,7 @@ def test_friction_materials_realise_pair_coefficients():
 
     ph = Physics(mu_ground=0.4, mu_contact=0.5, mu_obstacle=0.3)
     floor, obst, robot, eff = friction_materials(ph)
-    assert combined_friction(floor, obst) == pytest.approx(0.4)
+    assert combined_friction(floor, floor) == pytest.approx(0.4)  # the floor against the floor contacts
     assert combined_friction(robot, obst) == pytest.approx(0.5)
     assert combined_friction(obst, obst) == pytest.approx(0.3) and eff == pytest.approx(0.3)
 

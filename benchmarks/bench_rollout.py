@@ -1,0 +1,176 @@
+"""Benchmark: where the time of one EvalSim rollout goes.
+
+    python benchmarks/bench_rollout.py [--seeds 0-9] [--dense] [--json FILE] [--md FILE --label TEXT]
+
+Candidates (fixed, so two commits can be compared): on generated nominal scenes with 15
+obstacles (seeds 0-9 by default) the first 3 frontier gaps' first movable obstacle and its best 2
+intents (`evalsim.candidates.frontier_candidates`), and the same on the curated 30-obstacle scene
+(models/scenarios/dense30.yaml, 5 gaps). Each candidate is rolled out once as the search rolls it
+out (`Pichs.rollout_job`: EvalSim with the planner's settings and the search's second success
+test, the face beyond the gap joining the start's) after one untimed warm-up rollout per scene
+(diagram building and numba compilation are not rollout costs).
+
+The time of a rollout is split by wrapping the package's functions from outside (nothing in the
+package changes): Drake stepping (Simulator.AdvanceTo minus the Python systems called inside it),
+the push controller and the reference (their periodic updates and outputs), the robots' drive
+(if it is a Python system), the pose outputs (the plant state to poses), the checks between
+chunks (monitor, guard, contact test), transit planning, and everything else (context restore,
+mode vectors, verdict). Prints a table of medians per rollout (ms) and the median share of each
+part; `--md` appends it to a markdown file with a label.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+ACC: dict[str, float] = defaultdict(float)
+PARTS = ("drake_step", "controller", "drive", "pose_outputs", "checks", "transit", "other")
+
+
+def _timed(key: str, fn):
+    def wrapper(*a, **k):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            ACC[key] += time.perf_counter() - t0
+    wrapper.__name__ = getattr(fn, "__name__", key)
+    return wrapper
+
+
+def instrument() -> None:
+    """Wrap the Python systems and the rollout's phases (before any diagram is built)."""
+    from pichs_drake.control import push_mpc, reference
+    from pichs_drake.evalsim import rollout
+    from pichs_drake.world import systems
+
+    push_mpc.PushController._update = _timed("controller", push_mpc.PushController._update)
+    reference.TwistReference._calc = _timed("controller", reference.TwistReference._calc)
+    for name in ("RobotDrive", "PlanarDrive"):
+        cls = getattr(systems, name, None)
+        if cls is not None and hasattr(cls, "_calc"):
+            cls._calc = _timed("drive", cls._calc)
+    for m in ("_calc_obstacles", "_calc_robots", "_calc_robot_v"):
+        if hasattr(systems.PoseOutputs, m):
+            setattr(systems.PoseOutputs, m, _timed("pose_outputs", getattr(systems.PoseOutputs, m)))
+    real_sim = rollout.Simulator
+
+    class TimedSimulator:
+        def __init__(self, *a):
+            self._s = real_sim(*a)
+
+        def AdvanceTo(self, t):  # noqa: N802
+            t0, s0 = time.perf_counter(), self._s.get_context().get_time()
+            try:
+                return self._s.AdvanceTo(t)
+            finally:
+                ACC["advance"] += time.perf_counter() - t0
+                ACC["simulated_s"] += self._s.get_context().get_time() - s0
+
+        def __getattr__(self, k):
+            return getattr(self._s, k)
+
+    rollout.Simulator = TimedSimulator
+    live = [c for c in vars(rollout).values() if isinstance(c, type) and hasattr(c, "advance")][0]
+    live.advance = _timed("advance_total", live.advance)
+    rollout.EvalSim._transit = _timed("transit", rollout.EvalSim._transit)
+
+
+def breakdown(wall_s: float) -> dict[str, float]:
+    """The parts of one rollout [ms] from the accumulators (reset by the caller)."""
+    inside = ACC["controller"] + ACC["drive"] + ACC["pose_outputs"]
+    step = max(0.0, ACC["advance"] - inside)
+    checks = max(0.0, ACC["advance_total"] - ACC["advance"])
+    parts = {"drake_step": step, "controller": ACC["controller"], "drive": ACC["drive"],
+             "pose_outputs": ACC["pose_outputs"], "checks": checks, "transit": ACC["transit"]}
+    parts["other"] = max(0.0, wall_s - sum(parts.values()))
+    return {k: 1e3 * v for k, v in parts.items()}
+
+
+def candidates(seeds: list[int], dense: bool):
+    from pichs_drake.apps.generate import generate
+    from pichs_drake.config import SCENARIOS_DIR
+    from pichs_drake.evalsim.candidates import frontier_candidates
+    from pichs_drake.scene.format import load_scene
+
+    out = []
+    for seed in seeds:
+        s = generate("nominal", seed, obstacles=15)
+        out.append(("nominal", s, frontier_candidates(s, 3, 2, with_gap=True)))
+    if dense:
+        s = load_scene(SCENARIOS_DIR / "dense30.yaml")
+        out.append(("dense30", s, frontier_candidates(s, 5, 2, with_gap=True)))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", default="0-9", help="nominal seeds, e.g. 0-9 or 0,3,5")
+    ap.add_argument("--dense", action="store_true", help="also the curated dense30 scene")
+    ap.add_argument("--json", default=None, help="write every rollout's figures here")
+    ap.add_argument("--md", default=None, help="append the table to this markdown file")
+    ap.add_argument("--label", default="", help="the table's heading in --md")
+    a = ap.parse_args()
+    if "-" in a.seeds:
+        lo, hi = (int(x) for x in a.seeds.split("-"))
+        seeds = list(range(lo, hi + 1))
+    else:
+        seeds = [int(x) for x in a.seeds.split(",")]
+    instrument()
+    from pichs_drake.search.lookahead import far_side_samples
+    from pichs_drake.search.pichs import Pichs
+
+    rows = []
+    for suite, scene, cands in candidates(seeds, a.dense):
+        planner = Pichs(scene)
+
+        def job(c):
+            name, other, it, mode, robots, g = c
+            samples = far_side_samples(scene, g.beyond_side, planner.goal_width(scene))
+            return planner.rollout_job(scene, name, it.twist_W, mode, robots, other, samples)
+
+        if cands:  # warm-up: builds the reduced diagrams, compiles kernels
+            job(cands[0])
+        for c in cands:
+            name, it = c[0], c[2]
+            ACC.clear()
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = job(c)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            if not res.simulated:
+                continue
+            rows.append({"suite": suite, "scene": scene.name, "obstacle": name, "intent": it.label,
+                         "success": res.success, "reason": res.reason, "simulated_s": ACC["simulated_s"],
+                         "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu, **breakdown(wall)})
+        print(f"{scene.name}: {sum(r['scene'] == scene.name for r in rows)} rollouts", file=sys.stderr, flush=True)
+    lines = ["| suite | rollouts | median wall [ms] | median CPU [ms] | " + " | ".join(PARTS) + " |",
+             "|---|---|---|---|" + "---|" * len(PARTS)]
+    for suite in dict.fromkeys(r["suite"] for r in rows):
+        rs = [r for r in rows if r["suite"] == suite]
+        med = statistics.median(r["wall_ms"] for r in rs)
+        cells = []
+        for p in PARTS:
+            share = statistics.median(r[p] / r["wall_ms"] for r in rs)
+            cells.append(f"{statistics.median(r[p] for r in rs):.0f} ({100 * share:.0f} %)")
+        cpu = statistics.median(r["cpu_ms"] for r in rs)
+        lines.append(f"| {suite} | {len(rs)} | {med:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
+    table = "\n".join(lines)
+    print(table)
+    sim = [r["simulated_s"] for r in rows]
+    print(f"simulated time per rollout (push + settle): median {statistics.median(sim):.2f} s, "
+          f"wall per simulated second: median {statistics.median(r['wall_ms'] / max(r['simulated_s'], 1e-9) for r in rows):.0f} ms")
+    if a.json:
+        Path(a.json).write_text(json.dumps(rows, indent=1))
+    if a.md:
+        with open(a.md, "a") as fh:
+            fh.write(f"\n{a.label}\n\n{table}\n")
+
+
+if __name__ == "__main__":
+    main()
