@@ -10,6 +10,7 @@ k_normal_per_s: 4.0            # [1/s] contact-keeping gain along the normal
 k_tangent_per_s: 3.0           # [1/s] gain toward the contact point along the face, before contact
 k_tangent_contact_per_s: 2.0   # [1/s] the same once in contact, for slip beyond the dead band
 cone_fraction: 0.7             # [-] friction cone used by the model, as a fraction of mu_contact (margin against slip)
+tangent_lead_mps: 0.1          # [m/s] in contact, a robot moves along its face at most this much off the face's own motion
 slip_deadband_m: 0.05          # [m] slip along the face tolerated in contact; beyond it the robot re-seats
 reseat_gap_m: 0.01             # [m] how far off the face a re-seating robot slides back
 max_speed_mps: 0.5             # [m/s] robot speed limit

@@ -53,6 +53,8 @@ class PushMpcConfig:
     k_tangent_contact_per_s: float = 2.0  # [1/s] the same once in contact, for slip beyond the dead band
     cone_fraction: float = 0.7  # [-] friction cone used by the model, as a fraction of mu_contact (margin against slip)
     slip_deadband_m: float = 0.05  # [m] slip along the face tolerated in contact; beyond it the robot re-seats
+    tangent_lead_mps: float = 0.1  # [m/s] in contact, a robot moves along its face at most this much faster or
+    # slower than the face itself (the servo's tangential push stays bounded instead of running the robot off)
     reseat_gap_m: float = 0.01  # [m] how far off the face a re-seating robot slides back
     max_speed_mps: float = 0.5  # [m/s] robot speed limit (also capped by the station)
     approach_speed_mps: float = 0.1  # [m/s] closing speed on the face before contact, relative to it (no bumping)
@@ -189,17 +191,23 @@ class PushController(LeafSystem):
                 e = target - q[i, :2]
                 e_n = float(e @ n_W)
                 e_t = e - e_n * n_W
+                t_W = np.array([-n_W[1], n_W[0]])  # along the face
+                r_W = R @ p_act
+                v_face = v_obs[:2] + v_obs[2] * np.array([-r_W[1], r_W[0]])  # the face point's measured velocity
                 if e_n > self.cfg.contact_band_m:  # not touching: follow the face and close in gently on it
-                    r_W = R @ p_act
-                    v_face = v_obs[:2] + v_obs[2] * np.array([-r_W[1], r_W[0]])  # the face point's velocity
                     u = v_face + min(self.cfg.approach_speed_mps, self.cfg.k_normal_per_s * e_n) * n_W \
                         + self.cfg.k_tangent_per_s * e_t
-                else:  # in contact: slip is tolerated (pulling back drags the box) until near a face end
+                else:  # in contact: push along the normal as planned; along the face move as planned, but
+                    # at most tangent_lead_mps off the face's own motion (a bounded tangential push, not a slip;
+                    # no pulling back toward the planned point, which would drag the box); re-seat near a face end
                     slipped = max(0.0, abs(off) - self.cfg.slip_deadband_m) * math.copysign(1.0, -off)
                     if slipped:  # re-seat: ease off the face (no dragging) and slide back toward the contact
                         e_n -= self.cfg.reseat_gap_m + self.cfg.press_m
-                    u = v_c + self.cfg.k_normal_per_s * e_n * n_W \
-                        + self.cfg.k_tangent_contact_per_s * slipped * (R @ np.array([-n_B[1], n_B[0]]))
+                    lead = self.cfg.tangent_lead_mps
+                    face_t = float(v_face @ t_W)
+                    u_t = min(max(float(v_c @ t_W), face_t - lead), face_t + lead)
+                    u = float(v_c @ n_W) * n_W + u_t * t_W + self.cfg.k_normal_per_s * e_n * n_W \
+                        + self.cfg.k_tangent_contact_per_s * slipped * t_W
                 sp = float(np.linalg.norm(u))
                 if sp > self.cfg.max_speed_mps:
                     u *= self.cfg.max_speed_mps / sp

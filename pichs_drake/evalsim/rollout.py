@@ -34,7 +34,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, verdict
+from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, reference_delay_s, verdict
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.solve import Mode
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
@@ -275,7 +275,7 @@ class _Live:
                 st.plant.SetVelocities(pc, models[name], v)
             ctrl.GetMyMutableContextFromRoot(ctx).SetDiscreteState(u)
         ctrl.set_mode(ctx, self.o, self.contacts if self.pushing else {})
-        rig.reference.set(ctx, np.array(self.o.pose), self.twist_W, 0.0)
+        rig.reference.set(ctx, np.array(self.o.pose), self.twist_W, reference_delay_s(self.ev.cfg))
         if on_context is not None:
             on_context(ctx)
         ctx.SetTime(t)

@@ -41,6 +41,13 @@ class EvalSimConfig:
     transit: TransitConfig = field(default_factory=TransitConfig)
 
 
+def reference_delay_s(cfg: EvalSimConfig) -> float:
+    """How long a push's reference waits at the obstacle's start pose [s]: the time the robots take
+    to close the pre-contact standoff at their approach speed (a reference that leaves at once puts
+    the obstacle behind it before anyone touches it, and the controller then pushes to catch up)."""
+    return cfg.standoff_m / cfg.mpc.approach_speed_mps
+
+
 def verdict(reached: bool, reason: str, held: bool, before: float, after: float, target: float,
             inside: bool, is_open: bool, cfg: EvalSimConfig) -> tuple[bool, str]:
     """A rollout's success and why, from how its push ended (`reached`: the gap got to `target`

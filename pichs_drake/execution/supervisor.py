@@ -35,7 +35,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held
+from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, reference_delay_s
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
@@ -323,7 +323,7 @@ class SupervisorSystem(LeafSystem):
             obs = self._observed(p, poses)
             o = obs.obstacle(p.task.obstacle)
             p.mode = self._controller.mode_vector(o, p.contacts)
-            p.ref = TwistReference.params(o.pose, p.task.twist_W, t)
+            p.ref = TwistReference.params(o.pose, p.task.twist_W, t + reference_delay_s(self.push_cfg))
             opened = self.planner_for(p.belief).task_opened(obs, p.task)
             c = self.push_cfg
             radii = {name: obs.robot(name).radius for name in p.contacts}
