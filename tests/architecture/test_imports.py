@@ -12,7 +12,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[2] / "pichs_drake"
 # The data flow, lowest first: a folder may import only folders before it (and the top-level modules).
 LAYERS = ("scene", "wccg", "modes", "world", "control", "evalsim", "search", "execution", "viz", "apps")
-TOP_LEVEL = ("errors", "config")
+TOP_LEVEL = ("errors", "config", "files")
 HEAVY = ("pydrake", "matplotlib", "numba", "dask", "lcm", "nbformat", "tqdm")  # worth deferring to a function
 
 
@@ -128,7 +128,7 @@ def test_folders_import_only_lower_layers():
     assert not bad, bad
 
 
-def test_only_errors_and_config_at_top_level():
+def test_only_errors_config_and_files_at_top_level():
     assert {m for m in MODULES if m.count(".") == 1 and (PKG / f"{m.split('.')[1]}.py").exists()} == \
         {f"pichs_drake.{n}" for n in TOP_LEVEL}
 
