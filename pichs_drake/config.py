@@ -3,17 +3,18 @@
 Every field of a config dataclass has a default; a YAML file overrides some of them. Unknown keys
 and values of the wrong type are refused with one line naming the file and the key. (Drake's
 yaml_load_typed does not resolve postponed annotations such as `list[float]`, hence this loader.)
+The file is read by `files.load_yaml`, with the limits of every YAML file the tools read.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
 
-from pichs_drake.errors import InputError
+from pichs_drake.errors import InputError, brief
+from pichs_drake.files import atomic_write, kind, load_yaml, yaml_number
 
 T = TypeVar("T")
 
@@ -26,23 +27,25 @@ SCENARIOS_DIR = MODELS_DIR / "scenarios"
 def _coerce(value: Any, default: Any, where: str) -> Any:
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise InputError(f"{where}: expected true or false, got {value!r}")
+            raise InputError(f"{where}: expected true or false, got {kind(value)}")
         return value
     if isinstance(default, (int, float)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(f"{where}: expected a finite number, got {value!r}")
+        try:
+            v = yaml_number(value)
+        except ValueError as e:
+            raise InputError(f"{where}: {e}") from None
         if isinstance(default, int) and not isinstance(default, bool):
-            if float(value) != int(value):
-                raise InputError(f"{where}: expected an integer, got {value!r}")
-            return int(value)
-        return float(value)
+            if v != int(v):
+                raise InputError(f"{where}: expected an integer, got {brief(value)}")
+            return int(v)
+        return v
     if isinstance(default, (list, tuple)):
         if not isinstance(value, list) or len(value) != len(default):
-            raise InputError(f"{where}: expected a list of {len(default)} values, got {value!r}")
+            raise InputError(f"{where}: expected a list of {len(default)} values, got {kind(value)}")
         return type(default)(_coerce(v, d, f"{where}[{i}]") for i, (v, d) in enumerate(zip(value, default)))
     if isinstance(default, str):
         if not isinstance(value, str):
-            raise InputError(f"{where}: expected a string, got {value!r}")
+            raise InputError(f"{where}: expected a string, got {kind(value)}")
         return value
     return value
 
@@ -61,13 +64,9 @@ def load_config(schema: type[T], path: str | Path | None) -> T:
     base = schema()
     if path is None:
         return base
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: no such config file")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as e:
-        raise InputError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
+    data = load_yaml(path, "config file")
+    if data is None:
+        data = {}
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of settings")
     fields = {f.name for f in dataclasses.fields(base)}  # type: ignore[arg-type]
@@ -80,10 +79,7 @@ def load_config(schema: type[T], path: str | Path | None) -> T:
 
 def save_config(cfg, path: str | Path, header: str = "") -> Path:
     """Write a dataclass config as YAML (one `name: value` per field, loadable by load_config)."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     lines = [f"# {line}" for line in header.splitlines()] if header else []
     for f in dataclasses.fields(cfg):
         lines.append(yaml.safe_dump({f.name: getattr(cfg, f.name)}, default_flow_style=True).strip().strip("{}"))
-    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return out
+    return atomic_write(path, "\n".join(lines) + "\n")

@@ -122,7 +122,11 @@ def sat_penetration(a: np.ndarray, b: np.ndarray) -> float:
         if len(c) >= 3:
             e = np.roll(c, -1, axis=0) - c
             n = np.stack([e[:, 1], -e[:, 0]], axis=1)
-            axes.append(n / np.linalg.norm(n, axis=1, keepdims=True))
+            # hypot does not underflow (a 1e-300 m edge keeps its direction); a zero-length edge (a
+            # repeated vertex) has no normal, and its NaN axis would make every overlap test pass
+            ln = np.hypot(n[:, 0], n[:, 1])
+            keep = ln > 0.0
+            axes.append(n[keep] / ln[keep, None])
     if len(a) == 1 and len(b) == 1:
         d = b[0] - a[0]
         nd = float(np.linalg.norm(d))
@@ -134,7 +138,9 @@ def sat_penetration(a: np.ndarray, b: np.ndarray) -> float:
         j = int(np.argmin(dist[0]))
         if dist[0, j] > 0:
             axes.append(((q[0, j] - p[0]) / dist[0, j])[None, :])
-    ax = np.concatenate(axes, axis=0)
+    ax = np.concatenate(axes, axis=0) if axes else np.zeros((0, 2))
+    if len(ax) == 0:  # cores without a single edge: compare their bounding boxes
+        ax = np.eye(2)
     pa, pb = a @ ax.T, b @ ax.T
     overlap = np.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
     return float(overlap.min())

@@ -9,7 +9,7 @@ import yaml
 from conftest import SCENARIOS, base_scene_dict
 
 from pichs_drake.apps.cli import main
-from pichs_drake.errors import ScenarioError
+from pichs_drake.errors import ScenarioError, brief
 from pichs_drake.scene.format import dump_scene, load_scene, parse_scene, save_scene
 
 
@@ -76,10 +76,46 @@ BAD = [
     ("vehicle.start", [0.3, 2.0], "vehicle.start"),  # overlaps the wall
     # unknown fields are refused too (typos must not be silently ignored)
     ("vehicle.widht", 1.0, "vehicle.widht"),
+    # physical limits (docs/scenario-format.md, "Limits"): what the world cannot build is refused
+    ("obstacles.2.radius", 1e-300, "obstacles[2].radius"),
+    ("obstacles.0.size", [0.8, 0.005], "obstacles[0].size[1]"),
+    ("obstacles.0.size", [60.0, 0.5], "obstacles[0].size[0]"),
+    ("workspace.size", [1.7e308, 4.0], "workspace.size[0]"),
+    ("workspace.size", [6.0, 51.0], "workspace.size[1]"),
+    ("obstacles.0.mass", 1e-9, "obstacles[0].mass"),
+    ("obstacles.0.mass", 2e4, "obstacles[0].mass"),
+    ("obstacles.0.mass", "1e9", "obstacles[0].mass"),  # YAML 1.1 text: the hint says 1.0e+9
+    ("obstacles.0.mass", 10**400, "obstacles[0].mass"),  # float() overflows
+    ("obstacles.0.pose", [3.0, 2.0, 1e6], "obstacles[0].pose[2]"),
+    ("robots.0.radius", 0.001, "robots[0].radius"),
+    ("robots.0.max_speed", 50.0, "robots[0].max_speed"),
+    ("robots.0.max_force", 1e6, "robots[0].max_force"),
+    ("vehicle.width", 1e-300, "vehicle.width"),
+    ("physics", {"mu_ground": 3.0}, "physics.mu_ground"),
+    ("physics", {"gravity": 0.01}, "physics.gravity"),
+    ("robots", [{"name": f"r{i}", "radius": 0.1, "pose": [0.2 + 0.3 * i, 0.2, 0.0]} for i in range(9)], "robots"),
+    # reserved names: Drake's model instances, the station's bodies and geometries, the wall sides
+    ("obstacles.2.name", "wall_left", "obstacles[2].name"),  # a fixed obstacle becomes a world geometry
+    ("obstacles.0.name", "WorldModelInstance", "obstacles[0].name"),
+    ("obstacles.0.name", "DefaultModelInstance", "obstacles[0].name"),
+    ("obstacles.2.name", "floor", "obstacles[2].name"),
+    ("obstacles.0.name", "vehicle", "obstacles[0].name"),
+    ("obstacles.0.name", "wall", "obstacles[0].name"),
+    ("obstacles.0.name", "wall:left", "obstacles[0].name"),
+    ("robots.0.name", "DefaultModelInstance", "robots[0].name"),
+    ("robots.0.name", "a::b", "robots[0].name"),
+    ("obstacles.0.name", "two\nlines", "obstacles[0].name"),
+    ("obstacles.0.name", "x" * 65, "obstacles[0].name"),
+    ("name", "scene\nwith a line break", "name"),
+    # degenerate polygons: each refused for its real fault
+    ("obstacles.1.vertices", [[-0.3, -0.2], [0.4, -0.2], [0.4, -0.2], [0.1, 0.3]], "obstacles[1].vertices[2]"),
+    ("obstacles.1.vertices", [[-0.3, -0.2], [0.05, -0.2], [0.4, -0.2], [0.1, 0.3]], "obstacles[1].vertices[1]"),
+    ("obstacles.1.vertices", [[-0.3, -0.2], [0.4, -0.2], [0.1, -0.2 + 1e-9]], "obstacles[1].vertices"),
+    ("obstacles.1.vertices", [[-0.3, -0.2], [0.4, -0.2], [0.1, 0.3]] * 30, "obstacles[1].vertices"),
 ]
 
 
-@pytest.mark.parametrize("path,value,field", BAD, ids=[f"{p}={v!r}"[:40] for p, v, _ in BAD])
+@pytest.mark.parametrize("path,value,field", BAD, ids=[f"{p}={brief(v)}"[:40] for p, v, _ in BAD])
 def test_each_rule_is_refused_naming_the_field(path, value, field):
     d = base_scene_dict()
     _set(d, path, value if value is _DEL else copy.deepcopy(value))
@@ -172,3 +208,83 @@ def test_round_trip_keeps_exact_floats(tmp_path):
     s = parse_scene(d)
     save_scene(s, tmp_path / "x.yaml")
     assert load_scene(tmp_path / "x.yaml").obstacle("b0").pose[2] == math.pi / 7
+
+
+def test_each_limit_is_accepted_at_its_edge():
+    """The limits are inclusive: the smallest and largest values the format states still load."""
+    from pichs_drake.scene import format as fmt
+
+    d = base_scene_dict()
+    d["obstacles"][0].update(size=[fmt.MIN_SIZE_M, fmt.MIN_SIZE_M], mass=fmt.MIN_MASS_KG)
+    d["obstacles"][2].update(radius=fmt.MIN_SIZE_M, mass=fmt.MAX_MASS_KG)
+    d["robots"][0].update(max_speed=fmt.MAX_SPEED_MPS, max_force=fmt.MAX_FORCE_N)
+    d["physics"] = {"mu_ground": fmt.MAX_MU, "gravity": fmt.MIN_GRAVITY}
+    s = parse_scene(d)
+    assert s.obstacle("b0").size == (0.01, 0.01) and s.obstacle("c0").mass == 10_000.0
+    d = base_scene_dict()
+    d["workspace"]["size"] = [fmt.MAX_ROOM_M, fmt.MAX_ROOM_M]
+    d["obstacles"][0].update(size=[fmt.MAX_SIZE_M, 10.0], pose=[25.0, 20.0, 0.0])
+    assert parse_scene(d).workspace.size == (50.0, 50.0)
+
+
+def test_the_yaml_exponent_hint_names_the_field():
+    d = base_scene_dict()
+    d["obstacles"][0]["mass"] = "1e9"
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]\.mass: expected a number, got the text '1e9' .*write 1\.0e\+9"):
+        parse_scene(d, "m.yaml")
+
+
+@pytest.mark.parametrize("verts", [
+    [[-0.3, -0.2], [0.3, 0.2], [0.3, -0.2], [-0.3, 0.2]],  # a bow tie: zero signed area
+    [[0.4 * math.cos(a), 0.4 * math.sin(a)] for a in (0.0, 4 * math.pi / 5, 8 * math.pi / 5, 2 * math.pi / 5,
+                                                      6 * math.pi / 5)],  # a pentagram: winds twice
+    [[-0.3, -0.2], [0.4, -0.2], [0.1, 0.3], [0.4, -0.2]],  # a vertex revisited
+])
+def test_self_intersecting_polygons_are_called_what_they_are(verts):
+    """Not 'zero area' or 'must be counter-clockwise': the edges cross."""
+    d = base_scene_dict()
+    d["obstacles"][1]["vertices"] = verts
+    with pytest.raises(ScenarioError, match="cross or overlap") as e:
+        parse_scene(d)
+    assert e.value.field == "obstacles[1].vertices"
+
+
+def test_degenerate_shapes_placed_through_another_obstacle_are_not_silently_accepted():
+    """A repeated vertex gave a NaN separating axis, so a polygon through b0 passed the overlap check."""
+    d = base_scene_dict()
+    d["obstacles"][0]["pose"] = [3.0, 2.0, 0.0]
+    d["obstacles"][1].update(vertices=[[-0.3, -0.2], [0.4, -0.2], [0.4, -0.2], [0.1, 0.3]], pose=[3.0, 2.0, 0.0])
+    with pytest.raises(ScenarioError, match="repeats vertex 1"):
+        parse_scene(d)
+
+
+def _yaml_file(tmp_path, text, name="s.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_files_that_would_hang_or_explode_are_refused_in_one_line(tmp_path, capsys):
+    """FIFO, /dev/zero, a file over the size cap, an alias bomb in a field, nesting past the limit,
+    a 400-digit mass, a duplicate key: each `error: FILE: WHERE: ...` and exit 2."""
+    import os
+
+    good = yaml.safe_dump(base_scene_dict(), sort_keys=False)
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.yaml"
+    with open(big, "wb") as fh:
+        fh.truncate(50 << 20)
+    bomb = "x: &l0 [a, a, a, a, a, a, a, a, a, a]\n" + "".join(
+        f"x{k}: &l{k} [" + ", ".join([f"*l{k - 1}"] * 10) + "]\n" for k in range(1, 9))
+    cases = {
+        fifo: "not a regular file", "/dev/zero": "not a regular file", big: "more than the",
+        _yaml_file(tmp_path, bomb + good.replace("name: t", "name: *l8"), "bomb.yaml"): "aliases are expanded",
+        _yaml_file(tmp_path, good + "deep: " + "[" * 600 + "]" * 600 + "\n", "deep.yaml"): "nested more than",
+        _yaml_file(tmp_path, good.replace("mass: 8.0", "mass: 1" + "0" * 399), "int.yaml"): "400 digits",
+        _yaml_file(tmp_path, good.replace("  width: 1.0", "  width: 1.0\n  width: 0.1"), "dup.yaml"): "duplicate key",
+    }
+    for f, word in cases.items():
+        assert main(["validate", str(f)]) == 2, f
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"error: {f}: ") and word in err[0], err

@@ -65,3 +65,18 @@ def test_against_shapely_random():
 def test_wall_distances():
     s = geo.shape2d(box("a", (1.0, 2.0, 0.0)))
     np.testing.assert_allclose(geo.wall_distances(s, (8.0, 5.0)), [0.6, 1.75, 6.6, 2.75])
+
+
+def test_overlap_is_found_for_degenerate_cores():
+    """A zero-length edge (a repeated vertex) has no normal: its NaN axis made every overlap test
+    pass. An edge of 1e-300 m has one (hypot does not underflow). Either shape placed through a box
+    overlaps it by the box's half width along the box's own axes."""
+    a = geo.shape2d(box("a", (0.0, 0.0, 0.0)))  # 0.8 x 0.5
+    repeated = np.array([[-1.0, -0.1], [1.0, -0.1], [1.0, -0.1], [0.0, 0.1]])
+    assert geo.sat_penetration(a.core_W, repeated) == pytest.approx(0.35)
+    thin = geo.shape2d(box("t", (0.0, 0.0, 0.0), size=(2.0, 1e-300)))
+    pen = geo.sat_penetration(a.core_W, thin.core_W)
+    assert np.isfinite(pen) and pen == pytest.approx(0.25)
+    assert geo.distance(a, thin) < 0
+    point_like = np.array([[0.1, 0.0], [0.1, 0.0], [0.1, 0.0]])  # every edge zero: bounding boxes
+    assert geo.sat_penetration(a.core_W, point_like) >= 0.0
