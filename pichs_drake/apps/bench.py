@@ -8,6 +8,7 @@ a Dask cluster with `--executor dask --scheduler ADDRESS`.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -16,6 +17,7 @@ from pathlib import Path
 
 from pichs_drake.apps.generate import generate
 from pichs_drake.errors import InputError
+from pichs_drake.files import atomic_write
 
 SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardware")
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
@@ -30,6 +32,11 @@ METHODS = {
     "sl-push": {"method": "sl-push"},
     "rec-namo": {"method": "rec-namo"},
 }
+# The files a sweep writes into its --out folder.
+OUTPUT_NAMES = ("results.csv", "table.md", "journal.jsonl", "success_vs_obstacles.png", "planning_time.png",
+                "table.png", "counts.png")
+# How long `--executor dask` waits for its scheduler before giving up [s].
+CONNECT_TIMEOUT_S = 5.0
 DEFAULT_SCENES = {"nominal": 40, "dense30": 10, "density8x8": 10, "robots": 10, "mismatch": 10, "hardware": 10}
 
 
@@ -108,11 +115,32 @@ def make_executor(kind: str, workers: int, scheduler: str | None) -> Executor:
             raise InputError("--executor dask needs dask.distributed (pip install 'dask[distributed]')") from None
         if not scheduler:
             raise InputError("--executor dask needs --scheduler ADDRESS (for instance tcp://127.0.0.1:8786)")
-        client = Client(scheduler)
+        probe_scheduler(scheduler)
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
         ex = client.get_executor()
         ex.pichs_client = client  # closed with the executor by close_executor
         return ex
     raise InputError(f"unknown executor {kind!r} (process or dask)")
+
+
+def probe_scheduler(address: str) -> None:
+    """Connect to a Dask scheduler once (comm handshake, CONNECT_TIMEOUT_S) before any work; an
+    unreachable or wrong address is an InputError at once. (A failed `Client(...)` would also
+    leave a half-made client whose clean-up waits 10 s and prints a traceback at exit.)"""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def probe() -> None:
+        comm = await connect(address, timeout=CONNECT_TIMEOUT_S)
+        await comm.close()
+
+    try:
+        asyncio.run(asyncio.wait_for(probe(), CONNECT_TIMEOUT_S + 1.0))
+    except Exception as e:  # OSError, TimeoutError, ValueError (no port), garbage from a non-Dask peer
+        reason = str(e).splitlines()[0][:100] if str(e) else type(e).__name__
+        raise InputError(f"--scheduler {address[:80]!r}: no Dask scheduler answers there within "
+                         f"{CONNECT_TIMEOUT_S:g} s ({reason})") from None
 
 
 def close_executor(ex: Executor) -> None:
@@ -170,10 +198,9 @@ def run_jobs(jobs: list[Job], executor: Executor | None = None, progress=None,
 
 
 def write_csv(rows: list[dict], path: Path) -> Path:
-    """results.csv: one row per job, the COLUMNS in order."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    return path
+    """results.csv: one row per job, the COLUMNS in order (written atomically)."""
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    return atomic_write(path, text.getvalue())

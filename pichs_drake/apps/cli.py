@@ -1,7 +1,13 @@
 """The `pichs` command. Each subcommand parses its arguments and calls one library function.
 
-Exit status: 0 success; 2 bad input (scenario file, arguments) with one line on stderr; 3 a valid
-request the method cannot satisfy; 1 an internal error (one line; PICHS_DEBUG=1 shows the traceback).
+Exit status: 0 success; 2 bad input (scenario file, arguments, an output that cannot be written)
+with one line on stderr; 3 a valid request the method cannot satisfy (its reason on stderr too);
+1 an internal error (one line; PICHS_DEBUG=1 shows the traceback).
+
+Before its work, every command checks its options (`apps.options`: finite numbers in range, the
+same rule everywhere) and its outputs (`files.check_outputs`: writable, not a directory or device,
+not one of its inputs); every file is written atomically. Library warnings and log records go to
+a debug log (`route_library_output`), not to stderr.
 """
 from __future__ import annotations
 
@@ -14,6 +20,17 @@ import traceback
 from pathlib import Path
 
 from pichs_drake.apps.bench_report import save_plots, table_md
+from pichs_drake.apps.options import (
+    DROP,
+    LATENCY_S,
+    MAX_SEED,
+    MAX_TIME_S,
+    MAX_TWIST,
+    NOISE_M,
+    blackout,
+    lcm_url,
+    number,
+)
 from pichs_drake.config import SCENARIOS_DIR
 from pichs_drake.errors import (
     InputError,
@@ -21,9 +38,16 @@ from pichs_drake.errors import (
     PichsError,
     UnknownObstacleError,
 )
-from pichs_drake.scene.format import load_scene, save_scene
+from pichs_drake.files import atomic_write, check_outputs
+from pichs_drake.scene.format import MAX_SIZE_M, load_scene, save_scene
 
 DEFAULT_SCENE = "models/scenarios/nominal.yaml"
+# What `plan --figures DIR` and `demo --out DIR` write into their folders.
+FIGURE_NAMES = ("ranked_gaps.png", "snapshots.png")
+DEMO_NAMES = ("demo.html", "summary.json", "demo.png") + FIGURE_NAMES
+# Option types shared by several commands (apps.options: one rule, one message, exit 2).
+SEED = number(0, MAX_SEED, integer=True)
+TIME_LIMIT = number(0.0, MAX_TIME_S, lo_open=True)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,6 +79,7 @@ def cmd_show(args) -> int:
     """`pichs show`: draw a scenario file top-down to a PNG."""
     from pichs_drake.viz.scene_plot import save_scene_png
 
+    check_outputs(inputs=[args.file], pictures=[args.output])
     scene = load_scene(args.file)
     out = save_scene_png(scene, args.output)
     print(f"wrote {out}")
@@ -65,8 +90,7 @@ def cmd_generate(args) -> int:
     """`pichs generate`: write a seeded random scene of a benchmark suite to a scenario file."""
     from pichs_drake.apps.generate import generate
 
-    if args.seed < 0:
-        raise InputError(f"--seed must not be negative, got {args.seed}")
+    check_outputs(files=[args.output])
     scene = generate(args.suite, args.seed, args.obstacles)
     save_scene(scene, args.output)
     print(f"wrote {args.output} ({scene.name}: {len(scene.obstacles)} obstacles, W = {scene.vehicle.width:g} m)")
@@ -106,38 +130,46 @@ def _summary(scene, rep: dict) -> str:
     return s
 
 
-def _write_report(rep: dict, json_path: str | None, written=()) -> int:
+def _write_report(scene, rep: dict, json_path: str | None, written=()) -> int:
     """Write the report's JSON (if asked), name the files written, and give the exit status:
-    0 for success or already_clear, 3 otherwise."""
+    0 for success or already_clear, 3 otherwise (with the status and reason on stderr too)."""
     if json_path:
-        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
-        Path(json_path).write_text(json.dumps(rep, indent=1))
-        print(f"wrote {json_path}")
+        print(f"wrote {atomic_write(json_path, json.dumps(rep, indent=1))}")
     for f in written:
-        if f:
-            print(f"wrote {f}")
-    return 0 if rep["status"] in ("success", "already_clear") else 3
+        print(f"wrote {f}")
+    return _status_exit(scene, rep)
+
+
+def _status_exit(scene, rep: dict) -> int:
+    """0 for an OK status; 3 otherwise, with one line `error: SCENE: STATUS: REASON` on stderr."""
+    if rep["status"] in ("success", "already_clear"):
+        return 0
+    reason = rep.get("execution_reason") or rep.get("reason") or "no reason given"
+    print(one_line(f"error: {scene.name}: {rep['status']}: {reason}"), file=sys.stderr)
+    return 3
 
 
 def cmd_plan(args) -> int:
     """`pichs plan`: plan (and by default execute) on a scene; exit 0 on an OK status, 3 otherwise."""
     from pichs_drake.apps.plan import RunOptions, run_plan
+    from pichs_drake.search.baselines import PLANNERS
 
-    if args.time_limit <= 0:
-        raise InputError("--time-limit must be positive")
-    if not 0.0 <= args.mismatch < 1.0:
-        raise InputError("--mismatch must be in [0, 1)")
+    if args.method not in PLANNERS:
+        raise InputError(f"unknown method {args.method!r} (choose from {', '.join(PLANNERS)})")
+    check_outputs(inputs=[args.scene], files=[args.json, args.html],
+                  folders=[(args.figures, FIGURE_NAMES)])
     scene = load_scene(args.scene)
     opt = RunOptions(method=args.method, presearch=not args.no_presearch, mode_table=not args.no_mode_table,
                      time_limit_s=args.time_limit, seed=args.seed, execute=not args.no_execute,
                      mismatch=args.mismatch, html=args.html, figures=args.figures)
     prog = _Progress(args.quiet)
+    written: list = []
     try:
-        rep = run_plan(scene, opt, progress=prog)
+        rep = run_plan(scene, opt, progress=prog, written=written)
     finally:
         prog.close()
     print(_summary(scene, rep))
-    return _write_report(rep, args.json, (args.html, args.figures))
+    return _write_report(scene, rep, args.json, written)
 
 
 def cmd_bench(args) -> int:
@@ -149,9 +181,8 @@ def cmd_bench(args) -> int:
 
     methods = bench.parse_methods(args.methods)
     n = args.scenes if args.scenes is not None else bench.DEFAULT_SCENES.get(args.suite, 10)
-    if n < 1 or args.workers < 1 or args.time_limit <= 0:
-        raise InputError("--scenes, --workers and --time-limit must be positive")
     jobs = bench.jobs_for(args.suite, n, args.seed, methods, args.time_limit)
+    check_outputs(folders=[(args.out, bench.OUTPUT_NAMES)])
     ex = None if args.workers == 1 and args.executor == "process" else \
         bench.make_executor(args.executor, args.workers, args.scheduler)
     out = Path(args.out)
@@ -172,7 +203,7 @@ def cmd_bench(args) -> int:
     bench.write_csv(rows, out / "results.csv")
     text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
                     with_paper=args.suite == "nominal")
-    (out / "table.md").write_text(text)
+    atomic_write(out / "table.md", text)
     pngs = save_plots(rows, out, with_paper=args.suite == "nominal")
     print(text)
     print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, " + ", ".join(str(p) for p in pngs))
@@ -182,32 +213,28 @@ def cmd_bench(args) -> int:
 def _faults(args):
     from pichs_drake.apps.standin import Faults
 
-    return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop,
-                  blackouts=[Faults.parse_blackout(b) for b in args.blackout or []]).check()
-
-
-def _lcm_url(url: str) -> str:
-    if not (url.startswith("memq://") or url.startswith("udpm://")):
-        raise InputError(f"--lcm-url must be memq://... or udpm://HOST:PORT?ttl=N, got {url!r}")
-    return url
+    return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop, blackouts=list(args.blackout or [])
+                  ).check()
 
 
 def cmd_hardware(args) -> int:
     """`pichs hardware`: plan and execute over LCM (optionally with the stand-in); 0 if cleared, 3 otherwise."""
     from pichs_drake.apps.hardware import run_hardware
 
+    check_outputs(inputs=[args.scene], files=[args.json, args.log, args.html])
     scene = load_scene(args.scene)
     faults = _faults(args) if args.standin else None
     prog = _Progress(args.quiet)
     try:
-        rep = run_hardware(scene, _lcm_url(args.lcm_url), faults, log=args.log, time_limit_s=args.time_limit,
+        rep = run_hardware(scene, args.lcm_url, faults, log=args.log, time_limit_s=args.time_limit,
                            progress=prog, html=args.html)
     finally:
         prog.close()
     print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
           f"{rep['sim_calls']} simulations; planning {rep['planning_time_s']:.2f} s, execution "
           f"{rep['execution_time_s']:.1f} s; {rep['malformed_messages']} malformed messages ignored")
-    return _write_report(rep, args.json, (args.log, args.html))
+    written = [f for f in (args.log, args.html) if f and Path(f).is_file()]
+    return _write_report(scene, rep, args.json, written)
 
 
 def cmd_sim_hardware(args) -> int:
@@ -220,7 +247,7 @@ def cmd_sim_hardware(args) -> int:
     from pichs_drake.apps.standin import standin_diagram
 
     scene = load_scene(args.scene)
-    lcm = DrakeLcm(_lcm_url(args.lcm_url))
+    lcm = DrakeLcm(args.lcm_url)
     diagram, st = standin_diagram(scene, lcm, _faults(args))
     ctx = diagram.CreateDefaultContext()
     st.set_poses(ctx, scene.poses())
@@ -238,12 +265,15 @@ def cmd_sim_hardware(args) -> int:
 
 def cmd_replay(args) -> int:
     """`pichs replay`: feed a recorded LCM log into the estimator, print a summary, optionally save Meshcat HTML."""
-    from pichs_drake.apps.replay import replay_log
+    from pichs_drake.apps.replay import MAX_GAP_S, replay_log
 
+    check_outputs(inputs=[args.log, args.scene], files=[args.html])
     scene = load_scene(args.scene) if args.scene else None
     rep = replay_log(args.log, scene, html=args.html)
     print(f"{args.log}: {rep['frames']} pose frames over {rep['duration_s']:.1f} s, {rep['commands']} commands "
-          f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}")
+          f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}"
+          + (f"; {rep['gaps_shortened']} pauses longer than {MAX_GAP_S:g} s shortened" if rep["gaps_shortened"]
+             else ""))
     if args.html:
         print(f"wrote {args.html}")
     return 0
@@ -253,34 +283,32 @@ def cmd_demo(args) -> int:
     """`pichs demo`: plan, execute and drive the vehicle on a scene, writing recording, figures, summary to --out."""
     from pichs_drake.apps.plan import RunOptions, run_plan
 
-    scene = load_scene(args.scene or _default_scene())
+    scene_file = args.scene or _default_scene()
+    check_outputs(inputs=[scene_file], folders=[(args.out, DEMO_NAMES)])
+    scene = load_scene(scene_file)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out))
     prog = _Progress(args.quiet)
+    written: list = []
     try:
-        rep = run_plan(scene, opt, progress=prog)
+        rep = run_plan(scene, opt, progress=prog, written=written)
     finally:
         prog.close()
-    (out / "summary.json").write_text(json.dumps(rep, indent=1))
-    if (out / "snapshots.png").exists():
-        import shutil
-
-        shutil.copyfile(out / "snapshots.png", out / "demo.png")
+    if out / "snapshots.png" in written:
+        written.append(atomic_write(out / "demo.png", (out / "snapshots.png").read_bytes()))
+    written.append(atomic_write(out / "summary.json", json.dumps(rep, indent=1)))
     print(_summary(scene, rep))
-    for f in sorted(out.iterdir()):
-        if f.suffix in (".html", ".png", ".json"):
-            print(f"wrote {f}")
-    return 0 if rep["status"] in ("success", "already_clear") else 3
+    for f in sorted(written):
+        print(f"wrote {f}")
+    return _status_exit(scene, rep)
 
 
 def cmd_wccg(args) -> int:
     """`pichs wccg`: W-clearance connectivity of a scene: corridor or frontier gaps, as text or JSON, optional PNG."""
     from pichs_drake.wccg.graph import WCCG
 
+    check_outputs(inputs=[args.scene], pictures=[args.png])
     scene = load_scene(args.scene)
-    if args.width is not None and not args.width > 0:
-        raise InputError(f"--width must be positive, got {args.width}")
     w = WCCG(scene, args.width)
     q = w.query(corridor=True, robots=not args.json or args.robots)
     if args.png:
@@ -308,10 +336,11 @@ def cmd_wccg(args) -> int:
 
 
 def _scene_obstacle_twist(args):
-    """The scene, with --obstacle checked (exists, movable) and --twist checked (finite, not zero)."""
+    """The scene, with --obstacle checked (exists, movable) and --twist checked (not zero; finite and
+    in range by its option type); the outputs are checked first."""
     import numpy as np
 
-
+    check_outputs(inputs=[args.scene], files=[getattr(args, "html", None)], pictures=[getattr(args, "png", None)])
     scene = load_scene(args.scene)
     if args.obstacle not in scene.obstacle_names:
         raise UnknownObstacleError(f"{args.scene}: no obstacle named {args.obstacle!r} "
@@ -319,8 +348,8 @@ def _scene_obstacle_twist(args):
     if not scene.obstacle(args.obstacle).movable:
         raise InputError(f"{args.obstacle} is fixed: it cannot be pushed")
     twist = np.array(args.twist, float)
-    if not np.all(np.isfinite(twist)) or not np.any(twist != 0):
-        raise InputError(f"--twist must be three finite numbers, not all zero; got {args.twist}")
+    if not np.any(twist != 0):
+        raise InputError(f"--twist must not be all zero; got {args.twist}")
     return scene, twist
 
 
@@ -380,7 +409,7 @@ def _push_parser(sub, name: str, help_text: str):
     q = sub.add_parser(name, help=help_text)
     q.add_argument("scene", metavar="SCENE")
     q.add_argument("--obstacle", required=True, metavar="NAME")
-    q.add_argument("--twist", required=True, nargs=3, type=float, metavar=("VX", "VY", "W"),
+    q.add_argument("--twist", required=True, nargs=3, type=number(-MAX_TWIST, MAX_TWIST), metavar=("VX", "VY", "W"),
                    help="intended twist of the obstacle, world frame [m/s, m/s, rad/s]")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     return q
@@ -402,8 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("generate", help="write a seeded random scene of a benchmark suite")
     g.add_argument("--suite", required=True, help="nominal | dense30 | density8x8 | hardware")
-    g.add_argument("--seed", type=int, required=True)
-    g.add_argument("--obstacles", type=int, default=None, help="number of obstacles (default: the suite's)")
+    g.add_argument("--seed", type=SEED, required=True, help=f"0 to {MAX_SEED}")
+    g.add_argument("--obstacles", type=number(1, 1000, integer=True), default=None,
+                   help="number of obstacles (default: the suite's; each suite has its range)")
     g.add_argument("-o", "--output", required=True, metavar="FILE")
     g.set_defaults(func=cmd_generate)
 
@@ -420,10 +450,11 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--method", default="pichs", help="planner (default pichs)")
     pl.add_argument("--no-presearch", action="store_true", help="ablation: rank gaps without C_pre")
     pl.add_argument("--no-mode-table", action="store_true", help="ablation: solve every mode afresh")
-    pl.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning budget [s] (default 100)")
-    pl.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the world's perturbation (default 0)")
+    pl.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S",
+                    help="planning budget [s] (default 100)")
+    pl.add_argument("--seed", type=SEED, default=0, metavar="N", help="seed of the world's perturbation (default 0)")
     pl.add_argument("--no-execute", action="store_true", help="plan only")
-    pl.add_argument("--mismatch", type=float, default=0.0, metavar="F",
+    pl.add_argument("--mismatch", type=number(0.0, 1.0, hi_open=True), default=0.0, metavar="F",
                     help="perturb mass, floor friction and force limit by +-F in the world (default 0)")
     pl.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     pl.add_argument("--html", default=None, metavar="FILE", help="save the execution as a Meshcat recording")
@@ -432,28 +463,32 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=cmd_plan)
 
     def fault_options(q):
-        q.add_argument("--noise", type=float, default=0.0, metavar="SIGMA", help="pose noise [m] (default 0)")
-        q.add_argument("--latency", type=float, default=0.0, metavar="S", help="motion-capture latency [s]")
-        q.add_argument("--drop", type=float, default=0.0, metavar="P", help="probability of a lost pose frame")
-        q.add_argument("--blackout", action="append", metavar="T:D", help="no pose frames from T for D seconds")
+        q.add_argument("--noise", type=number(*NOISE_M), default=0.0, metavar="SIGMA", help="pose noise [m] (default 0)")
+        q.add_argument("--latency", type=number(*LATENCY_S), default=0.0, metavar="S", help="motion-capture latency [s]")
+        q.add_argument("--drop", type=number(*DROP, hi_open=True), default=0.0, metavar="P",
+                       help="probability of a lost pose frame")
+        q.add_argument("--blackout", action="append", type=blackout, metavar="T:D",
+                       help="no pose frames from T for D seconds")
 
     hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
     hw.add_argument("scene", metavar="SCENE")
-    hw.add_argument("--lcm-url", required=True, metavar="URL", help="memq:// (one process) or udpm://239.255.76.67:7667?ttl=0")
+    hw.add_argument("--lcm-url", required=True, type=lcm_url, metavar="URL",
+                    help="memq:// (one process) or udpm://239.255.76.67:7667?ttl=0")
     hw.add_argument("--json", default=None, metavar="FILE", help="write the report (the fields of pichs plan)")
     hw.add_argument("--log", default=None, metavar="FILE", help="record the LCM traffic (EventLog)")
     hw.add_argument("--standin", action="store_true", help="simulate the robots and motion capture on the same bus")
     hw.add_argument("--html", default=None, metavar="FILE",
                     help="show the estimated poses in Meshcat (URL printed) and save them as a recording")
-    hw.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit [s]")
+    hw.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S", help="planning limit [s]")
     hw.add_argument("--quiet", action="store_true")
     fault_options(hw)
     hw.set_defaults(func=cmd_hardware)
 
     sh = sub.add_parser("sim-hardware", help="a Drake-simulated stand-in for the robots and the motion capture over LCM")
     sh.add_argument("scene", metavar="SCENE")
-    sh.add_argument("--lcm-url", required=True, metavar="URL")
-    sh.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S simulated seconds")
+    sh.add_argument("--lcm-url", required=True, type=lcm_url, metavar="URL")
+    sh.add_argument("--duration", type=number(0.0, MAX_TIME_S), default=0.0, metavar="S",
+                    help="stop after S simulated seconds (0: until Ctrl-C)")
     fault_options(sh)
     sh.set_defaults(func=cmd_sim_hardware)
 
@@ -465,11 +500,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
     bn.add_argument("--suite", default="nominal", help="nominal | dense30 | density8x8 | robots | mismatch | hardware")
-    bn.add_argument("--scenes", type=int, default=None, metavar="N", help="scenes per variant (default: per suite)")
-    bn.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    bn.add_argument("--scenes", type=number(1, 10_000, integer=True), default=None, metavar="N",
+                    help="scenes per variant (default: per suite)")
+    bn.add_argument("--seed", type=SEED, default=0, metavar="S", help="first seed (default 0)")
     bn.add_argument("--methods", default="pichs", help="all or a comma list (default pichs)")
-    bn.add_argument("--workers", type=int, default=1, metavar="K", help="parallel jobs (default 1)")
-    bn.add_argument("--time-limit", type=float, default=100.0, metavar="S", help="planning limit per run [s]")
+    bn.add_argument("--workers", type=number(1, 256, integer=True), default=1, metavar="K",
+                    help="parallel jobs (default 1)")
+    bn.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S", help="planning limit per run [s]")
     bn.add_argument("--out", default="out/bench", metavar="DIR", help="output directory (default out/bench)")
     bn.add_argument("--executor", default="process", help="process (default) or dask")
     bn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address")
@@ -480,7 +517,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
     w.add_argument("scene", metavar="SCENE")
-    w.add_argument("--width", type=float, default=None, help="W [m] (default: the scene's vehicle width)")
+    w.add_argument("--width", type=number(0.0, MAX_SIZE_M, lo_open=True), default=None,
+                   help="W [m] (default: the scene's vehicle width)")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
     w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
@@ -509,31 +547,83 @@ def install_log_filters() -> None:
         drake_log.addFilter(_NoDeformableHalfSpaceNotice())
 
 
+class DebugLog(logging.Handler):
+    """Where library warnings and log records go in the command line instead of stderr: nowhere by
+    default, appended to the file $PICHS_LOG when set, and stderr with PICHS_DEBUG=1. Numpy,
+    shapely, matplotlib and Drake warnings are for debugging, not for the user's one line."""
+
+    def __init__(self):
+        super().__init__(level=logging.DEBUG)
+        self.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s: %(message)s"))
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            if os.environ.get("PICHS_DEBUG"):
+                print(self.format(record), file=sys.stderr)
+            elif os.environ.get("PICHS_LOG"):
+                with open(os.environ["PICHS_LOG"], "a", encoding="utf-8") as fh:
+                    fh.write(self.format(record) + "\n")
+        except Exception:  # a log that cannot be written must not end the command
+            pass
+
+
+def route_library_output() -> None:
+    """Send Python warnings, library log records (numpy, shapely, matplotlib, Drake, dask) and
+    exceptions ignored in destructors to the DebugLog, not to stderr (idempotent)."""
+    install_log_filters()
+    logging.captureWarnings(True)
+    root = logging.getLogger()
+    if not any(isinstance(h, DebugLog) for h in root.handlers):
+        root.addHandler(DebugLog())
+    sys.unraisablehook = _log_unraisable
+
+
+def _log_unraisable(u) -> None:
+    """An exception raised where nobody can catch it (a destructor): logged at debug level."""
+    logging.getLogger("pichs").debug("ignored in %r: %s: %s", u.object, getattr(u.exc_type, "__name__", u.exc_type),
+                                     u.exc_value)
+
+
+def one_line(text: str) -> str:
+    """`text` on one line: line breaks and other control characters shown escaped, so an error is
+    always exactly one line on stderr (a file name or a value may contain a newline)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
-    install_log_filters()
+    route_library_output()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
-            parser.print_help()
-            return 2
+            raise InputError(f"{parser.prog}: a command is required (see {parser.prog} --help)")
         return int(args.func(args) or 0)
     except PichsError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(one_line(f"error: {e}"), file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
+    except SystemExit as e:
+        if not isinstance(e.code, str):  # --help, or an exit on purpose
+            raise
+        # pydrake turns a failed Drake assertion into SystemExit(message): an internal error too
+        return _internal_error(e)
     except Exception as e:  # a bug, not bad input: still one line unless debugging
-        if os.environ.get("PICHS_DEBUG"):
-            traceback.print_exc()
-        else:
-            print(f"internal error: {type(e).__name__}: {e} (set PICHS_DEBUG=1 for the traceback)",
-                  file=sys.stderr)
-        return 1
+        return _internal_error(e)
+
+
+def _internal_error(e: BaseException) -> int:
+    """Report a bug in one line (the traceback with PICHS_DEBUG=1); exit status 1."""
+    if os.environ.get("PICHS_DEBUG"):
+        traceback.print_exc()
+    else:
+        print(one_line(f"internal error: {type(e).__name__}: {e} (set PICHS_DEBUG=1 for the traceback)"),
+              file=sys.stderr)
+    return 1
 
 
 def print_json(obj) -> None:

@@ -52,6 +52,7 @@ class SuiteSpec:
     robot_radius: float = 0.18  # [m]
     robot_max_force: float = 80.0  # [N]
     fixed_fraction: float = 0.0  # share of obstacles that are fixed (racks, pillars)
+    count_range: tuple[int, int] = (3, 25)  # --obstacles accepted: fewer rarely block, more rarely fit
 
 
 PALLET = Kind("box", (1.1, 1.25), (0.75, 0.85), (15.0, 25.0), 0.25)
@@ -60,15 +61,15 @@ CARTON = Kind("box", (0.4, 0.65), (0.3, 0.5), (4.0, 12.0), 0.40)
 
 SUITES: dict[str, SuiteSpec] = {
     "nominal": SuiteSpec(room=(8.0, 5.0), obstacles=tuple(range(10, 16)), kinds=(PALLET, HALF_PALLET, CARTON)),
-    "dense30": SuiteSpec(room=(8.0, 5.0), obstacles=(30,), kinds=(
+    "dense30": SuiteSpec(room=(8.0, 5.0), obstacles=(30,), count_range=(5, 50), kinds=(
         Kind("box", (0.4, 0.8), (0.3, 0.6), (5.0, 15.0), 0.7),
         Kind("cylinder", (0.18, 0.3), (0, 0), (5.0, 12.0), 0.15),
         Kind("polygon", (0.3, 0.45), (0, 0), (5.0, 12.0), 0.15))),
-    "density8x8": SuiteSpec(room=(8.0, 8.0), obstacles=(15, 30, 45), kinds=(
+    "density8x8": SuiteSpec(room=(8.0, 8.0), obstacles=(15, 30, 45), count_range=(8, 45), kinds=(
         Kind("box", (0.5, 0.9), (0.4, 0.7), (20.0, 30.0), 0.8),
         Kind("cylinder", (0.2, 0.35), (0, 0), (20.0, 30.0), 0.1),
         Kind("polygon", (0.35, 0.55), (0, 0), (20.0, 30.0), 0.1))),
-    "hardware": SuiteSpec(room=(5.0, 6.0), obstacles=(6,), width=0.8, kinds=(
+    "hardware": SuiteSpec(room=(5.0, 6.0), obstacles=(6,), width=0.8, count_range=(3, 12), kinds=(
         Kind("box", (0.9, 1.2), (0.6, 0.8), (5.0, 12.0), 1.0),)),
 }
 
@@ -130,8 +131,9 @@ def generate(suite: str, seed: int, obstacles: int | None = None, robots: int | 
         if not 1 <= robots <= 8:
             raise InputError(f"robots must be between 1 and 8, got {robots}")
         spec = replace(spec, robots=int(robots))
-    if obstacles is not None and not (1 <= obstacles <= 80):
-        raise InputError(f"--obstacles must be between 1 and 80, got {obstacles}")
+    lo, hi = spec.count_range
+    if obstacles is not None and not (lo <= obstacles <= hi):
+        raise InputError(f"--obstacles must be between {lo} and {hi} for the {suite} suite, got {obstacles}")
     rng = np.random.default_rng([seed, sum(map(ord, suite))])
     k = int(obstacles) if obstacles is not None else int(rng.choice(spec.obstacles))
     for attempt in range(MAX_ATTEMPTS):

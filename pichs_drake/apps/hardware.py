@@ -20,6 +20,7 @@ from pichs_drake.apps.plan import plan_report
 from pichs_drake.apps.standin import Faults, add_standin
 from pichs_drake.config import controller_file, load_config
 from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.files import AtomicFile
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.pichs import Pichs, SearchConfig
 from pichs_drake.search.plan import SearchResult
@@ -31,19 +32,25 @@ from pichs_drake.world.lcm_station import HardwareConfig, make_hardware_station
 
 class TrafficLog:
     """Every message on the bus, written as an LCM EventLog (readable by lcm-logplayer); event
-    times are the loop's clock in microseconds."""
+    times are the loop's clock in microseconds. The log is written to a temporary file and renamed
+    to `path` when closed, so an earlier log of that name stays whole until then."""
 
     def __init__(self, lcm: DrakeLcm, path: str, clock):
-        self._log = lcm_py.EventLog(str(path), "w", overwrite=True)
+        self._out = AtomicFile(path)
+        self._log = lcm_py.EventLog(str(self._out.tmp), "w", overwrite=True)
         self._clock = clock
         lcm.SubscribeAllChannels(self._on)
 
     def _on(self, channel: str, data: bytes) -> None:
-        self._log.write_event(int(self._clock() * 1e6), channel, data)
+        if self._log is not None:
+            self._log.write_event(int(self._clock() * 1e6), channel, data)
 
     def close(self) -> None:
-        """Close the event log file."""
-        self._log.close()
+        """Close the event log and put it in place under its name."""
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+            self._out.commit()
 
 
 class HardwareSetup:
@@ -110,6 +117,10 @@ class HardwareSetup:
         """End the run: zero commands to every robot, handle pending bus messages, close the traffic log."""
         self.stop_all(ctx)
         self.lcm.HandleSubscriptions(0)
+        self.close_log()
+
+    def close_log(self) -> None:
+        """Close the traffic log, if one is open (it then holds every message up to now)."""
         if self.log is not None:
             self.log.close()
             self.log = None
@@ -153,6 +164,8 @@ def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log:
     except KeyboardInterrupt:
         hw.stop_all(runner.ctx)
         raise
+    finally:  # an interrupted run keeps the log of what happened until then
+        hw.close_log()
 
 
 def _report(status, reason, res: SearchResult | None, ex, hw: HardwareSetup, runner: ExecutionRunner,

@@ -68,8 +68,10 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
     return rep
 
 
-def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
-    """The whole pipeline on one scene; returns the report (a JSON-ready dict)."""
+def run_plan(scene: Scene, opt: RunOptions, progress=None, written: list | None = None) -> dict:
+    """The whole pipeline on one scene; returns the report (a JSON-ready dict). Each file it
+    writes (figures, recording) is appended to `written`, if given."""
+    written = [] if written is None else written
     if opt.method not in PLANNERS:
         raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
     cfg = replace(load_config(SearchConfig, controller_file("search.yaml", opt.search_config)),
@@ -81,7 +83,7 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
     if opt.figures and res.ranked:
         from pichs_drake.viz.plan_plot import save_ranked_gaps_png
 
-        save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png")
+        written.append(save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png"))
     if not opt.execute:
         return plan_report(res)
     if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
@@ -93,11 +95,12 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None) -> dict:
     runner = ExecutionRunner(scene, planner, exec_cfg, meshcat=rec.meshcat)
     rec.start(runner.station.visualizer)
     ex = runner.run(res, progress=lambda d: say({"phase": "executing", **d}))
-    rec.save()
+    if rec.save() is not None:
+        written.append(Path(opt.html))
     if opt.figures:
         from pichs_drake.viz.plan_plot import save_snapshot_strip_png
 
         states = [scene] + ex.snapshots
         titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
-        save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png")
+        written.append(save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png"))
     return plan_report(res, ex)

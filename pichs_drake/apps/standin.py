@@ -16,7 +16,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmSubscriberSystem
 
-from pichs_drake.errors import InputError
+from pichs_drake.apps.options import DROP, LATENCY_S, MAX_TIME_S, NOISE_M, RATE_HZ, in_range
 from pichs_drake.scene.model import Scene
 from pichs_drake.world import lcm_io
 from pichs_drake.world.station import StationConfig, make_station
@@ -33,21 +33,16 @@ class Faults:
     rate_hz: float = 50.0  # [Hz] motion-capture frame rate
     seed: int = 0
 
-    @staticmethod
-    def parse_blackout(text: str) -> tuple[float, float]:
-        """Parse a `--blackout` value `T:D` into (start [s], duration [s]); raises InputError if malformed."""
-        try:
-            t, d = (float(x) for x in text.split(":"))
-        except ValueError:
-            raise InputError(f"--blackout expects T:D in seconds, got {text!r}") from None
-        if t < 0 or d <= 0:
-            raise InputError(f"--blackout T:D needs T >= 0 and D > 0, got {text!r}")
-        return (t, d)
-
     def check(self) -> "Faults":
-        """Validate the fault values (raises InputError if out of range) and return self."""
-        if self.noise_m < 0 or self.latency_s < 0 or not 0.0 <= self.drop < 1.0:
-            raise InputError("--noise and --latency must be >= 0 and --drop in [0, 1)")
+        """Validate the fault values by the command line's rule (`apps.options.in_range`: finite and
+        in range; raises InputError naming the option) and return self."""
+        in_range(self.noise_m, "--noise", *NOISE_M)
+        in_range(self.latency_s, "--latency", *LATENCY_S)
+        in_range(self.drop, "--drop", *DROP, hi_open=True)
+        in_range(self.rate_hz, "rate_hz", *RATE_HZ)
+        for t, d in self.blackouts:
+            in_range(t, "--blackout T", 0.0, MAX_TIME_S)
+            in_range(d, "--blackout D", 0.0, MAX_TIME_S, lo_open=True)
         return self
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pichs_drake.errors import InfeasibleModeError, InputError
+from pichs_drake.files import atomic_write, read_input
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes import mechanics as mech
 from pichs_drake.modes.solve import (
@@ -201,17 +202,16 @@ class ModeTable:
             for k, e in self._entries.items()]}
 
     def save(self, path: str | Path) -> None:
-        """Write the table as JSON to `path`, creating parent directories as needed."""
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(self.to_json(), indent=1))
+        """Write the table as JSON to `path` (atomically), creating parent directories as needed."""
+        atomic_write(path, json.dumps(self.to_json(), indent=1))
 
     @staticmethod
     def load(path: str | Path, **kw) -> "ModeTable":
         """Read a table written by `save` (`kw`: ModeTable tolerances); raises InputError on a bad file."""
         try:
-            data = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as e:
-            raise InputError(f"{path}: not a ModeTable file ({e})") from None
+            data = json.loads(read_input(path, "ModeTable file"))
+        except (ValueError, RecursionError) as e:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+            raise InputError(f"{path}: not a ModeTable file ({str(e)[:80]})") from None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise InputError(f"{path}: not a {FORMAT} file")
         t = ModeTable(max_entries=int(data.get("max_entries", 300)), **kw)

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from pydrake.geometry import Meshcat, MeshcatParams
 
+from pichs_drake.files import atomic_write
+
 
 def start_meshcat(port: int | None = None) -> Meshcat:
     """A Meshcat server on localhost (a free port unless one is given); it runs headless."""
@@ -32,11 +34,8 @@ def save_recording_html(meshcat: Meshcat, visualizer, path: str | Path) -> Path:
 
 
 def write_html(meshcat: Meshcat, path: str | Path) -> Path:
-    """Write Meshcat's self-contained HTML page (scene and animation) to `path`."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(meshcat.StaticHtml(), encoding="utf-8")
-    return out
+    """Write Meshcat's self-contained HTML page (scene and animation) to `path`, atomically."""
+    return atomic_write(path, meshcat.StaticHtml())
 
 
 class Recording:

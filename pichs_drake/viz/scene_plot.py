@@ -11,6 +11,7 @@ import matplotlib.patches as mpatches
 import numpy as np
 from matplotlib.figure import Figure
 
+from pichs_drake.files import AtomicFile
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
 
@@ -89,9 +90,11 @@ def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, squee
 
 
 def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Lay out and write a figure (making the folder); returns the path."""
+    """Lay out and write a figure under exactly the name `path` (making the folder), atomically; the
+    format follows the suffix, PNG when there is none (matplotlib would append ".png" to the name).
+    Returns the path written."""
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    return out
+    fmt = Path(path).suffix.lower().lstrip(".") or "png"
+    with AtomicFile(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=fmt)
+    return Path(path)

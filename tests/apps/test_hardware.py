@@ -158,3 +158,33 @@ def test_standin_faults_drop_and_delay_frames():
     err = [math.hypot(b.x - s.obstacle(b.name).pose[0], b.y - s.obstacle(b.name).pose[1])
            for _, m in got for b in m.bodies if b.name.startswith("o")]
     assert 0.005 < float(np.median(err)) < 0.03
+
+
+def test_replay_of_a_log_with_a_huge_time_gap_finishes(tmp_path, capsys):
+    """Two pose frames 10^13 us apart (a corrupt or paused recording) used to be replayed by
+    stepping the estimator through 115 days: the pause is now shortened to MAX_GAP_S."""
+    import lcm as lcm_py
+
+    from pichs_drake.apps.replay import MAX_GAP_S, replay_times
+
+    s = load_scene(HW)
+    log = tmp_path / "gap.lcmlog"
+    ev = lcm_py.EventLog(str(log), "w", overwrite=True)
+    for k, t_us in enumerate((0, 50_000, 10**13, 10**13 + 50_000)):
+        ev.write_event(t_us, lcm_io.POSE_CHANNEL, lcm_io.pose_frame(t_us, k + 1, s.poses()).encode())
+    ev.close()
+    assert main(["replay", str(log), "--scene", str(HW)]) == 0
+    out = capsys.readouterr().out
+    assert "4 pose frames over 10000000.0 s" in out and f"1 pauses longer than {MAX_GAP_S:g} s shortened" in out
+    assert replay_times([0.0, 1.0, 1e7, 1e7 + 2.0]) == ([0.0, 1.0, 1.0 + MAX_GAP_S, 3.0 + MAX_GAP_S], 1)
+
+
+def test_replay_refuses_what_is_no_log_file(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for path in (fifo, "/dev/zero", tmp_path):
+        assert main(["replay", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(path) in err[0]
