@@ -4,15 +4,55 @@ of a sample patch (mechanics).
 
 Shapes come as ShapeArrays fields: V (n, K, 2) padded CCW core vertices, E (n, K, 2) edge vectors,
 rho (n,) sweep radii, k (n,) vertex counts (1 = a point core). Only the first k[j] vertices and
-edges of obstacle j are read. Compiled once and cached next to this file (first import ~10 s).
+edges of obstacle j are read. Compiled once and cached next to this file (first import ~10 s), or,
+where that folder and the user's cache are read-only, under the temporary directory.
 """
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 
+import numba
 import numpy as np
 from numba import njit
 
+
+def can_write_dir(path: str) -> bool:
+    """Whether a folder exists or can be made and takes a new file (numba's own test of a cache folder)."""
+    try:
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+        return True
+    except OSError:
+        return False
+
+
+def cache_fallback(in_tree: str, user_wide: str) -> str | None:
+    """The cache folder to give numba when it has none it can write: None when the package's
+    __pycache__ (`in_tree`) or the user's cache folder (`user_wide`) takes files, else a folder
+    under the temporary directory. (numba refuses to compile `cache=True` functions at all
+    without a writable cache: a read-only install with no writable $HOME.)"""
+    if can_write_dir(in_tree) or can_write_dir(user_wide):
+        return None
+    return os.path.join(tempfile.gettempdir(), f"pichs_drake_numba_{os.getuid() if hasattr(os, 'getuid') else 0}")
+
+
+def _use_writable_cache() -> None:
+    """Point numba at a writable cache folder (NUMBA_CACHE_DIR) before the kernels are declared,
+    unless the user chose one."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    from numba.misc.appdirs import AppDirs
+
+    user = AppDirs(appname="numba", appauthor=False).user_cache_dir
+    folder = cache_fallback(os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__"), user)
+    if folder is not None:
+        os.environ["NUMBA_CACHE_DIR"] = folder  # kept when numba reloads its config at each compile
+        numba.config.CACHE_DIR = folder
+
+
+_use_writable_cache()
 _NOPY = dict(cache=True, nogil=True, fastmath=False)
 
 
