@@ -281,9 +281,6 @@ def check_output(path: str | Path, inputs: Iterable[str | Path] = (), suffixes: 
     if not src.strip():
         raise OutputError("an output file name is empty")
     dest = Path(os.path.realpath(src))
-    if suffixes is not None and dest.suffix.lower() not in tuple(suffixes):
-        allowed = ", ".join(s or "none" for s in suffixes)
-        raise OutputError(f"{src}: unsupported file type {dest.suffix!r} (extensions: {allowed})")
     if os.path.lexists(dest):
         try:
             st = os.stat(dest)
@@ -296,6 +293,9 @@ def check_output(path: str | Path, inputs: Iterable[str | Path] = (), suffixes: 
         for inp in inputs:
             if inp and _same_file(dest, inp):
                 raise OutputError(f"{src}: is an input of this command; writing it would overwrite the input")
+    if suffixes is not None and dest.suffix.lower() not in tuple(suffixes):
+        allowed = ", ".join(s or "none" for s in suffixes)
+        raise OutputError(f"{src}: unsupported file type {dest.suffix!r} (extensions: {allowed})")
     _check_folder(dest.parent, src)
     return dest
 
