@@ -10,6 +10,7 @@ from conftest import SCENARIOS, base_scene_dict
 
 from pichs_drake.apps.cli import main
 from pichs_drake.errors import ScenarioError, brief
+from pichs_drake.files import MAX_INT_DIGITS
 from pichs_drake.scene.format import dump_scene, load_scene, parse_scene, save_scene
 
 
@@ -79,6 +80,7 @@ BAD = [
     # physical limits (docs/scenario-format.md, "Limits"): what the world cannot build is refused
     ("obstacles.2.radius", 1e-300, "obstacles[2].radius"),
     ("obstacles.0.size", [0.8, 0.005], "obstacles[0].size[1]"),
+    ("obstacles.0.size", [0.8, 1e-300], "obstacles[0].size[1]"),  # a sliver that passed through others
     ("obstacles.0.size", [60.0, 0.5], "obstacles[0].size[0]"),
     ("workspace.size", [1.7e308, 4.0], "workspace.size[0]"),
     ("workspace.size", [6.0, 51.0], "workspace.size[1]"),
@@ -161,7 +163,7 @@ def test_not_yaml_and_missing_file(tmp_path, capsys):
     assert "expected a mapping" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("path,value,field", BAD[::4])
+@pytest.mark.parametrize("path,value,field", BAD[::4], ids=[f"{p}={brief(v)}"[:40] for p, v, _ in BAD[::4]])
 def test_validate_command_exits_2_with_one_line(tmp_path, capsys, path, value, field):
     d = base_scene_dict()
     _set(d, path, value if value is _DEL else copy.deepcopy(value))
@@ -169,6 +171,9 @@ def test_validate_command_exits_2_with_one_line(tmp_path, capsys, path, value, f
     assert main(["validate", str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
+    if isinstance(value, int) and value >= 10**MAX_INT_DIGITS:  # refused by the loader: named by its line
+        assert str(f) in err[0] and "digits is too large" in err[0]
+        return
     assert str(f) in err[0] and field in err[0]
 
 
