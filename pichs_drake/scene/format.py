@@ -198,9 +198,10 @@ def parse_scene(data: Any, source: str = "<scene>") -> Scene:
 
     ph_d = root.get("physics", {}) or {}
     ph_d = rd.mapping(ph_d, "physics")
-    rd.unknown_keys(ph_d, [f.name for f in dataclasses.fields(Physics)], "physics")
-    physics = Physics(**{k: rd.number(ph_d[k], f"physics.{k}", positive=True, lo=lo if lo > 0 else None, hi=hi)
-                         for k, (lo, hi) in PHYSICS_RANGES.items() if k in ph_d})
+    names = [f.name for f in dataclasses.fields(Physics)]
+    rd.unknown_keys(ph_d, names, "physics")
+    physics = Physics(**{k: rd.number(ph_d[k], f"physics.{k}", positive=True, lo=PHYSICS_RANGES[k][0] or None,
+                                      hi=PHYSICS_RANGES[k][1]) for k in names if k in ph_d})
 
     scene = Scene(name=name, workspace=workspace, vehicle=vehicle, robots=robots, obstacles=obstacles,
                   physics=physics)
