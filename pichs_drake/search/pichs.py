@@ -215,8 +215,9 @@ class Pichs:
                                                  lambda n: budget.out_of_time() or n >= sims_left)
                 sims += used
                 if stopped:
-                    return done("budget_exhausted", [], root,
-                                "time limit" if sims < budget.sim_calls else "simulation budget", ranked0)
+                    why = "cancelled" if budget.cancelled() else \
+                        "time limit" if sims < budget.sim_calls else "simulation budget"
+                    return done("budget_exhausted", [], root, why, ranked0)
                 for ln in lanes:  # children in lane order: one validated push per obstacle and gap
                     if ln.hit is None:
                         continue

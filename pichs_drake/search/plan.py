@@ -3,6 +3,7 @@ budget (a wall-clock deadline and simulation calls) that every planner honours."
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 from pichs_drake.evalsim.rollout import EvalResult
@@ -14,19 +15,26 @@ from pichs_drake.wccg.graph import FrontierGap
 @dataclass(frozen=True)
 class Budget:
     """What a search may still spend: until `deadline_s` (a time.perf_counter() reading [s]) and
-    `sim_calls` EvalSim rollouts. Passed down explicitly, so a planner holds no budget of its own."""
+    `sim_calls` EvalSim rollouts, unless `cancel()` says stop first (the execution's planner worker
+    after an e-stop). Passed down explicitly, so a planner holds no budget of its own. Every planner
+    checks `out_of_time()` between rollouts, so a cancelled search ends within one batch of rollouts."""
 
     deadline_s: float
     sim_calls: int
+    cancel: Callable[[], bool] | None = None  # True: stop now (the result is budget_exhausted, "cancelled")
 
     @staticmethod
-    def starting_now(time_limit_s: float, sim_calls: int) -> "Budget":
-        """A budget of `time_limit_s` [s] from now and `sim_calls` rollouts."""
-        return Budget(time.perf_counter() + time_limit_s, int(sim_calls))
+    def starting_now(time_limit_s: float, sim_calls: int, cancel: Callable[[], bool] | None = None) -> "Budget":
+        """A budget of `time_limit_s` [s] from now and `sim_calls` rollouts (`cancel`: see the class)."""
+        return Budget(time.perf_counter() + time_limit_s, int(sim_calls), cancel)
+
+    def cancelled(self) -> bool:
+        """The caller asked the search to stop."""
+        return self.cancel is not None and bool(self.cancel())
 
     def out_of_time(self) -> bool:
-        """The deadline has passed."""
-        return time.perf_counter() > self.deadline_s
+        """The deadline has passed, or the search was cancelled."""
+        return time.perf_counter() > self.deadline_s or self.cancelled()
 
     def spent(self, sim_calls: int) -> "Budget":
         """What is left after `sim_calls` more rollouts (the deadline stays)."""

@@ -253,3 +253,18 @@ def test_budgets_end_the_search_honestly():
     assert r.sim_calls == sum(t["simulated"] for t in r.trace)
     r = Pichs(s, SearchConfig(time_limit_s=0.0)).plan()
     assert r.status == "budget_exhausted" and r.reason == "time limit" and r.sim_calls == 0
+
+
+def test_a_cancelled_search_stops_between_rollouts():
+    """Budget.cancel (the execution's planner worker after an e-stop): a search told to stop after
+    its first batch of rollouts ends there, budget_exhausted with the reason "cancelled"."""
+    from pichs_drake.search.plan import Budget
+
+    s = load_scene(SCENES / "two_doors.yaml")
+    p = Pichs(s)
+    full = p.plan()
+    assert full.status == "success" and full.sim_calls > SearchConfig().workers
+    calls = []
+    r = p.plan(budget=Budget.starting_now(100.0, 200, cancel=lambda: calls.append(1) or len(calls) > 1))
+    assert r.status == "budget_exhausted" and r.reason == "cancelled"
+    assert 1 <= r.sim_calls <= SearchConfig().workers and not r.plan
