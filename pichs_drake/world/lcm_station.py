@@ -2,7 +2,7 @@
 
     robot_cmd_W --> SafetyFilter --> LcmPublisherSystem(PICHS_CMD, 20 Hz)
     LcmSubscriberSystem(PICHS_POSE) --> PoseEstimator --> obstacle_poses_W, robot_poses_W
-    LcmSubscriberSystem(PICHS_ESTOP) --> SafetyFilter
+    LcmSubscriberSystem(PICHS_ESTOP) --> SafetyFilter --> estop (the latched e-stop, for the supervisor)
     LcmInterfaceSystem (pumps the bus while the Simulator advances)
 
 Safety: a robot whose pose is older than `stale_s` (0.25 s) gets a zero command; pose jumps faster
@@ -120,11 +120,31 @@ class PoseEstimator(LeafSystem):
         out.SetFromVector(np.minimum(context.get_time() - st, 1e9))
 
 
+@dataclass(frozen=True)
+class EStop:
+    """The e-stop as latched from PICHS_ESTOP messages: `stop` holds until a message with stop =
+    false; `utime` and `reason` are the latching message's."""
+
+    stop: bool = False
+    utime: int = 0  # [us] the message's (sender's clock); 0: none yet
+    reason: str = ""
+
+
+def latch_estop(latched: EStop, msg) -> EStop:
+    """The e-stop after `msg` (the subscriber's last estop_t): a new, well-formed message (utime > 0
+    and not the latched one's) replaces the latch; anything else leaves it."""
+    if msg.utime > 0 and msg.utime != latched.utime:
+        return EStop(bool(msg.stop), int(msg.utime), str(msg.reason))
+    return latched
+
+
 class SafetyFilter(LeafSystem):
     """Commands to PICHS_CMD: zero for a robot with a stale pose or under e-stop; speed and
     acceleration limited otherwise.
 
-    State (discrete): the last command sent (3 per robot). Abstract state: e-stop latched.
+    State (discrete): the last command sent (3 per robot). Abstract state: the e-stop latched
+    (EStop). Output `estop` is the latch with the input's message applied (the update latches the
+    same at its next period: the supervisor sees an e-stop no later than this filter acts on it).
 
     .. pydrake_system::
 
@@ -136,6 +156,7 @@ class SafetyFilter(LeafSystem):
         output_ports:
         - command          (pichs_lcm.command_t)
         - robot_cmd_sent_W (3 per robot: what was sent)
+        - estop            (EStop)
     """
 
     def __init__(self, scene: Scene, cfg: HardwareConfig):
@@ -147,22 +168,23 @@ class SafetyFilter(LeafSystem):
         self._age = self.DeclareVectorInputPort("robot_pose_age_s", n)
         self._estop = self.DeclareAbstractInputPort("estop", AbstractValue.Make(lcm_io.estop_t()))
         self._sent = self.DeclareDiscreteState(3 * n)
-        self._stop = self.DeclareAbstractState(AbstractValue.Make({"stop": False, "utime": 0}))
+        self._stop = self.DeclareAbstractState(AbstractValue.Make(EStop()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(cfg.command_period_s, 0.0, self._update)
         self.DeclareAbstractOutputPort("command", lambda: AbstractValue.Make(lcm_io.command_t()), self._out)
         self.DeclareStateOutputPort("robot_cmd_sent_W", self._sent)
+        self.DeclareAbstractOutputPort("estop", lambda: AbstractValue.Make(EStop()), self._out_estop)
+
+    def _latched(self, context) -> EStop:
+        return latch_estop(context.get_abstract_state(int(self._stop)).get_value(), self._estop.Eval(context))
 
     def _update(self, context, state) -> None:
         cfg = self._cfg
-        e = self._estop.Eval(context)
-        stop = dict(context.get_abstract_state(int(self._stop)).get_value())
-        if e.utime > 0 and e.utime != stop["utime"]:  # a new, well-formed e-stop message
-            stop = {"stop": bool(e.stop), "utime": e.utime}
+        stop = self._latched(context)
         prev = context.get_discrete_state(self._sent).get_value().reshape(-1, 3)
         want = self._cmd.Eval(context).reshape(-1, 3).copy() if self._cmd.HasValue(context) else np.zeros_like(prev)
         age = self._age.Eval(context)
         for i in range(len(want)):
-            if stop["stop"] or not age[i] <= cfg.stale_s:
+            if stop.stop or not age[i] <= cfg.stale_s:
                 want[i] = 0.0
                 continue
             sp = math.hypot(*want[i, :2])
@@ -177,9 +199,12 @@ class SafetyFilter(LeafSystem):
 
     def _out(self, context, out) -> None:
         sent = context.get_discrete_state(self._sent).get_value().reshape(-1, 3)
-        stop = context.get_abstract_state(int(self._stop)).get_value()["stop"]
+        stop = context.get_abstract_state(int(self._stop)).get_value().stop
         out.set_value(lcm_io.command(int(context.get_time() * 1e6),
                                      {n: (*sent[i], not stop) for i, n in enumerate(self._names)}))
+
+    def _out_estop(self, context, out) -> None:
+        out.set_value(self._latched(context))
 
 
 @dataclass
@@ -232,6 +257,7 @@ def make_hardware_station(scene: Scene, lcm, cfg: HardwareConfig | None = None) 
     b.ExportOutput(est.GetOutputPort("obstacle_poses_W"), "obstacle_poses_W")
     b.ExportOutput(est.GetOutputPort("robot_poses_W"), "robot_poses_W")
     b.ExportOutput(safe.GetOutputPort("robot_cmd_sent_W"), "robot_cmd_sent_W")
+    b.ExportOutput(safe.GetOutputPort("estop"), "estop")
     d = b.Build()
     d.set_name(f"hardware_station[{scene.name}]")
     return HardwareStation(scene, d, est, safe, lcm)
