@@ -19,3 +19,4 @@ adapt_mass_factor: 1.5         # [-] ... is believed this much heavier in the re
 adapt_max_factor: 3.0          # [-] ... up to this multiple of its modelled mass
 mismatch: 0.0                  # [-] relative perturbation of mass, floor friction and force limit
 seed: 0                        # [-] draws the perturbation's signs
+estop_hold_s: 0.5              # [s] after an e-stop the robots are held (zero commands) this long before the run ends

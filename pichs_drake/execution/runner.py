@@ -20,6 +20,13 @@ around a back end (the simulated world, `SimulatedWorld`, or the LCM loop of `ap
 the same ports) and advances the Simulator until the SupervisorSystem is done; its only action on
 the world is to bring the vehicle to its start when the SupervisorSystem asks for it. Success:
 corridor open and the vehicle reached the goal without touching an obstacle.
+
+Plans come from the planner service (`planner_service.py`, a worker process), never from inside
+the update. How the world's time relates to the planner's is the back end's `waits_for_planner`:
+a simulated world waits (no simulated time passes while the planner works, results as when the
+search ran in-line); the hardware loop does not: it runs on while the planner works, the robots
+held, and when it is not paced by the wall clock anyway (`realtime` False: the stand-in), it runs
+at real time while a plan is pending, so that a plan of 5 s is 5 s of the loop's time.
 """
 from __future__ import annotations
 
@@ -33,6 +40,7 @@ from pydrake.systems.primitives import Adder
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import TransitFollower
+from pichs_drake.execution.planner_service import PlannerService
 from pichs_drake.execution.supervisor import (
     VEHICLE,
     ExecConfig,
@@ -49,7 +57,7 @@ from pichs_drake.world.station import StationConfig, make_station
 class ExecResult:
     """What the execution did and measured."""
 
-    status: str  # success | execution_failed
+    status: str  # success | execution_failed | estopped (| infeasible | budget_exhausted: the first plan, asked for by the supervisor)
     reason: str
     execution_time_s: float  # simulated time
     replans: int
@@ -62,6 +70,11 @@ class ExecResult:
     snapshots: list[Scene] = field(default_factory=list)  # observed after each push
     clearing_time_s: float = 0.0  # simulated time until the corridor was open (before parking and the drive)
     replan_reasons: list[str] = field(default_factory=list)  # why each replan happened
+    search: SearchResult | None = None  # the first plan, when the supervisor asked for it (`run(None)`)
+    planning_wall_s: float = 0.0  # [s] wall time of the planner service's requests (replans; the first plan with run(None))
+    estop_at_s: float | None = None  # [s] when an e-stop latched (the run's clock), else None
+    estop_reason: str = ""
+    estop_phase: str = ""  # the supervisor's phase it interrupted
 
 
 def perturbed(scene: Scene, mismatch: float, seed: int) -> Scene:
@@ -81,13 +94,15 @@ class SimulatedWorld:
     vehicle as a body, waiting outside the room) at ExecConfig.time_step_s.
 
     A back end (this, or apps.hardware.HardwareSetup) gives the runner: `world` (the scene its
-    station carries), `station` (ports robot_cmd_W in, obstacle_poses_W and robot_poses_W out),
-    `controller_scene` (the bodies of `world` with the planner's physics), `drives_vehicle`,
-    `realtime`, and `populate(builder)`, `initialize(diagram, ctx)`, `bring_vehicle(ctx)`,
+    station carries), `station` (ports robot_cmd_W in, obstacle_poses_W and robot_poses_W out,
+    optionally `estop`), `controller_scene` (the bodies of `world` with the planner's physics),
+    `drives_vehicle`, `realtime`, `waits_for_planner` (module docstring), and `populate(builder)`,
+    `attach(builder, supervisor)`, `initialize(diagram, ctx)`, `bring_vehicle(ctx)`,
     `finish(diagram, ctx)`."""
 
     drives_vehicle = True
     realtime = False
+    waits_for_planner = True
 
     def __init__(self, scene: Scene, cfg: ExecConfig, meshcat=None):
         self.world = with_vehicle(perturbed(scene, cfg.mismatch, cfg.seed))
@@ -97,6 +112,9 @@ class SimulatedWorld:
     def populate(self, builder) -> None:
         """Add the world's diagram."""
         builder.AddSystem(self.station.diagram)
+
+    def attach(self, builder, supervisor) -> None:
+        """Nothing reads the supervisor's status in simulation."""
 
     def initialize(self, diagram, ctx) -> None:
         """Every body at its scene pose, at rest."""
@@ -122,13 +140,14 @@ class ExecutionRunner:
         self.push_cfg = replace(planner.evalsim.cfg, horizon_s=self.cfg.push_horizon_s)
         self.backend = backend or SimulatedWorld(scene, self.cfg, meshcat)
         self.world, self.station = self.backend.world, self.backend.station
+        self.service = PlannerService(planner, wait=self.backend.waits_for_planner)
         n = len(self.world.robots)
         b = DiagramBuilder()
         self.backend.populate(b)
         self.controller = b.AddSystem(PushController(self.backend.controller_scene, self.push_cfg.mpc))
         self.reference = b.AddSystem(TwistReference())
         self.follower = b.AddSystem(TransitFollower(n))
-        self.supervisor = b.AddSystem(SupervisorSystem(scene, self.world, planner, self.controller, self.cfg,
+        self.supervisor = b.AddSystem(SupervisorSystem(scene, self.world, self.service, self.controller, self.cfg,
                                                        self.push_cfg, drive=self.backend.drives_vehicle))
         add = b.AddSystem(Adder(2, 3 * n))
         d, sup = self.station.diagram, self.supervisor
@@ -143,6 +162,9 @@ class ExecutionRunner:
         b.Connect(self.controller.GetOutputPort("robot_cmd_W"), add.get_input_port(0))
         b.Connect(self.follower.GetOutputPort("robot_cmd_W"), add.get_input_port(1))
         b.Connect(add.get_output_port(0), d.GetInputPort("robot_cmd_W"))
+        if d.HasOutputPort("estop"):
+            b.Connect(d.GetOutputPort("estop"), sup.GetInputPort("estop"))
+        self.backend.attach(b, sup)
         self.diagram = b.Build()
         self.ctx = self.diagram.CreateDefaultContext()
         self.backend.initialize(self.diagram, self.ctx)
@@ -170,24 +192,37 @@ class ExecutionRunner:
                 return True
         return False
 
-    def run(self, result: SearchResult, progress=None, step_s: float = 0.1) -> ExecResult:
-        """Load `result.plan` into the SupervisorSystem and advance the world until it is done."""
+    def run(self, result: SearchResult | None, progress=None, step_s: float = 0.1) -> ExecResult:
+        """Load `result.plan` into the SupervisorSystem (None: the supervisor asks the planner
+        service for the first plan from the observed poses) and advance the world until it is done.
+        The planner service is closed at the end."""
         sup = self.supervisor
-        sup.start(self.ctx, result.plan)
-        started = 0
-        while True:
-            p = sup.progress(self.ctx)
-            if p.phase == "done":
-                break
-            now = len(p.executed) + (p.task is not None)
-            if progress is not None and now > started and p.task is not None:
-                progress({"task": now, "obstacle": p.task.obstacle, "replans": p.replans})
-            started = max(started, now)
-            if p.phase == "enter":  # the vehicle arrives at the room's entrance
-                self.backend.bring_vehicle(self.ctx)
-            self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
-        obs = self.observed()
-        self.backend.finish(self.diagram, self.ctx)
+        sup.start(self.ctx, None if result is None else result.plan)
+        pace = not (self.backend.waits_for_planner or self.backend.realtime)
+        started, paced = 0, False
+        try:
+            while True:
+                p = sup.progress(self.ctx)
+                if p.phase == "done":
+                    break
+                now = len(p.executed) + (p.task is not None)
+                if progress is not None and now > started and p.task is not None:
+                    progress({"task": now, "obstacle": p.task.obstacle, "replans": p.replans})
+                started = max(started, now)
+                if p.phase == "enter":  # the vehicle arrives at the room's entrance
+                    self.backend.bring_vehicle(self.ctx)
+                if pace and paced != (p.phase == "planning"):  # real time while the planner works
+                    paced = not paced
+                    self.sim.set_target_realtime_rate(1.0 if paced else 0.0)
+                    self.sim.ResetStatistics()
+                self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
+            obs = self.observed()
+            self.backend.finish(self.diagram, self.ctx)
+        finally:
+            if paced:
+                self.sim.set_target_realtime_rate(0.0)
+            self.service.close()
         return ExecResult(p.status, p.reason, self.ctx.get_time(), p.replans, list(p.executed),
                           {o.name: o.pose for o in obs.obstacles}, p.corridor_exists, p.reached, p.touched,
-                          p.sims, list(p.snapshots), p.clearing_time_s, list(p.reasons))
+                          p.sims, list(p.snapshots), p.clearing_time_s, list(p.reasons), p.search,
+                          self.service.totals()["planning_wall_s"], p.estop_at_s, p.estop_reason, p.estop_phase)

@@ -6,9 +6,19 @@ input ports and moves the plan on; its outputs drive the controllers.
     station.robot_poses_W    -+                  -> reference_params -> TwistReference -> PushController
                                                  -> paths            -> TransitFollower
 
+The search never runs in the update: a plan (the first one when `start` got none, and every
+replan) is a request to the planner service (`planner_service.PlannerService`, a worker process);
+the Context holds the id of the request it waits for, and a later tick picks the result up. While
+it waits the robots hold (no push mode, no paths: zero commands). A simulated world waits for the
+planner (the service's `wait`): the result is there at the tick that asked for it.
+
+    station.estop (hardware only) ---> SupervisorSystem -> status (phase, task k of n, replans, request)
+
 Phases (`Progress.phase`):
   next    - the planner's goal holds (a corridor W + 2 corridor_margin_m wide): end (then park, enter, drive); else take the next task of the
-            queue, or replan from the observed state when it is empty (at most max_replans times);
+            queue, or ask for a plan (the first one), or a replan from the observed state when it is
+            empty (at most max_replans times);
+  planning - waits for the planner's result, robots held; a plan picked up starts at the next tick;
   transit - the robots follow paths planned from the observed poses, one after another;
   push    - the same controller and stop rules as EvalSim (evalsim.PushMonitor every chunk_s, up to
             push_horizon_s), then settle (settle_s);
@@ -19,6 +29,8 @@ Phases (`Progress.phase`):
             `runner.ExecutionRunner`, brings it there; on hardware nobody drives a vehicle);
   drive   - the vehicle follows the widest corridor to its goal disk; a touch is recorded;
   done    - status and reason final.
+An e-stop (input `estop` latched: hardware) in any phase cancels the pending request and holds
+every robot (phase `estopped`, status estopped) for estop_hold_s, then done.
 """
 from __future__ import annotations
 
@@ -35,14 +47,17 @@ from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
 from pichs_drake.errors import UnreachableError
 from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor
+from pichs_drake.execution.planner_service import PlannerService
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Robot, Scene
-from pichs_drake.search.plan import PushTask
+from pichs_drake.search.plan import PushTask, SearchResult
 from pichs_drake.wccg.graph import WCCG
+from pichs_drake.world.lcm_station import EStop
 
 VEHICLE = "vehicle"
+OK_PLANS = ("success", "already_clear")
 
 
 @dataclass
@@ -70,6 +85,7 @@ class ExecConfig:
     adapt_max_factor: float = 3.0  # [-] ... up to this multiple of its modelled mass
     mismatch: float = 0.0  # [-] relative perturbation of mass, floor friction and force limit
     seed: int = 0  # [-] draws the perturbation's signs
+    estop_hold_s: float = 0.5  # [s] after an e-stop the robots are held (zero commands) this long before the run ends
 
 
 def with_vehicle(scene: Scene) -> Scene:
@@ -148,13 +164,38 @@ def park_goals(obs: Scene, corridor: list[tuple[float, float]], clearance_m: flo
     return goals
 
 
+PHASES = {"idle": "idle", "next": "executing", "transit": "executing", "push": "executing", "settle": "executing",
+          "judge": "executing", "park": "driving", "enter": "driving", "drive": "driving", "estopped": "estopped",
+          "done": "done"}  # the supervisor's phase -> the run's phase as operators see it (planning: run_status)
+
+
+def run_status(p: Progress) -> dict:
+    """What operators see of the run (the status channel): `phase` (planning | replanning |
+    executing | driving | estopped | done; idle before the start), `step` (the supervisor's phase),
+    push `task` of `tasks` (0 of n between pushes), its `obstacle`, `replans`, the plan `request`
+    awaited, and the run's `status` and `reason` once known."""
+    if p.phase == "planning" or (p.phase == "next" and not p.planned):
+        phase = "replanning" if p.request_kind == "replan" else "planning"
+    else:
+        phase = PHASES[p.phase]
+    running = p.task is not None
+    return {"phase": phase, "step": p.phase, "task": len(p.executed) + 1 if running else 0,
+            "tasks": len(p.executed) + running + len(p.queue), "obstacle": p.task.obstacle if running else "",
+            "replans": p.replans, "request": p.request, "status": p.status, "reason": p.reason,
+            "corridor": p.corridor_exists}
+
+
 @dataclass
 class Progress:
     """The SupervisorSystem's state: where the plan stands. Scenes, tasks and arrays in it are never
     mutated in place (they are replaced), so a copy copies only the containers."""
 
-    phase: str = "idle"  # idle | next | transit | push | settle | judge | park | enter | drive | done
+    phase: str = "idle"  # idle | next | planning | transit | push | settle | judge | park | enter | drive | estopped | done
     queue: list = field(default_factory=list)  # PushTasks still to run
+    planned: bool = False  # a plan was loaded or made (else `next` asks for the first one)
+    request: int | None = None  # the planner service's request the supervisor waits for (phase planning)
+    request_kind: str = ""  # plan (the first) | replan
+    search: SearchResult | None = None  # the first plan, when the supervisor asked for it
     belief: Scene | None = None  # the planner's model (masses adapted from what the pushes did)
     executed: list = field(default_factory=list)  # PushTasks run
     snapshots: list = field(default_factory=list)  # observed after each task
@@ -179,6 +220,9 @@ class Progress:
     clearing_time_s: float = 0.0
     reached: bool = False
     touched: bool = False
+    estop_at_s: float | None = None  # [s] when the e-stop latched (the tick that saw it)
+    estop_reason: str = ""  # the e-stop message's reason
+    estop_phase: str = ""  # the phase it interrupted
 
     def __deepcopy__(self, memo):
         out = copy.copy(self)
@@ -197,25 +241,31 @@ class SupervisorSystem(LeafSystem):
         input_ports:
         - obstacle_poses_W   (3 per obstacle of the world)
         - robot_poses_W      (3 per robot of the world, the vehicle last)
+        - estop              (abstract world.lcm_station.EStop; unconnected: none)
         output_ports:
         - push_mode          (PushController.mode_vector; zero: nobody pushes)
         - reference_params   (TwistReference's input)
         - paths              (abstract {robot index: TimedPath}, TransitFollower's input)
+        - status             (abstract dict, `run_status`: phase, task k of n, replans, request)
 
     `world` is the scene the station simulates (with the vehicle); `scene` the planner's model;
-    `controller` the PushController it drives (for its mode vectors); `drive` False on hardware."""
+    `service` the planner service (its `planner`: the scene's); `controller` the PushController it
+    drives (for its mode vectors); `drive` False on hardware."""
 
-    def __init__(self, scene: Scene, world: Scene, planner, controller, cfg: ExecConfig, push_cfg: EvalSimConfig,
-                 drive: bool = True):
+    def __init__(self, scene: Scene, world: Scene, service: PlannerService, controller, cfg: ExecConfig,
+                 push_cfg: EvalSimConfig, drive: bool = True):
         super().__init__()
         self.scene, self.world, self.cfg, self.push_cfg, self.drive = scene, world, cfg, push_cfg, drive
-        self._planners = {self._masses(scene): planner}  # a cache: the planner follows from the belief
+        self.service = service
+        # the goal test and the push-success tests depend on the configurations only (not the masses)
+        self._planner = service.planner
         self._controller = controller
         self._names_obs = [o.name for o in world.obstacles]
         self._names_rob = [r.name for r in world.robots]
         self._index = {n: i for i, n in enumerate(self._names_rob)}
         self._obs_in = self.DeclareVectorInputPort("obstacle_poses_W", 3 * len(world.obstacles))
         self._rob_in = self.DeclareVectorInputPort("robot_poses_W", 3 * len(world.robots))
+        self._estop_in = self.DeclareAbstractInputPort("estop", AbstractValue.Make(EStop()))
         self._state = self.DeclareAbstractState(AbstractValue.Make(Progress()))
         state_only = {self.abstract_state_ticket(self._state)}
         n_mode = controller.GetInputPort("push_mode").size()
@@ -223,26 +273,23 @@ class SupervisorSystem(LeafSystem):
         self.DeclareVectorOutputPort("reference_params", 7, self._calc_ref, prerequisites_of_calc=state_only)
         self.DeclareAbstractOutputPort("paths", lambda: AbstractValue.Make({}), self._calc_paths,
                                        prerequisites_of_calc=state_only)
+        self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make({}), self._calc_status,
+                                       prerequisites_of_calc=state_only)
         self.DeclarePeriodicUnrestrictedUpdateEvent(cfg.tick_s, 0.0, self._tick)
 
     # ------------------------------------------------------------------------------------ access
 
-    @staticmethod
-    def _masses(scene: Scene) -> tuple:
-        return tuple(o.mass for o in scene.obstacles)
-
     def planner_for(self, belief: Scene):
-        """The planner for a belief (the scene's planner rebuilt for its masses, `Pichs.with_scene`;
-        cached per set of masses: derived from the state, not state of its own)."""
-        key = self._masses(belief)
-        if key not in self._planners:
-            self._planners[key] = next(iter(self._planners.values())).with_scene(belief)
-        return self._planners[key]
+        """The planner a replan from `belief` uses (`PlannerService.planner_for`: derived from the
+        belief held in the state, not state of its own)."""
+        return self.service.planner_for(belief)
 
-    def start(self, root_context, plan: list[PushTask]) -> None:
-        """Load a plan into the supervisor's state in `root_context`; it starts at the next tick."""
+    def start(self, root_context, plan: list[PushTask] | None) -> None:
+        """Load a plan into the supervisor's state in `root_context` (None: ask the planner for the
+        first one from the observed poses); it starts at the next tick."""
         ctx = self.GetMyMutableContextFromRoot(root_context)
-        ctx.get_mutable_abstract_state(self._state).set_value(Progress(phase="next", queue=list(plan), belief=self.scene))
+        ctx.get_mutable_abstract_state(self._state).set_value(
+            Progress(phase="next", queue=list(plan or []), belief=self.scene, planned=plan is not None))
 
     def progress(self, root_context) -> Progress:
         """The state in `root_context` (read only)."""
@@ -258,6 +305,9 @@ class SupervisorSystem(LeafSystem):
     def _calc_paths(self, context, out) -> None:
         out.set_value(dict(context.get_abstract_state(self._state).get_value().paths))
 
+    def _calc_status(self, context, out) -> None:
+        out.set_value(run_status(context.get_abstract_state(self._state).get_value()))
+
     # ---------------------------------------------------------------------------------- the tick
 
     def _tick(self, context, state) -> None:
@@ -269,10 +319,14 @@ class SupervisorSystem(LeafSystem):
         q_rob = self._rob_in.Eval(context).reshape(-1, 3)
         poses = {n: tuple(map(float, q)) for n, q in zip(self._names_obs, q_obs)}
         poses.update({n: tuple(map(float, q)) for n, q in zip(self._names_rob, q_rob)})
+        if p.phase != "estopped" and self._estop_in.HasValue(context):
+            e = self._estop_in.Eval(context)
+            if e.stop:
+                return self._estop(p, t, poses, e)
         for _ in range(6):  # phases that end at once hand on within the tick
             phase = p.phase
             getattr(self, "_" + phase)(p, t, poses, q_rob)
-            if p.phase == phase or p.phase == "done":
+            if p.phase == phase or p.phase == "done" or phase == "planning":  # a new plan starts at the next tick
                 break
 
     @staticmethod
@@ -282,18 +336,15 @@ class SupervisorSystem(LeafSystem):
     def _next(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         cfg = self.cfg
         obs = self._observed(p, poses)
-        if self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:  # the planner's goal (W + 2 margin)
+        if self._planner.goal_wccg(obs).query(corridor=False).connected:  # the planner's goal (W + 2 margin)
             return self._end(p, t, obs, "success", "corridor open", drive=True)
         if not p.queue:
+            if not p.planned:
+                return self._request(p, obs, "plan")
             if p.replans >= cfg.max_replans:
                 return self._end(p, t, obs, "execution_failed", "the corridor is still closed", drive=False)
             p.replans += 1
-            new = self.planner_for(p.belief).plan(state=obs)
-            p.sims += new.sim_calls
-            if new.status not in ("success", "already_clear"):
-                return self._end(p, t, obs, "execution_failed", f"replan: {new.status} ({new.reason})", drive=False)
-            p.queue = list(new.plan)
-            return
+            return self._request(p, obs, "replan")
         task = p.queue.pop(0)
         p.task, p.before = task, obs
         pre, p.contacts = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
@@ -307,6 +358,43 @@ class SupervisorSystem(LeafSystem):
         p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
         p.phase = "transit"
+
+    def _request(self, p: Progress, obs: Scene, kind: str) -> None:
+        """Ask the planner service for a plan from `obs` with the belief; hold the robots meanwhile."""
+        p.request, p.request_kind = self.service.submit(obs, p.belief, kind), kind
+        p.mode, p.paths, p.phase = None, {}, "planning"
+
+    def _planning(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        res = self.service.result(p.request)
+        if res is None:
+            return  # still searching: the robots hold
+        kind, p.request, p.request_kind = p.request_kind, None, ""
+        obs = self._observed(p, poses)
+        if kind == "plan":
+            p.search, p.planned = res, True
+            if res.status not in OK_PLANS:
+                return self._end(p, t, obs, res.status, res.reason, drive=False)
+        else:
+            p.sims += res.sim_calls
+            if res.status not in OK_PLANS:
+                return self._end(p, t, obs, "execution_failed", f"replan: {res.status} ({res.reason})", drive=False)
+        p.queue, p.phase = list(res.plan), "next"
+
+    def _estop(self, p: Progress, t: float, poses: dict, e: EStop) -> None:
+        """An e-stop, in any phase: cancel the pending plan request, hold every robot, end the run
+        (status estopped) after estop_hold_s."""
+        if p.request is not None:
+            self.service.cancel(p.request)
+        p.estop_at_s, p.estop_reason, p.estop_phase = t, e.reason or "e-stop", p.phase
+        if not p.status:  # the clearing had not ended: the corridor as observed now
+            self._record_corridor(p, t, self._observed(p, poses))
+        p.status, p.reason = "estopped", f"e-stop: {p.estop_reason}"
+        p.request, p.task, p.mode, p.monitor, p.paths = None, None, None, None, {}
+        p.until_s, p.phase = t + self.cfg.estop_hold_s, "estopped"
+
+    def _estopped(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        if t >= p.until_s - 1e-6:
+            p.phase = "done"
 
     def _timed(self, paths: dict[str, np.ndarray], speed_mps: float, t: float) -> dict:
         """Robots' waypoint paths timed one after another from t."""
@@ -323,7 +411,7 @@ class SupervisorSystem(LeafSystem):
             o = obs.obstacle(p.task.obstacle)
             p.mode = self._controller.mode_vector(o, p.contacts)
             p.ref = TwistReference.params(o.pose, p.task.twist_W, t)
-            opened = self.planner_for(p.belief).task_opened(obs, p.task)
+            opened = self._planner.task_opened(obs, p.task)
             p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, self.push_cfg, opened)
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
@@ -358,7 +446,7 @@ class SupervisorSystem(LeafSystem):
             p.belief, learned = adapt_belief(self.scene, p.belief, task, p.before, obs, self.cfg)
         # a push cut short is judged by its result against the prediction (EvalSim accepts partial pushes)
         why = p.task_reason if transit_failed else self.deviated(task, obs)
-        if why is not None and not self.planner_for(obs).goal_wccg(obs).query(corridor=False).connected:
+        if why is not None and not self._planner.goal_wccg(obs).query(corridor=False).connected:
             p.queue = []  # replan from what is observed (at `next`)
             p.reasons.append(f"after {task.obstacle}: {why}" + (f"; {learned}" if learned else ""))
         p.task, p.phase = None, "next"
@@ -374,7 +462,7 @@ class SupervisorSystem(LeafSystem):
             if math.dist(pr[:2], q[:2]) > self.cfg.replan_dist_m or \
                     abs(geo.wrap_angle(pr[2] - q[2])) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(pr[:2], q[:2]):.2f} m from its predicted pose"
-        opened = self.planner_for(obs).task_opened(obs, task)
+        opened = self._planner.task_opened(obs, task)
         if opened is not None and opened(obs):
             return None
         if task.predicted.get("gap_width_after") is not None and task.gap[0] != task.gap[1]:
@@ -390,14 +478,9 @@ class SupervisorSystem(LeafSystem):
     def _end(self, p: Progress, t: float, obs: Scene, status: str, reason: str, drive: bool) -> None:
         """The clearing is over: record the corridor; on success (and when there is a vehicle to
         drive) park the idle robots and send the vehicle, else done."""
-        p.status, p.reason, p.clearing_time_s = status, reason, t
-        corridor = WCCG(obs).query(corridor=True)
-        if corridor.connected:  # drive with as much room to spare as there is
-            _, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
-            if roomy is not None:
-                corridor = roomy
-        p.corridor_exists, p.corridor = bool(corridor.connected), corridor.corridor
-        if not (drive and self.drive and corridor.connected and corridor.corridor):
+        p.status, p.reason = status, reason
+        self._record_corridor(p, t, obs)
+        if not (drive and self.drive and p.corridor_exists and p.corridor):
             p.phase = "done"
             return
         planner = TransitPlanner(obs, self.push_cfg.transit)
@@ -411,6 +494,17 @@ class SupervisorSystem(LeafSystem):
             p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
             p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
             p.phase = "park"
+
+    def _record_corridor(self, p: Progress, t: float, obs: Scene) -> None:
+        """The clearing ends at t: the vehicle's corridor in `obs` (the widest there is up to
+        drive_margin_max_m, to drive with room to spare), or none."""
+        p.clearing_time_s = t
+        corridor = WCCG(obs).query(corridor=True)
+        if corridor.connected:
+            _, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
+            if roomy is not None:
+                corridor = roomy
+        p.corridor_exists, p.corridor = bool(corridor.connected), corridor.corridor
 
     def _park(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m) or t >= p.until_s:
