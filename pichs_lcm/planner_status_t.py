@@ -8,13 +8,13 @@ from io import BytesIO
 import struct
 
 class planner_status_t(object):
-    """ Stack -> operators, channel PICHS_STATUS, about 2 Hz. """
+    """ Stack -> operators, channel PICHS_STATUS: every 0.5 s and at every change of phase, step or task. """
 
-    __slots__ = ["utime", "status", "task", "task_obstacle", "corridor", "frontier_gaps", "replans"]
+    __slots__ = ["utime", "status", "task", "task_obstacle", "corridor", "frontier_gaps", "replans", "phase", "step", "tasks", "expansions", "sim_calls", "planning_wall_s", "reason"]
 
-    __typenames__ = ["int64_t", "string", "int32_t", "string", "boolean", "int32_t", "int32_t"]
+    __typenames__ = ["int64_t", "string", "int32_t", "string", "boolean", "int32_t", "int32_t", "string", "string", "int32_t", "int32_t", "int32_t", "double", "string"]
 
-    __dimensions__ = [None, None, None, None, None, None, None]
+    __dimensions__ = [None, None, None, None, None, None, None, None, None, None, None, None, None, None]
 
     def __init__(self):
         self.utime = 0
@@ -25,7 +25,8 @@ class planner_status_t(object):
 
         self.status = ""
         """
-        planning | executing | driving | success | execution_failed | ...
+        the run's state: planning | replanning | executing | driving while it runs, then its final
+        status: success | execution_failed | estopped | infeasible | budget_exhausted
         LCM Type: string
         """
 
@@ -43,7 +44,7 @@ class planner_status_t(object):
 
         self.corridor = False
         """
-        the W-clear corridor exists in the observed state (WCCG)
+        the W-clear corridor exists in the observed state (WCCG; known at the end)
         LCM Type: boolean
         """
 
@@ -57,6 +58,46 @@ class planner_status_t(object):
         """
         replans so far
         LCM Type: int32_t
+        """
+
+        self.phase = ""
+        """
+        planning | replanning | executing | driving | estopped | done (idle before the start)
+        LCM Type: string
+        """
+
+        self.step = ""
+        """
+        the supervisor's phase within it: next, planning, transit, push, settle, judge, park, enter,
+        drive, estopped, done
+        LCM Type: string
+        """
+
+        self.tasks = 0
+        """
+        push tasks in the current plan (task k of tasks)
+        LCM Type: int32_t
+        """
+
+        self.expansions = 0
+        """
+        the planner's work so far, over the first plan and every replan: best-first expansions and
+        simulation calls (of a running search, as far as it has got)
+        LCM Type: int32_t
+        """
+
+        self.sim_calls = 0
+        """ LCM Type: int32_t """
+        self.planning_wall_s = 0.0
+        """
+        [s] wall time spent planning and replanning so far
+        LCM Type: double
+        """
+
+        self.reason = ""
+        """
+        why the run ended (the e-stop's reason after an e-stop); "" while it runs
+        LCM Type: string
         """
 
 
@@ -78,6 +119,19 @@ class planner_status_t(object):
         buf.write(__task_obstacle_encoded)
         buf.write(b"\0")
         buf.write(struct.pack(">bii", self.corridor, self.frontier_gaps, self.replans))
+        __phase_encoded = self.phase.encode('utf-8')
+        buf.write(struct.pack('>I', len(__phase_encoded)+1))
+        buf.write(__phase_encoded)
+        buf.write(b"\0")
+        __step_encoded = self.step.encode('utf-8')
+        buf.write(struct.pack('>I', len(__step_encoded)+1))
+        buf.write(__step_encoded)
+        buf.write(b"\0")
+        buf.write(struct.pack(">iiid", self.tasks, self.expansions, self.sim_calls, self.planning_wall_s))
+        __reason_encoded = self.reason.encode('utf-8')
+        buf.write(struct.pack('>I', len(__reason_encoded)+1))
+        buf.write(__reason_encoded)
+        buf.write(b"\0")
 
     @staticmethod
     def decode(data: bytes):
@@ -100,12 +154,19 @@ class planner_status_t(object):
         self.task_obstacle = buf.read(__task_obstacle_len)[:-1].decode('utf-8', 'replace')
         self.corridor = bool(struct.unpack('b', buf.read(1))[0])
         self.frontier_gaps, self.replans = struct.unpack(">ii", buf.read(8))
+        __phase_len = struct.unpack('>I', buf.read(4))[0]
+        self.phase = buf.read(__phase_len)[:-1].decode('utf-8', 'replace')
+        __step_len = struct.unpack('>I', buf.read(4))[0]
+        self.step = buf.read(__step_len)[:-1].decode('utf-8', 'replace')
+        self.tasks, self.expansions, self.sim_calls, self.planning_wall_s = struct.unpack(">iiid", buf.read(20))
+        __reason_len = struct.unpack('>I', buf.read(4))[0]
+        self.reason = buf.read(__reason_len)[:-1].decode('utf-8', 'replace')
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if planner_status_t in parents: return 0
-        tmphash = (0x92959f325bce9ca9) & 0xffffffffffffffff
+        tmphash = (0x456c41aec9f0b5c8) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None
