@@ -74,25 +74,33 @@ def cmd_generate(args) -> int:
 
 
 class _Progress:
-    """A one-line progress display on stderr (only on a terminal): phase, expansions, sim calls, task."""
+    """A one-line progress display on stderr (only on a terminal): phase, expansions, sim calls,
+    task (from `pichs plan`'s reports, or `pichs hardware`'s status messages)."""
 
     def __init__(self, quiet: bool):
         self.on = not quiet and sys.stderr.isatty()
 
     def __call__(self, d: dict) -> None:
-        if not self.on:
-            return
-        if d.get("phase") == "planning":
-            msg = f"planning: {d.get('expansions', 0)} expansions, {d.get('sim_calls', 0)} simulations, " \
-                  f"{d.get('elapsed_s', 0.0):.1f} s"
-        else:
-            msg = f"executing: push {d.get('task', '-')} ({d.get('obstacle', '')}), {d.get('replans', 0)} replans"
-        print(f"\r{msg:<78}", end="", file=sys.stderr, flush=True)
+        if self.on:
+            print(f"\r{progress_line(d):<78}", end="", file=sys.stderr, flush=True)
 
     def close(self) -> None:
         """End the progress line (a newline on stderr) if the display was on."""
         if self.on:
             print(file=sys.stderr)
+
+
+def progress_line(d: dict) -> str:
+    """The progress line for one report: planning or replanning (expansions, simulations, seconds),
+    executing push k [of n], or the phase (and reason) otherwise."""
+    phase = d.get("phase")
+    if phase in ("planning", "replanning"):
+        return f"{phase}: {d.get('expansions', 0)} expansions, {d.get('sim_calls', 0)} simulations, " \
+               f"{d.get('elapsed_s', d.get('planning_wall_s', 0.0)):.1f} s"
+    if phase in (None, "executing"):
+        of = f" of {d['tasks']}" if d.get("tasks") else ""
+        return f"executing: push {d.get('task', '-')}{of} ({d.get('obstacle', '')}), {d.get('replans', 0)} replans"
+    return f"{phase}: {d['reason']}" if d.get("reason") else str(phase)
 
 
 def _summary(scene, rep: dict) -> str:
@@ -183,7 +191,8 @@ def _faults(args):
     from pichs_drake.apps.standin import Faults
 
     return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop,
-                  blackouts=[Faults.parse_blackout(b) for b in args.blackout or []]).check()
+                  blackouts=[Faults.parse_blackout(b) for b in args.blackout or []],
+                  estops=list(args.estop_at or []), mismatch=args.mismatch).check()
 
 
 def _lcm_url(url: str) -> str:
@@ -193,7 +202,8 @@ def _lcm_url(url: str) -> str:
 
 
 def cmd_hardware(args) -> int:
-    """`pichs hardware`: plan and execute over LCM (optionally with the stand-in); 0 if cleared, 3 otherwise."""
+    """`pichs hardware`: plan and execute over LCM (optionally with the stand-in); 0 if cleared, 3
+    otherwise (estopped included)."""
     from pichs_drake.apps.hardware import run_hardware
 
     scene = load_scene(args.scene)
@@ -207,7 +217,21 @@ def cmd_hardware(args) -> int:
     print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
           f"{rep['sim_calls']} simulations; planning {rep['planning_time_s']:.2f} s, execution "
           f"{rep['execution_time_s']:.1f} s; {rep['malformed_messages']} malformed messages ignored")
+    print(timing_line(rep))
     return _write_report(rep, args.json, (args.log, args.html))
+
+
+def timing_line(rep: dict) -> str:
+    """The loop's timing figures of a hardware report or a replayed log, and the e-stop if any."""
+    def s(x):
+        return "-" if x is None else f"{x:.3f} s"
+
+    line = f"loop: longest gap between commands {s(rep.get('max_command_gap_s'))}, planning {s(rep.get('planning_wall_s'))}"
+    if rep.get("estop_latency_s") is not None:
+        line += f"; e-stop to zero commands {s(rep['estop_latency_s'])}"
+    if rep.get("estop_at_s") is not None:
+        line += f"; e-stop at {rep['estop_at_s']:.2f} s during {rep['estop_phase']} ({rep['estop_reason']})"
+    return line
 
 
 def cmd_sim_hardware(args) -> int:
@@ -244,6 +268,11 @@ def cmd_replay(args) -> int:
     rep = replay_log(args.log, scene, html=args.html)
     print(f"{args.log}: {rep['frames']} pose frames over {rep['duration_s']:.1f} s, {rep['commands']} commands "
           f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}")
+    print(timing_line(rep))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(rep, indent=1))
+        print(f"wrote {args.json}")
     if args.html:
         print(f"wrote {args.html}")
     return 0
@@ -436,6 +465,10 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--latency", type=float, default=0.0, metavar="S", help="motion-capture latency [s]")
         q.add_argument("--drop", type=float, default=0.0, metavar="P", help="probability of a lost pose frame")
         q.add_argument("--blackout", action="append", metavar="T:D", help="no pose frames from T for D seconds")
+        q.add_argument("--estop-at", action="append", type=float, metavar="T",
+                       help="publish an e-stop (stop = true) T seconds after the start (repeatable)")
+        q.add_argument("--mismatch", type=float, default=0.0, metavar="F",
+                       help="the simulated robots' world: masses, floor friction and force limit times 1 +- F")
 
     hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
     hw.add_argument("scene", metavar="SCENE")
@@ -461,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("log", metavar="LOG")
     rp.add_argument("--scene", default=None, help="the run's scenario (for the bodies' shapes in the recording)")
     rp.add_argument("--html", default=None, metavar="FILE", help="save the replay as a Meshcat recording")
+    rp.add_argument("--json", default=None, metavar="FILE",
+                    help="write the summary (frames, commands, estop_latency_s, max_command_gap_s, planning_wall_s)")
     rp.set_defaults(func=cmd_replay)
 
     bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")

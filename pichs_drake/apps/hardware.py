@@ -5,6 +5,13 @@ The planner, supervisor system, transit follower and push controller are those o
 LCM station of `world.lcm_station`, poses from PICHS_POSE, commands to PICHS_CMD). With
 `--standin`, a Drake-simulated stand-in for the robots and the motion capture runs in the same
 process on the same bus (memq:// in tests).
+
+The loop never waits for the planner: the first plan and every replan run in the planner service's
+worker process (`execution.planner_service`) while the loop keeps its 20 Hz, the robots held
+(docs/hardware.md has the timing). The status channel carries the phase and the planner's progress
+(`StatusPublisher`); the run's timing figures (estop_latency_s, max_command_gap_s,
+planning_wall_s) come from the traffic the loop received, as `pichs replay` gets them from a log
+(`world.lcm_io.loop_figures`).
 """
 from __future__ import annotations
 
@@ -14,7 +21,9 @@ from dataclasses import replace
 
 import lcm as lcm_py
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm
+from pydrake.systems.framework import LeafSystem
 
 from pichs_drake.apps.plan import plan_report
 from pichs_drake.apps.standin import Faults, add_standin
@@ -30,38 +39,103 @@ from pichs_drake.world.lcm_station import HardwareConfig, make_hardware_station
 
 
 class TrafficLog:
-    """Every message on the bus, written as an LCM EventLog (readable by lcm-logplayer); event
-    times are the loop's clock in microseconds."""
+    """Every message on the bus as the loop receives it, at the loop's clock: kept in memory
+    (`events`: (time [s], channel, data), pose frames left out) and, with a `path`, written as an
+    LCM EventLog (readable by lcm-logplayer; event times in microseconds)."""
 
-    def __init__(self, lcm: DrakeLcm, path: str, clock):
-        self._log = lcm_py.EventLog(str(path), "w", overwrite=True)
+    def __init__(self, lcm: DrakeLcm, clock, path: str | None = None):
+        self.events: list[tuple[float, str, bytes]] = []
+        self._log = lcm_py.EventLog(str(path), "w", overwrite=True) if path else None
         self._clock = clock
         lcm.SubscribeAllChannels(self._on)
 
     def _on(self, channel: str, data: bytes) -> None:
-        self._log.write_event(int(self._clock() * 1e6), channel, data)
+        t = self._clock()
+        if channel != lcm_io.POSE_CHANNEL:
+            self.events.append((t, channel, data))
+        if self._log is not None:
+            self._log.write_event(int(t * 1e6), channel, data)
 
     def close(self) -> None:
-        """Close the event log file."""
-        self._log.close()
+        """Close the event log file (if any)."""
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+
+class StatusPublisher(LeafSystem):
+    """PICHS_STATUS from the supervisor's `status` output and the planner service's totals
+    (expansions, simulation calls, planning time): at every change of phase, step or task (seen
+    every tick_s) and every period_s otherwise.
+
+    State (abstract): (the last published (phase, step, task, tasks), its time).
+
+    .. pydrake_system::
+
+        name: StatusPublisher
+        input_ports:
+        - status  (abstract dict: execution.supervisor.run_status)
+    """
+
+    def __init__(self, lcm: DrakeLcm, service, period_s: float = 0.5, tick_s: float = 0.05):
+        super().__init__()
+        self._lcm, self._service, self._period = lcm, service, period_s
+        self._in = self.DeclareAbstractInputPort("status", AbstractValue.Make({}))
+        self._state = self.DeclareAbstractState(AbstractValue.Make((None, -math.inf)))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(tick_s, 0.0, self._update)
+
+    def _update(self, context, state) -> None:
+        s, t = self._in.Eval(context), context.get_time()
+        key, last = context.get_abstract_state(int(self._state)).get_value()
+        now = (s["phase"], s["step"], s["task"], s["tasks"])
+        if now != key or t >= last + self._period - 1e-9:
+            self._publish(t, s)
+            key, last = now, t
+        state.get_mutable_abstract_state(int(self._state)).set_value((key, last))
+
+    def publish_now(self, root_context) -> None:
+        """Publish the status in `root_context` at once (the end of a run)."""
+        ctx = self.GetMyContextFromRoot(root_context)
+        self._publish(ctx.get_time(), self._in.Eval(ctx))
+
+    def _publish(self, t: float, s: dict) -> None:
+        tot = self._service.totals()
+        text = (s["status"] or s["phase"]) if s["phase"] in ("done", "estopped") else s["phase"]
+        m = lcm_io.status(int(t * 1e6), text, task=s["task"], obstacle=s["obstacle"], corridor=s["corridor"],
+                          replans=s["replans"], phase=s["phase"], step=s["step"], tasks=s["tasks"],
+                          expansions=tot["expansions"], sim_calls=tot["sim_calls"],
+                          planning_wall_s=tot["planning_wall_s"], reason=s["reason"])
+        self._lcm.Publish(lcm_io.STATUS_CHANNEL, m.encode())
+
+
+def status_fields(m) -> dict:
+    """A PICHS_STATUS message as a dict (the progress line's): phase, step, task, tasks, obstacle,
+    replans, expansions, sim_calls, planning_wall_s, status, reason, t_s (the stack's time [s])."""
+    return {"phase": m.phase, "step": m.step, "task": m.task, "tasks": m.tasks, "obstacle": m.task_obstacle,
+            "replans": m.replans, "expansions": m.expansions, "sim_calls": m.sim_calls,
+            "planning_wall_s": m.planning_wall_s, "status": m.status, "reason": m.reason, "t_s": m.utime * 1e-6}
 
 
 class HardwareSetup:
     """The execution's back end on hardware (`ExecutionRunner(..., backend=...)`, the members of
     execution.runner.SimulatedWorld): the LCM station, and what else runs in the same loop (the
-    stand-in, the Meshcat display). Nobody drives a vehicle here."""
+    stand-in, the Meshcat display, the status publisher, the traffic record). Nobody drives a
+    vehicle here, and the loop does not wait for the planner; with the stand-in (`realtime`
+    False) it runs as fast as it can, and at real time while a plan is pending."""
 
     drives_vehicle = False
+    waits_for_planner = False
 
-    def __init__(self, scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
+    def __init__(self, scene: Scene, lcm_url: str | DrakeLcm, standin: Faults | None = None, log: str | None = None,
                  cfg: HardwareConfig | None = None, realtime: bool | None = None, meshcat=None):
+        """`lcm_url`: a URL, or the bus itself (a DrakeLcm)."""
         self.scene = self.world = self.controller_scene = scene
-        self.lcm = DrakeLcm(lcm_url)
+        self.lcm = lcm_url if isinstance(lcm_url, DrakeLcm) else DrakeLcm(lcm_url)
         self.station = make_hardware_station(scene, self.lcm, cfg)
         self.standin = standin
         self.realtime = (standin is None) if realtime is None else realtime
-        self._log_path, self.log, self._ctx = log, None, None
-        self.sim_station = None
+        self._log_path, self.traffic, self._ctx = log, None, None
+        self.sim_station = self.status_publisher = None
         self.meshcat, self.display = meshcat, None
 
     def populate(self, builder) -> None:
@@ -75,13 +149,18 @@ class HardwareSetup:
             builder.Connect(d.GetOutputPort("obstacle_poses_W"), self.display.GetInputPort("obstacle_poses_W"))
             builder.Connect(d.GetOutputPort("robot_poses_W"), self.display.GetInputPort("robot_poses_W"))
 
+    def attach(self, builder, supervisor) -> None:
+        """Add the status publisher on the supervisor's `status` (and its planner service)."""
+        self.status_publisher = builder.AddSystem(StatusPublisher(self.lcm, supervisor.service))
+        builder.Connect(supervisor.GetOutputPort("status"), self.status_publisher.GetInputPort("status"))
+
     def initialize(self, diagram, ctx) -> None:
-        """Keep `ctx`, place the stand-in's bodies at the scene poses and start the traffic log, if asked for."""
+        """Keep `ctx`, place the stand-in's bodies at the scene poses and start recording the
+        traffic (to the log file, if asked for)."""
         self._ctx = ctx
         if self.sim_station is not None:
             self.sim_station.set_poses(ctx, self.scene.poses())
-        if self._log_path:
-            self.log = TrafficLog(self.lcm, self._log_path, lambda: self._ctx.get_time())
+        self.traffic = TrafficLog(self.lcm, lambda: self._ctx.get_time(), self._log_path)
 
     def tracking(self, ctx) -> bool:
         """Every robot has a fresh pose."""
@@ -93,10 +172,6 @@ class HardwareSetup:
         """The pose estimator's counters in `ctx`: malformed messages, rejected poses, last frame seq."""
         return self.station.estimator.counters(ctx)
 
-    def publish_status(self, ctx, text: str, **kw) -> None:
-        """Publish `text` on PICHS_STATUS at the context's time (`kw`: task, obstacle, corridor, gaps, replans)."""
-        self.lcm.Publish(lcm_io.STATUS_CHANNEL, lcm_io.status(int(ctx.get_time() * 1e6), text, **kw).encode())
-
     def stop_all(self, ctx) -> None:
         """Zero commands to every robot (Ctrl-C, end of run)."""
         m = lcm_io.command(int(ctx.get_time() * 1e6), {r.name: (0.0, 0.0, 0.0, False) for r in self.scene.robots})
@@ -107,63 +182,72 @@ class HardwareSetup:
         """Nobody drives a vehicle on hardware (the supervisor never asks)."""
 
     def finish(self, diagram, ctx) -> None:
-        """End the run: zero commands to every robot, handle pending bus messages, close the traffic log."""
+        """End the run: the final status, zero commands to every robot, handle pending bus messages
+        (into the traffic record), close the traffic log."""
+        if self.status_publisher is not None:
+            self.status_publisher.publish_now(ctx)
         self.stop_all(ctx)
         self.lcm.HandleSubscriptions(0)
-        if self.log is not None:
-            self.log.close()
-            self.log = None
+        if self.traffic is not None:
+            self.traffic.close()
 
 
-def run_hardware(scene: Scene, lcm_url: str, standin: Faults | None = None, log: str | None = None,
-                 time_limit_s: float = 100.0, progress=None, html: str | None = None) -> dict:
-    """Plan from the first observed poses, execute over LCM, replan as needed; the report has the
-    fields of `pichs plan` (the vehicle is not driven: `vehicle_reached_goal` is false, and
-    success means the corridor exists in the observed state)."""
+def run_hardware(scene: Scene, lcm_url: str | DrakeLcm, standin: Faults | None = None, log: str | None = None,
+                 time_limit_s: float = 100.0, progress=None, html: str | None = None, planner=None) -> dict:
+    """Wait for poses, then run the loop over LCM: the supervisor asks the planner service for the
+    first plan from the observed poses, executes it and replans as needed, the loop running on
+    while the planner works; an e-stop ends the run (status estopped). The report has the fields of
+    `pichs plan` (the vehicle is not driven: `vehicle_reached_goal` is false, and success means
+    the corridor exists in the observed state), the e-stop's `estop_at_s`, `estop_reason`,
+    `estop_phase` (None, "" without one), and the loop's timing from its traffic
+    (`lcm_io.loop_figures`: estop_latency_s, max_command_gap_s, planning_wall_s).
+
+    `lcm_url`: a URL or the bus itself (a DrakeLcm); `progress(dict)` gets every status message
+    (`status_fields`); `planner`: by default PICHS with controllers/search.yaml and time_limit_s."""
     meshcat = None
     if html:
         meshcat = start_meshcat()
         set_top_camera(meshcat, scene.workspace.size)
     hw = HardwareSetup(scene, lcm_url, standin, log, meshcat=meshcat)
-    cfg = replace(load_config(SearchConfig, controller_file("search.yaml")), time_limit_s=time_limit_s)
-    planner = Pichs(scene, cfg)
+    if planner is None:
+        planner = Pichs(scene, replace(load_config(SearchConfig, controller_file("search.yaml")), time_limit_s=time_limit_s))
     runner = ExecutionRunner(scene, planner, load_config(ExecConfig, controller_file("execution.yaml")), backend=hw)
-    say = progress or (lambda d: None)
+    if progress is not None:
+        hw.lcm.Subscribe(lcm_io.STATUS_CHANNEL, lambda data: _on_status(progress, data))
     t_wall = time.perf_counter()
     try:
         if not runner.advance_until(lambda: hw.tracking(runner.ctx), 5.0, step_s=0.05):
             hw.finish(runner.diagram, runner.ctx)
-            return _report("execution_failed", "no poses on " + lcm_io.POSE_CHANNEL, None, None, hw, runner, t_wall)
-        obs = runner.observed()
-        hw.publish_status(runner.ctx, "planning")
-        res = planner.plan(state=obs, progress=lambda d: say({"phase": "planning", **d}))
-        if res.status not in ("success", "already_clear"):
-            hw.finish(runner.diagram, runner.ctx)
-            return _report(res.status, res.reason, res, None, hw, runner, t_wall)
-
-        def on_task(d):
-            hw.publish_status(runner.ctx, "executing", task=d["task"], obstacle=d["obstacle"], replans=d["replans"])
-            say({"phase": "executing", **d})
-
-        ex = runner.run(res, progress=on_task)
-        hw.publish_status(runner.ctx, ex.status, corridor=ex.corridor_exists, replans=ex.replans)
+            return _report("execution_failed", "no poses on " + lcm_io.POSE_CHANNEL, None, hw, runner, t_wall)
+        ex = runner.run(None)
         if hw.display is not None:
             hw.display.save_html(html)
-        return _report(ex.status, ex.reason, res, ex, hw, runner, t_wall)
+        return _report(ex.status, ex.reason, ex, hw, runner, t_wall)
     except KeyboardInterrupt:
         hw.stop_all(runner.ctx)
         raise
 
 
-def _report(status, reason, res: SearchResult | None, ex, hw: HardwareSetup, runner: ExecutionRunner,
-            t_wall: float) -> dict:
-    """`plan_report` of the run (an empty search when no plan was made), with the hardware's
-    status and reason, the estimated final poses and the bus counters."""
+def _on_status(progress, data: bytes) -> None:
+    m = lcm_io.SafeStatus.decode(data)
+    if m.utime != -1:
+        progress(status_fields(m))
+
+
+def _report(status, reason, ex, hw: HardwareSetup, runner: ExecutionRunner, t_wall: float) -> dict:
+    """`plan_report` of the run (of its first plan, or an empty search when none was made), with
+    the hardware's status and reason, the estimated final poses, the bus counters, the e-stop and
+    the loop's timing figures."""
     c = hw.counters(runner.ctx)
-    res = res or SearchResult(status, [], runner.observed(), 0.0, 0, 0, 0, reason=reason)
+    res = (ex.search if ex is not None else None) or SearchResult(status, [], runner.observed(), 0.0, 0, 0, 0,
+                                                                  reason=reason)
     rep = plan_report(res, ex, final_poses={o.name: o.pose for o in runner.observed().obstacles})
     rep.update({"status": status, "reason": reason, "malformed_messages": c["malformed"],
-                "rejected_poses": c["rejected"], "wall_time_s": round(time.perf_counter() - t_wall, 2)})
+                "rejected_poses": c["rejected"], "wall_time_s": round(time.perf_counter() - t_wall, 2),
+                "estop_at_s": None if ex is None or ex.estop_at_s is None else round(ex.estop_at_s, 3),
+                "estop_reason": ex.estop_reason if ex is not None else "",
+                "estop_phase": ex.estop_phase if ex is not None else ""})
+    rep.update(lcm_io.loop_figures(hw.traffic.events))
     return rep
 
 
@@ -173,7 +257,6 @@ def zero_commands_in_log(path: str, t0: float, t1: float) -> tuple[int, int]:
     for ev in lcm_py.EventLog(str(path), "r"):
         if ev.channel != lcm_io.CMD_CHANNEL or not t0 <= ev.timestamp * 1e-6 <= t1:
             continue
-        m = lcm_io.SafeCommand.decode(ev.data)
         n += 1
-        nonzero += any(r.enabled and math.hypot(r.vx, r.vy) > 1e-9 for r in m.robots)
+        nonzero += not lcm_io.zero_command(lcm_io.SafeCommand.decode(ev.data))
     return n, nonzero

@@ -1,8 +1,9 @@
 """`pichs replay`: a recorded run's LCM traffic fed back, at its recorded times, into the hardware
-station's estimator; the estimated poses are sampled at 10 Hz into a Meshcat animation."""
+station's estimator; the estimated poses are sampled at 10 Hz into a Meshcat animation. The loop's
+timing figures (e-stop latency, longest gap between commands, planning time) come from the log's
+event times by the function `pichs hardware` uses on its own traffic (`lcm_io.loop_figures`)."""
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +47,9 @@ def _scene_from_frames(events) -> Scene:
 
 
 def replay_log(path: str, scene: Scene | None = None, html: str | None = None, sample_s: float = 0.1) -> dict:
-    """Replay a log's pose frames into a hardware station's estimator at their recorded times; a summary dict.
+    """Replay a log's pose frames into a hardware station's estimator at their recorded times; a
+    summary dict: frames, commands, zero_commands, duration_s, malformed, bodies, final_poses, and
+    the timing figures estop_latency_s, max_command_gap_s, planning_wall_s (`lcm_io.loop_figures`).
 
     Without `scene`, bodies are guessed from the frames; `html` saves a Meshcat animation (every sample_s [s])."""
     events = sorted(read_log(path), key=lambda e: e[0])
@@ -68,15 +71,15 @@ def replay_log(path: str, scene: Scene | None = None, html: str | None = None, s
             frames += 1
             lcm.Publish(ch, data)
         elif ch == lcm_io.CMD_CHANNEL:
-            m = lcm_io.SafeCommand.decode(data)
             commands += 1
-            zero += not any(r.enabled and math.hypot(r.vx, r.vy) > 1e-9 for r in m.robots)
+            zero += lcm_io.zero_command(lcm_io.SafeCommand.decode(data))
     sim.AdvanceTo(max(next_sample, (events[-1][0] - t0) if events else 0.0) + 0.05)
     rep = {"frames": frames, "commands": commands, "zero_commands": zero,
            "duration_s": (events[-1][0] - t0) if events else 0.0,
            "malformed": st.estimator.counters(ctx)["malformed"],
            "bodies": [o.name for o in scene.obstacles] + [r.name for r in scene.robots],
            "final_poses": {k: list(map(float, v)) for k, v in st.scene_at(ctx).poses().items()}}
+    rep.update(lcm_io.loop_figures(events))
     if html:
         save_animation_html(scene, samples, html)
     return rep

@@ -2,9 +2,12 @@
 
     LcmSubscriberSystem(PICHS_CMD) --> CommandReceiver --> simulation station --> MocapPublisher
                                                                                   --> PICHS_POSE
+                                                              EStopButton --> PICHS_ESTOP
 
 Faults: Gaussian pose noise (sigma, metres and radians/10), latency (frames published that much
-after capture), dropped frames (probability), and tracking blackouts (no frames from T for D s).
+after capture), dropped frames (probability), tracking blackouts (no frames from T for D s),
+e-stops (a stop message at T s), and physics that differ from the scene's (`mismatch`: masses,
+floor friction and the robots' force limit times 1 +- mismatch, as `pichs plan --mismatch`).
 The robots' own watchdog stops a robot whose last command is older than 0.25 s.
 """
 from __future__ import annotations
@@ -17,6 +20,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmSubscriberSystem
 
 from pichs_drake.errors import InputError
+from pichs_drake.execution.runner import perturbed
 from pichs_drake.scene.model import Scene
 from pichs_drake.world import lcm_io
 from pichs_drake.world.station import StationConfig, make_station
@@ -24,7 +28,8 @@ from pichs_drake.world.station import StationConfig, make_station
 
 @dataclass
 class Faults:
-    """Faults of the stand-in's motion capture: pose noise, latency, frame drops, blackouts, frame rate [Hz], seed."""
+    """Faults of the stand-in: the motion capture's pose noise, latency, frame drops, blackouts and
+    frame rate [Hz]; e-stop messages; the world's physics mismatch; the seed of the draws."""
 
     noise_m: float = 0.0  # [m] standard deviation of position noise (heading: a tenth of it, in rad)
     latency_s: float = 0.0  # [s] capture-to-publish delay
@@ -32,6 +37,8 @@ class Faults:
     blackouts: list[tuple[float, float]] = field(default_factory=list)  # (start, duration) [s]
     rate_hz: float = 50.0  # [Hz] motion-capture frame rate
     seed: int = 0
+    estops: list[float] = field(default_factory=list)  # [s] an e-stop message (stop = true) at each of these times
+    mismatch: float = 0.0  # [-] the simulated world's masses, floor friction and force limit times 1 +- this
 
     @staticmethod
     def parse_blackout(text: str) -> tuple[float, float]:
@@ -48,6 +55,8 @@ class Faults:
         """Validate the fault values (raises InputError if out of range) and return self."""
         if self.noise_m < 0 or self.latency_s < 0 or not 0.0 <= self.drop < 1.0:
             raise InputError("--noise and --latency must be >= 0 and --drop in [0, 1)")
+        if any(not t >= 0 for t in self.estops) or not 0.0 <= self.mismatch < 1.0:
+            raise InputError("--estop-at must be >= 0 and --mismatch in [0, 1)")
         return self
 
 
@@ -130,11 +139,34 @@ class MocapPublisher(LeafSystem):
         state.get_mutable_abstract_state(int(self._state)).set_value({"queue": queue, "seq": seq})
 
 
+class EStopButton(LeafSystem):
+    """Publishes an e-stop message (stop = true) on PICHS_ESTOP at each of the given times [s] (at
+    the first 10 ms update at or after it). State (abstract): how many were sent."""
+
+    def __init__(self, lcm, times_s: list[float], period_s: float = 0.01):
+        super().__init__()
+        self._lcm, self._times = lcm, sorted(times_s)
+        self._state = self.DeclareAbstractState(AbstractValue.Make(0))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+
+    def _update(self, context, state) -> None:
+        sent, t = context.get_abstract_state(int(self._state)).get_value(), context.get_time()
+        while sent < len(self._times) and self._times[sent] <= t + 1e-9:
+            reason = f"stand-in --estop-at {self._times[sent]:g}"
+            self._lcm.Publish(lcm_io.ESTOP_CHANNEL, lcm_io.estop(max(1, int(t * 1e6)), True, reason).encode())
+            sent += 1
+        state.get_mutable_abstract_state(int(self._state)).set_value(sent)
+
+
 def add_standin(builder: DiagramBuilder, scene: Scene, lcm, faults: Faults, time_step_s: float = 0.005,
                 meshcat=None):
-    """Add the simulated robots and motion capture to `builder`; returns their station."""
-    st = make_station(scene, StationConfig(time_step_s=time_step_s), meshcat=meshcat)
+    """Add the simulated robots and motion capture (and the e-stop faults) to `builder`; returns
+    their station (of the scene, with its physics perturbed by `faults.mismatch`)."""
+    st = make_station(perturbed(scene, faults.mismatch, faults.seed), StationConfig(time_step_s=time_step_s),
+                      meshcat=meshcat)
     builder.AddSystem(st.diagram)
+    if faults.estops:
+        builder.AddSystem(EStopButton(lcm, faults.estops))
     sub = builder.AddSystem(LcmSubscriberSystem.Make(lcm_io.CMD_CHANNEL, lcm_io.SafeCommand, lcm))
     rx = builder.AddSystem(CommandReceiver(scene))
     mocap = builder.AddSystem(MocapPublisher(scene, lcm, faults.check()))
