@@ -192,7 +192,7 @@ def _faults(args):
 
     return Faults(noise_m=args.noise, latency_s=args.latency, drop=args.drop,
                   blackouts=[Faults.parse_blackout(b) for b in args.blackout or []],
-                  estops=list(args.estop_at or []), mismatch=args.mismatch).check()
+                  estops=list(args.estop_at or []), mismatch=args.mismatch, seed=args.seed).check()
 
 
 def _lcm_url(url: str) -> str:
@@ -469,6 +469,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="publish an e-stop (stop = true) T seconds after the start (repeatable)")
         q.add_argument("--mismatch", type=float, default=0.0, metavar="F",
                        help="the simulated robots' world: masses, floor friction and force limit times 1 +- F")
+        q.add_argument("--seed", type=int, default=0, metavar="N",
+                       help="seed of the faults' draws: drops, noise, the signs of --mismatch (default 0)")
 
     hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
     hw.add_argument("scene", metavar="SCENE")

@@ -55,8 +55,8 @@ class Faults:
         """Validate the fault values (raises InputError if out of range) and return self."""
         if self.noise_m < 0 or self.latency_s < 0 or not 0.0 <= self.drop < 1.0:
             raise InputError("--noise and --latency must be >= 0 and --drop in [0, 1)")
-        if any(not t >= 0 for t in self.estops) or not 0.0 <= self.mismatch < 1.0:
-            raise InputError("--estop-at must be >= 0 and --mismatch in [0, 1)")
+        if any(not t >= 0 for t in self.estops) or not 0.0 <= self.mismatch < 1.0 or self.seed < 0:
+            raise InputError("--estop-at and --seed must be >= 0 and --mismatch in [0, 1)")
         return self
 
 
