@@ -32,3 +32,25 @@ def base_scene_dict() -> dict:
             {"name": "c0", "shape": "cylinder", "radius": 0.25, "pose": [4.5, 3.2, 0.0], "movable": False},
         ],
     }
+
+
+def slow_planner(scene, spin_s: float):
+    """PICHS on `scene` whose every plan first keeps the CPU busy in Python for spin_s [s] (a long
+    search, without its results), honouring its budget meanwhile (a cancelled plan returns
+    budget_exhausted, "cancelled", at once), then plans as PICHS does."""
+    import time
+
+    from pichs_drake.search.pichs import Pichs
+    from pichs_drake.search.plan import SearchResult
+
+    class SlowPichs(Pichs):
+        def plan(self, state=None, progress=None, budget=None):
+            budget, t0 = budget or self.budget(), time.perf_counter()
+            while time.perf_counter() < t0 + spin_s:
+                if budget.out_of_time():
+                    return SearchResult("budget_exhausted", [], state or self.scene, time.perf_counter() - t0,
+                                        0, 0, 0, reason="cancelled")
+                sum(range(10_000))
+            return super().plan(state, progress, budget)
+
+    return SlowPichs(scene)

@@ -13,6 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from pichs_drake.apps.cli import main
 from pichs_drake.apps.hardware import zero_commands_in_log
+from pichs_drake.apps.standin import Faults
 from pichs_drake.scene.format import load_scene
 from pichs_drake.world import lcm_io
 from pichs_drake.world.lcm_station import make_hardware_station
@@ -142,7 +143,7 @@ def test_hardware_station_has_the_simulation_ports():
 def test_standin_faults_drop_and_delay_frames():
     """At 50 Hz for 2 s: with drop 0.5 about half of the 100 frames arrive, each published 0.1 s after
     its capture time; noise 1 cm moves the poses by about that much."""
-    from pichs_drake.apps.standin import Faults, standin_diagram
+    from pichs_drake.apps.standin import standin_diagram
 
     s = load_scene(HW)
     lcm = DrakeLcm("memq://")
@@ -158,3 +159,150 @@ def test_standin_faults_drop_and_delay_frames():
     err = [math.hypot(b.x - s.obstacle(b.name).pose[0], b.y - s.obstacle(b.name).pose[1])
            for _, m in got for b in m.bodies if b.name.startswith("o")]
     assert 0.005 < float(np.median(err)) < 0.03
+
+
+# ------------------------------------------------------------------ the loop never blocks, the e-stop
+
+
+class _Operator:
+    """Someone on the bus who watches PICHS_STATUS and presses the e-stop (once) at the first
+    status message for which `when(status_fields)` holds."""
+
+    def __init__(self, bus, when, reason: str):
+        from pichs_drake.apps.hardware import status_fields
+
+        self._fields, self.bus, self.when, self.reason, self.pressed_s = status_fields, bus, when, reason, None
+        self.seen: list[dict] = []
+        bus.Subscribe(lcm_io.STATUS_CHANNEL, self._on)
+
+    def _on(self, data: bytes) -> None:
+        m = lcm_io.SafeStatus.decode(data)
+        if m.utime == -1:
+            return
+        s = self._fields(m)
+        self.seen.append(s)
+        if self.pressed_s is None and self.when(s, self.seen):
+            self.pressed_s = s["t_s"]
+            self.bus.Publish(lcm_io.ESTOP_CHANNEL, lcm_io.estop(m.utime + 1, True, self.reason).encode())
+
+
+def _log(path):
+    import lcm as lcm_py
+
+    return [(ev.timestamp * 1e-6, ev.channel, ev.data) for ev in lcm_py.EventLog(str(path), "r")]
+
+
+def _assert_estopped(rep: dict, log, phase: str) -> float:
+    """The run ended estopped in `phase`, the first all-zero command came within 0.1 s of the
+    e-stop message, and every command from 0.1 s after it on is zero with every robot disabled.
+    Returns the e-stop message's time."""
+    assert rep["status"] == "estopped" and rep["estop_phase"] == phase, (rep["status"], rep["estop_phase"])
+    assert rep["estop_latency_s"] is not None and rep["estop_latency_s"] <= 0.1
+    events = _log(log)
+    t_e = next(t for t, ch, d in events if ch == lcm_io.ESTOP_CHANNEL and lcm_io.SafeEstop.decode(d).stop)
+    assert t_e <= rep["estop_at_s"] <= t_e + 0.1
+    after = [lcm_io.command_t.decode(d) for t, ch, d in events if ch == lcm_io.CMD_CHANNEL and t >= t_e + 0.1]
+    assert len(after) >= 5
+    assert all(not r.enabled and r.vx == r.vy == r.omega == 0.0 for m in after for r in m.robots)
+    assert rep["max_command_gap_s"] <= 0.1 and rep["planning_wall_s"] is not None
+    return t_e
+
+
+def test_an_estop_during_the_first_plan_stops_the_planner(tmp_path):
+    """A search that would take a minute, an e-stop message at 1.5 s: the run ends estopped in
+    the planning phase, the search is told to stop (the run is over in seconds, not after the
+    minute), and the loop published at 20 Hz all along."""
+    from conftest import slow_planner
+
+    from pichs_drake.apps.hardware import run_hardware
+
+    s, log = load_scene(HW), tmp_path / "run.lcmlog"
+    rep = run_hardware(s, "memq://", Faults(estops=[1.5]), log=str(log), planner=slow_planner(s, 60.0))
+    _assert_estopped(rep, log, "planning")
+    assert rep["wall_time_s"] < 20.0 and rep["pushes"] == 0 and rep["planning_wall_s"] >= 1.0
+    assert rep["estop_reason"] == "stand-in --estop-at 1.5"
+
+
+def test_a_plan_of_seconds_leaves_the_loop_at_20_hz(tmp_path):
+    """The first plan takes 3 s more than PICHS alone: meanwhile the loop's clock runs on at real
+    time, commands go out every 0.05 s (all zero: no push without a plan), and the status channel
+    says planning, with the planner's progress, at least once a second; the progress line comes
+    from it. Then the run clears hardware_5x6, and `pichs replay` gives the same figures from the log."""
+    from conftest import slow_planner
+
+    from pichs_drake.apps.hardware import run_hardware
+
+    s, log, seen = load_scene(HW), tmp_path / "run.lcmlog", []
+    rep = run_hardware(s, "memq://", Faults(), log=str(log), progress=seen.append, planner=slow_planner(s, 3.0))
+    assert rep["status"] == "success" and rep["corridor_exists"]
+    assert rep["max_command_gap_s"] <= 0.1 and rep["planning_wall_s"] >= 3.0
+    events = _log(log)
+    status = [(t, lcm_io.SafeStatus.decode(d)) for t, ch, d in events if ch == lcm_io.STATUS_CHANNEL]
+    planning = [(t, m) for t, m in status if m.phase == "planning"]
+    t0, t1 = planning[0][0], next(t for t, m in status if t > planning[0][0] and m.phase != "planning")
+    assert t1 - t0 >= 2.5  # the loop's clock went on while the planner worked
+    assert max(np.diff([t for t, _ in planning] + [t1])) <= 1.0
+    assert planning[-1][1].planning_wall_s >= 2.5 and planning[-1][1].expansions >= 1
+    cmds = [(t, lcm_io.command_t.decode(d)) for t, ch, d in events if ch == lcm_io.CMD_CHANNEL and t0 <= t <= t1]
+    assert len(cmds) >= 0.9 * (t1 - t0) / 0.05 and max(np.diff([t for t, _ in cmds])) <= 0.1
+    assert all(r.vx == r.vy == r.omega == 0.0 for _, m in cmds for r in m.robots)
+    phases = [d["phase"] for d in seen]
+    assert phases[0] in ("idle", "planning") and "executing" in phases and phases[-1] == "done"
+    assert any(d["phase"] == "executing" and d["tasks"] >= 1 and d["task"] == 1 for d in seen)
+    out = tmp_path / "replay.json"
+    assert main(["replay", str(log), "--scene", str(HW), "--json", str(out)]) == 0
+    again = json.loads(out.read_text())
+    for k in ("estop_latency_s", "max_command_gap_s", "planning_wall_s"):
+        assert again[k] == pytest.approx(rep[k], abs=1e-3)
+
+
+def test_an_estop_during_a_push(tmp_path):
+    """An operator presses the e-stop half a second into the first push (the robots pushing):
+    estopped in the push phase, zero commands within 0.1 s, and zero from then on."""
+    from pichs_drake.apps.hardware import run_hardware
+
+    bus, log = DrakeLcm("memq://"), tmp_path / "run.lcmlog"
+
+    def pushing(s, seen):
+        first = next((x["t_s"] for x in seen if x["step"] == "push"), None)
+        return first is not None and s["step"] == "push" and s["t_s"] >= first + 0.45
+
+    op = _Operator(bus, pushing, "test: during a push")
+    rep = run_hardware(load_scene(HW), bus, Faults(), log=str(log))
+    t_e = _assert_estopped(rep, log, "push")
+    assert op.pressed_s is not None and rep["estop_reason"] == "test: during a push"
+    before = [lcm_io.command_t.decode(d) for t, ch, d in _log(log) if ch == lcm_io.CMD_CHANNEL and t < t_e]
+    assert not lcm_io.zero_command(before[-1])  # they were moving when it came
+
+
+def test_an_estop_during_a_replan_forced_by_mismatch(tmp_path):
+    """The stand-in's world heavier and stickier than the model, its robots weaker (mismatch 0.5,
+    seed 5): the first push falls short and the supervisor replans; an e-stop at the first
+    replanning status ends the run estopped in the planning phase, the replan cancelled."""
+    from conftest import slow_planner
+
+    from pichs_drake.apps.hardware import run_hardware
+
+    bus, log, s = DrakeLcm("memq://"), tmp_path / "run.lcmlog", load_scene(HW)
+    op = _Operator(bus, lambda st, seen: st["phase"] == "replanning", "test: during a replan")
+    rep = run_hardware(s, bus, Faults(mismatch=0.5, seed=5), log=str(log), planner=slow_planner(s, 1.0))
+    _assert_estopped(rep, log, "planning")
+    assert op.pressed_s is not None and rep["replans"] == 1 and rep["pushes"] >= 1
+
+
+def test_the_estop_option_of_the_standin_exits_3_with_the_figures(tmp_path):
+    """`pichs hardware ... --standin --estop-at 2 --json F` exits 3, status estopped, and the JSON
+    says when and why and has the three timing figures; `pichs replay` finds them in the log."""
+    out, log = tmp_path / "hw.json", tmp_path / "run.lcmlog"
+    assert main(["hardware", str(HW), "--lcm-url", "memq://", "--standin", "--estop-at", "2", "--json", str(out),
+                 "--log", str(log), "--quiet"]) == 3
+    rep = json.loads(out.read_text())
+    assert rep["status"] == "estopped" and 2.0 <= rep["estop_at_s"] <= 2.1
+    assert rep["estop_reason"] == "stand-in --estop-at 2" and rep["reason"] == "e-stop: stand-in --estop-at 2"
+    assert rep["estop_latency_s"] <= 0.1 and rep["max_command_gap_s"] <= 0.1 and rep["planning_wall_s"] > 0.0
+    _assert_estopped(rep, log, rep["estop_phase"])
+    r = tmp_path / "replay.json"
+    assert main(["replay", str(log), "--json", str(r)]) == 0
+    again = json.loads(r.read_text())
+    assert again["estop_latency_s"] == pytest.approx(rep["estop_latency_s"], abs=1e-3)
+    assert main(["hardware", str(HW), "--lcm-url", "memq://", "--standin", "--estop-at", "soon"]) == 2

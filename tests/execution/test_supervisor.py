@@ -94,3 +94,83 @@ def test_the_replanner_follows_the_belief_in_the_context():
     assert p is not planner and p is sup.planner_for(heavy)
     assert p.scene.obstacle("door").mass == 3 * s.obstacle("door").mass
     assert p.evalsim.scene.obstacle("door").mass == 3 * s.obstacle("door").mass
+
+
+def test_an_estop_during_the_vehicle_drive_holds_everything_at_once():
+    """The e-stop input latched mid-drive: at the next tick the phase is estopped, nobody has a
+    path or a push mode, every command is zero; after estop_hold_s the run is done, estopped, with
+    the time, the reason and the phase it interrupted."""
+    import numpy as np
+    from pydrake.common.value import AbstractValue
+
+    from pichs_drake.world.lcm_station import EStop
+
+    s = load_scene(SCENES / "one_box.yaml")
+    planner = Pichs(s)
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, planner.plan().plan)
+    t = 0.0
+    while sup.progress(ex.ctx).phase != "drive" and t < 200.0:
+        if sup.progress(ex.ctx).phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        t = ex.ctx.get_time() + 0.1
+        ex.sim.AdvanceTo(t)
+    ex.sim.AdvanceTo(ex.ctx.get_time() + 1.0)
+    cmd = ex.station.diagram.GetInputPort("robot_cmd_W")
+    assert sup.progress(ex.ctx).phase == "drive" and np.abs(cmd.Eval(ex.station.diagram.GetMyContextFromRoot(ex.ctx))).max() > 0.05
+    sup.GetInputPort("estop").FixValue(sup.GetMyMutableContextFromRoot(ex.ctx),
+                                       AbstractValue.Make(EStop(True, 1, "test")))
+    t_stop = ex.ctx.get_time()
+    ex.sim.AdvanceTo(t_stop + ExecConfig().tick_s + 1e-3)
+    p = sup.progress(ex.ctx)
+    assert p.phase == "estopped" and p.paths == {} and p.mode is None
+    assert np.abs(cmd.Eval(ex.station.diagram.GetMyContextFromRoot(ex.ctx))).max() == 0.0
+    ex.sim.AdvanceTo(t_stop + ExecConfig().estop_hold_s + 0.2)
+    p = sup.progress(ex.ctx)
+    assert (p.phase, p.status, p.estop_reason, p.estop_phase) == ("done", "estopped", "test", "drive")
+    assert t_stop < p.estop_at_s <= t_stop + ExecConfig().tick_s + 1e-9
+
+
+def test_the_loop_runs_on_while_the_planner_works_when_the_world_does_not_wait():
+    """The same supervisor and planner service with a world that does not wait for the planner
+    (as on hardware): start() without a plan asks for the first one; while the search (2 s of
+    work) runs the world's time goes on at real time, the robots hold still, the status says
+    planning; then the plan is picked up and executed to success."""
+    import numpy as np
+    from conftest import slow_planner
+
+    from pichs_drake.execution.runner import SimulatedWorld
+
+    class Impatient(SimulatedWorld):
+        waits_for_planner = False
+
+    s = load_scene(SCENES / "one_box.yaml")
+    cfg = ExecConfig()
+    ex = ExecutionRunner(s, slow_planner(s, 2.0), cfg, backend=Impatient(s, cfg))
+    sup = ex.supervisor
+    start = ex.station.scene_at(ex.ctx).poses()
+    seen = []
+
+    class Watched:  # the runner's Simulator, recording what the loop does between its steps
+        def __init__(self, sim):
+            self._sim = sim
+
+        def __getattr__(self, name):
+            return getattr(self._sim, name)
+
+        def AdvanceTo(self, t):  # noqa: N802
+            self._sim.AdvanceTo(t)
+            status = sup.GetOutputPort("status").Eval(sup.GetMyContextFromRoot(ex.ctx))
+            seen.append((ex.ctx.get_time(), sup.progress(ex.ctx).phase, status["phase"],
+                         ex.station.scene_at(ex.ctx).poses()))
+
+    ex.sim = Watched(ex.sim)
+    res = ex.run(None)
+    planning = [x for x in seen if x[1] == "planning"]
+    assert planning and {x[2] for x in planning} == {"planning"}
+    assert planning[-1][0] - planning[0][0] >= 1.5  # about 2 s of the world's time (real time)
+    moved = max(float(np.hypot(*np.subtract(x[3][k][:2], start[k][:2]))) for x in planning for k in start)
+    assert moved < 1e-3
+    assert res.status == "success" and res.search is not None and res.search.status == "success"
+    assert res.planning_wall_s >= 2.0 and res.execution_time_s > planning[-1][0]

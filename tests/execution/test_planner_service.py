@@ -1,0 +1,60 @@
+"""The planner service: searches run in a worker process, off the control loop, and come back by
+request id; a cancelled search stops between rollouts."""
+import multiprocessing as mp
+import time
+
+from conftest import TEST_SCENES
+
+from pichs_drake.execution.planner_service import PlannerService
+from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.pichs import Pichs
+
+
+def _plan_key(r):
+    return r.status, r.sim_calls, r.expansions, [(t.obstacle, t.intent, t.robots, t.predicted) for t in r.plan]
+
+
+def test_a_plan_made_by_the_worker_equals_the_in_line_one_while_the_loop_runs():
+    """While the worker process plans (forking its own rollout workers), this process keeps
+    simulating a world; the result, picked up by id, is the search made in-line, and the service
+    reports the search's progress on the way. Closing it ends the worker."""
+    s = load_scene(TEST_SCENES / "two_doors.yaml")
+    ref = Pichs(s).plan()
+    assert ref.status == "success" and len(ref.plan) == 2
+    planner = Pichs(s)
+    runner = ExecutionRunner(s, planner, ExecConfig())  # a world to keep simulating meanwhile
+    svc = PlannerService(planner, wait=False)
+    rid = svc.submit(s, s, "plan")
+    steps = 0
+    while svc.result(rid) is None:
+        runner.sim.AdvanceTo(runner.ctx.get_time() + 0.05)
+        steps += 1
+    assert steps >= 5  # the loop ran on while the search ran
+    assert _plan_key(svc.result(rid)) == _plan_key(ref)
+    tot = svc.totals()
+    assert tot["expansions"] == ref.expansions and tot["sim_calls"] == ref.sim_calls and not tot["pending"]
+    assert tot["planning_wall_s"] > 0.0 and svc.request(rid).progress["expansions"] >= 1
+    svc.close()
+    assert not [p for p in mp.active_children() if p.name == "pichs-planner"]
+
+
+def test_a_cancelled_request_stops_and_the_next_one_is_served():
+    """cancel(rid) after the search has started: it ends within a batch of rollouts, as
+    budget_exhausted ("cancelled"); a request made after it plans normally. With `wait` the
+    result is there when asked for."""
+    s = load_scene(TEST_SCENES / "two_doors.yaml")
+    svc = PlannerService(Pichs(s), wait=False)
+    rid = svc.submit(s, s, "plan")
+    deadline = time.perf_counter() + 60.0
+    while not svc.request(rid).progress and time.perf_counter() < deadline:
+        time.sleep(0.005)
+    svc.cancel(rid)
+    while not svc.request(rid).done and time.perf_counter() < deadline:
+        time.sleep(0.005)
+    r = svc.result(rid)
+    assert r.status == "budget_exhausted" and r.reason == "cancelled" and r.sim_calls <= 2
+    svc.close()
+    waiting = PlannerService(Pichs(s), wait=True)
+    assert waiting.result(waiting.submit(s, s)).status == "success"
+    waiting.close()
