@@ -68,6 +68,7 @@ class PlannerService:
         self._requests: dict[int, PlanRequest] = {}
         self._ids = itertools.count(1)
         self._worker: _Worker | None = None
+        self._retired: list[_Worker] = []  # closed without waiting: they end by themselves (joined at exit)
 
     def planner_for(self, belief: Scene):
         """The planner for a belief (the scene's planner rebuilt for its masses, `Pichs.with_scene`;
@@ -123,15 +124,23 @@ class PlannerService:
         pending = any(not r.done and not r.cancelled for r in self._requests.values())
         return {"expansions": exp, "sim_calls": sims, "planning_wall_s": wall, "pending": pending}
 
-    def close(self) -> None:
-        """Cancel what is pending and end the worker (it finishes its rollout batch first). A later
-        `submit` starts a new one."""
+    def close(self, wait: bool = True) -> None:
+        """Cancel what is pending and end the worker: it finishes its rollout batch first, and
+        `wait` waits for that (else it ends by itself, joined at the latest when this process
+        exits: an interrupted loop zeroes the robots first). A later `submit` starts a new one."""
         if self._worker is None:
             return
         self._receive()
         if self._requests:
             self.cancel(max(self._requests))
-        self._worker.stop()
+        if wait:
+            self._worker.stop()
+        else:
+            try:
+                self._worker.conn.send(None)
+            except (OSError, ValueError):
+                pass
+            self._retired.append(self._worker)
         self._worker = None
         for r in self._requests.values():
             if not r.done:

@@ -218,10 +218,13 @@ class ExecutionRunner:
                 self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
             obs = self.observed()
             self.backend.finish(self.diagram, self.ctx)
+        except BaseException:  # Ctrl-C or an error: the caller stops the robots; the planner stops by itself
+            self.service.close(wait=False)
+            raise
         finally:
             if paced:
                 self.sim.set_target_realtime_rate(0.0)
-            self.service.close()
+        self.service.close()
         return ExecResult(p.status, p.reason, self.ctx.get_time(), p.replans, list(p.executed),
                           {o.name: o.pose for o in obs.obstacles}, p.corridor_exists, p.reached, p.touched,
                           p.sims, list(p.snapshots), p.clearing_time_s, list(p.reasons), p.search,

@@ -59,3 +59,20 @@ def test_only_the_deformable_half_space_notice_is_silenced(caplog):
     msgs = [r.getMessage() for r in caplog.records]
     assert "some other drake warning" in msgs
     assert not any("deformable" in m for m in msgs)
+
+
+def test_the_progress_line_reads_plan_reports_and_status_messages():
+    """`pichs plan`'s reports and `pichs hardware`'s status messages (apps.hardware.status_fields)
+    give one line each: planning or replanning with the planner's progress, push k of n, the end."""
+    from pichs_drake.apps.cli import progress_line
+
+    assert progress_line({"phase": "planning", "expansions": 3, "sim_calls": 5, "elapsed_s": 1.3}) == \
+        "planning: 3 expansions, 5 simulations, 1.3 s"
+    assert progress_line({"phase": "executing", "task": 1, "obstacle": "o2", "replans": 0}) == \
+        "executing: push 1 (o2), 0 replans"
+    status = {"phase": "replanning", "step": "planning", "task": 0, "tasks": 0, "obstacle": "", "replans": 1,
+              "expansions": 7, "sim_calls": 9, "planning_wall_s": 2.5, "status": "replanning", "reason": "", "t_s": 9.0}
+    assert progress_line(status) == "replanning: 7 expansions, 9 simulations, 2.5 s"
+    assert progress_line({**status, "phase": "executing", "task": 2, "tasks": 3, "obstacle": "o4"}) == \
+        "executing: push 2 of 3 (o4), 1 replans"
+    assert progress_line({**status, "phase": "estopped", "reason": "e-stop: operator"}) == "estopped: e-stop: operator"
