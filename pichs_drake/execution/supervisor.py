@@ -12,7 +12,7 @@ the Context holds the id of the request it waits for, and a later tick picks the
 it waits the robots hold (no push mode, no paths: zero commands). A simulated world waits for the
 planner (the service's `wait`): the result is there at the tick that asked for it.
 
-    station.estop (hardware only) ---> SupervisorSystem -> status (phase, task k of n, replans, request)
+    station.estop (hardware only) ---> SupervisorSystem -> status (phase, task k of n, replans)
 
 Phases (`Progress.phase`):
   next    - the planner's goal holds (a corridor W + 2 corridor_margin_m wide): end (then park, enter, drive); else take the next task of the
@@ -172,8 +172,8 @@ PHASES = {"idle": "idle", "next": "executing", "transit": "executing", "push": "
 def run_status(p: Progress) -> dict:
     """What operators see of the run (the status channel): `phase` (planning | replanning |
     executing | driving | estopped | done; idle before the start), `step` (the supervisor's phase),
-    push `task` of `tasks` (0 of n between pushes), its `obstacle`, `replans`, the plan `request`
-    awaited, and the run's `status` and `reason` once known."""
+    push `task` of `tasks` (0 of n between pushes), its `obstacle`, `replans`, and the run's
+    `status`, `reason` and `corridor` (exists) once known."""
     if p.phase == "planning" or (p.phase == "next" and not p.planned):
         phase = "replanning" if p.request_kind == "replan" else "planning"
     else:
@@ -181,7 +181,7 @@ def run_status(p: Progress) -> dict:
     running = p.task is not None
     return {"phase": phase, "step": p.phase, "task": len(p.executed) + 1 if running else 0,
             "tasks": len(p.executed) + running + len(p.queue), "obstacle": p.task.obstacle if running else "",
-            "replans": p.replans, "request": p.request, "status": p.status, "reason": p.reason,
+            "replans": p.replans, "status": p.status, "reason": p.reason,
             "corridor": p.corridor_exists}
 
 
@@ -246,7 +246,7 @@ class SupervisorSystem(LeafSystem):
         - push_mode          (PushController.mode_vector; zero: nobody pushes)
         - reference_params   (TwistReference's input)
         - paths              (abstract {robot index: TimedPath}, TransitFollower's input)
-        - status             (abstract dict, `run_status`: phase, task k of n, replans, request)
+        - status             (abstract dict, `run_status`: phase, task k of n, replans)
 
     `world` is the scene the station simulates (with the vehicle); `scene` the planner's model;
     `service` the planner service (its `planner`: the scene's); `controller` the PushController it
