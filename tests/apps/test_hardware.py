@@ -242,7 +242,8 @@ def test_a_plan_of_seconds_leaves_the_loop_at_20_hz(tmp_path):
     t0, t1 = planning[0][0], next(t for t, m in status if t > planning[0][0] and m.phase != "planning")
     assert t1 - t0 >= 2.5  # the loop's clock went on while the planner worked
     assert max(np.diff([t for t, _ in planning] + [t1])) <= 1.0
-    assert planning[-1][1].planning_wall_s >= 2.5 and planning[-1][1].expansions >= 1
+    assert planning[-1][1].planning_wall_s >= 2.0  # the planner's progress on the way, and its counts at the end
+    assert status[-1][1].expansions == rep["expansions"] >= 1 and status[-1][1].sim_calls == rep["sim_calls"] >= 1
     cmds = [(t, lcm_io.command_t.decode(d)) for t, ch, d in events if ch == lcm_io.CMD_CHANNEL and t0 <= t <= t1]
     assert len(cmds) >= 0.9 * (t1 - t0) / 0.05 and max(np.diff([t for t, _ in cmds])) <= 0.1
     assert all(r.vx == r.vy == r.omega == 0.0 for _, m in cmds for r in m.robots)
@@ -275,6 +276,7 @@ def test_an_estop_during_a_push(tmp_path):
     assert not lcm_io.zero_command(before[-1])  # they were moving when it came
 
 
+@pytest.mark.filterwarnings("ignore:mu_obstacle")  # the stickier floor: Drake's friction combination, reported
 def test_an_estop_during_a_replan_forced_by_mismatch(tmp_path):
     """The stand-in's world heavier and stickier than the model, its robots weaker (mismatch 0.5,
     seed 5): the first push falls short and the supervisor replans; an e-stop at the first

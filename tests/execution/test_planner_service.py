@@ -40,20 +40,22 @@ def test_a_plan_made_by_the_worker_equals_the_in_line_one_while_the_loop_runs():
 
 
 def test_a_cancelled_request_stops_and_the_next_one_is_served():
-    """cancel(rid) after the search has started: it ends within a batch of rollouts, as
-    budget_exhausted ("cancelled"); a request made after it plans normally. With `wait` the
-    result is there when asked for."""
+    """cancel(rid) reaches the search in the worker process: a search of 30 s ends at once, as
+    budget_exhausted ("cancelled"); a request made after it plans normally. With `wait` the result
+    is there when asked for. (Pichs itself stops between rollouts: tests/search/test_pichs.py.)"""
+    from conftest import slow_planner
+
     s = load_scene(TEST_SCENES / "two_doors.yaml")
-    svc = PlannerService(Pichs(s), wait=False)
+    svc = PlannerService(slow_planner(s, 30.0), wait=False)
     rid = svc.submit(s, s, "plan")
-    deadline = time.perf_counter() + 60.0
-    while not svc.request(rid).progress and time.perf_counter() < deadline:
-        time.sleep(0.005)
+    time.sleep(0.5)
     svc.cancel(rid)
-    while not svc.request(rid).done and time.perf_counter() < deadline:
+    t0 = time.perf_counter()
+    while not svc.request(rid).done and time.perf_counter() < t0 + 20.0:
         time.sleep(0.005)
     r = svc.result(rid)
-    assert r.status == "budget_exhausted" and r.reason == "cancelled" and r.sim_calls <= 2
+    assert r.status == "budget_exhausted" and r.reason == "cancelled" and time.perf_counter() - t0 < 10.0
+    assert 0.4 <= svc.totals()["planning_wall_s"] < 5.0  # counted until the cancel
     svc.close()
     waiting = PlannerService(Pichs(s), wait=True)
     assert waiting.result(waiting.submit(s, s)).status == "success"
