@@ -156,11 +156,14 @@ class HardwareSetup:
 
     def initialize(self, diagram, ctx) -> None:
         """Keep `ctx`, place the stand-in's bodies at the scene poses and start recording the
-        traffic (to the log file, if asked for)."""
+        traffic (to the log file, if asked for): on the loop's clock, which is the wall clock
+        since now when the loop is paced at real time (so a stalled loop shows in the figures)."""
         self._ctx = ctx
         if self.sim_station is not None:
             self.sim_station.set_poses(ctx, self.scene.poses())
-        self.traffic = TrafficLog(self.lcm, lambda: self._ctx.get_time(), self._log_path)
+        t0, wall0 = ctx.get_time(), time.perf_counter()
+        clock = (lambda: t0 + time.perf_counter() - wall0) if self.realtime else (lambda: self._ctx.get_time())
+        self.traffic = TrafficLog(self.lcm, clock, self._log_path)
 
     def tracking(self, ctx) -> bool:
         """Every robot has a fresh pose."""

@@ -78,10 +78,14 @@ class PlannerService:
             self._planners[key] = self.planner.with_scene(belief)
         return self._planners[key]
 
-    def submit(self, state: Scene, belief: Scene, kind: str = "replan") -> int:
-        """Queue a search from `state` with the planner for `belief`; returns the request's id."""
+    def start(self) -> None:
+        """Start the worker now (else the first request does: a fork, some milliseconds)."""
         if self._worker is None:
             self._worker = _Worker(self)
+
+    def submit(self, state: Scene, belief: Scene, kind: str = "replan") -> int:
+        """Queue a search from `state` with the planner for `belief`; returns the request's id."""
+        self.start()
         rid = next(self._ids)
         self._requests[rid] = PlanRequest(rid, kind, time.perf_counter())
         self._worker.conn.send((rid, state, belief))

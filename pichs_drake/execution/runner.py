@@ -166,6 +166,9 @@ class ExecutionRunner:
             b.Connect(d.GetOutputPort("estop"), sup.GetInputPort("estop"))
         self.backend.attach(b, sup)
         self.diagram = b.Build()
+        if not self.backend.waits_for_planner:  # what the first ticks would pay, before the loop runs
+            self.service.start()
+            planner.goal_wccg(scene).query(corridor=False)  # the WCCG's compiled kernels, first called
         self.ctx = self.diagram.CreateDefaultContext()
         self.backend.initialize(self.diagram, self.ctx)
         self.sim = Simulator(self.diagram, self.ctx)
