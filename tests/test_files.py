@@ -185,7 +185,7 @@ def test_writing_to_a_full_device_is_refused_not_truncated(tmp_path):
         check_output("/dev/full")
     if os.path.exists("/dev/full"):
         with pytest.raises(OutputError, match="No space left"):
-            with AtomicFile(tmp_path / "x.bin") as tmp:
+            with AtomicFile(tmp_path / "x.bin"):
                 with open("/dev/full", "wb") as dev:
                     dev.write(b"x" * 10)
                     dev.flush()

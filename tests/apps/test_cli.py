@@ -261,3 +261,20 @@ def test_numba_gets_a_writable_cache_when_the_package_and_home_are_read_only(tmp
     assert cache_fallback(str(tmp_path / "pkg"), str(a_file / "cache")) is None  # the package's is fine
     folder = cache_fallback(str(a_file / "pkg"), str(a_file / "cache"))  # below a file: nothing can be made
     assert folder is not None and folder.startswith(__import__("tempfile").gettempdir())
+
+
+def test_the_progress_line_reads_plan_reports_and_status_messages():
+    """`pichs plan`'s reports and `pichs hardware`'s status messages (apps.hardware.status_fields)
+    give one line each: planning or replanning with the planner's progress, push k of n, the end."""
+    from pichs_drake.apps.cli import progress_line
+
+    assert progress_line({"phase": "planning", "expansions": 3, "sim_calls": 5, "elapsed_s": 1.3}) == \
+        "planning: 3 expansions, 5 simulations, 1.3 s"
+    assert progress_line({"phase": "executing", "task": 1, "obstacle": "o2", "replans": 0}) == \
+        "executing: push 1 (o2), 0 replans"
+    status = {"phase": "replanning", "step": "planning", "task": 0, "tasks": 0, "obstacle": "", "replans": 1,
+              "expansions": 7, "sim_calls": 9, "planning_wall_s": 2.5, "status": "replanning", "reason": "", "t_s": 9.0}
+    assert progress_line(status) == "replanning: 7 expansions, 9 simulations, 2.5 s"
+    assert progress_line({**status, "phase": "executing", "task": 2, "tasks": 3, "obstacle": "o4"}) == \
+        "executing: push 2 of 3 (o4), 1 replans"
+    assert progress_line({**status, "phase": "estopped", "reason": "e-stop: operator"}) == "estopped: e-stop: operator"
