@@ -19,7 +19,15 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmSubscriberSystem
 
-from pichs_drake.apps.options import DROP, LATENCY_S, MAX_SEED, MAX_TIME_S, NOISE_M, RATE_HZ, in_range
+from pichs_drake.apps.options import (
+    DROP,
+    LATENCY_S,
+    MAX_SEED,
+    MAX_TIME_S,
+    NOISE_M,
+    RATE_HZ,
+    in_range,
+)
 from pichs_drake.execution.runner import perturbed
 from pichs_drake.scene.model import Scene
 from pichs_drake.world import lcm_io

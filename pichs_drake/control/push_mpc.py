@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import daqp
 import numpy as np
@@ -75,15 +76,6 @@ def motion_cone(patch: mech.FrictionPatch, p_B: np.ndarray, n_B: np.ndarray, mu:
             g = mech.limit_surface_twist_B(patch, w, speed=1.0)
             gens.append(g / max(1e-12, np.linalg.norm(g)))
     return np.array(gens).T
-
-
-def _block_diagonal(B: np.ndarray, n: int) -> np.ndarray:
-    """kron(eye(n), B): n copies of B on the diagonal (the same values, without kron's products)."""
-    r, c = B.shape
-    out = np.zeros((n * r, n * c))
-    for k in range(n):
-        out[k * r:(k + 1) * r, k * c:(k + 1) * c] = B
-    return out
 
 
 class PushController(LeafSystem):
@@ -260,10 +252,18 @@ class PushController(LeafSystem):
         Hm[np.diag_indices(n)] += 1e-6  # G's null space (4 generators, 3 twist coordinates)
         gv = 2 * SQ @ f - 2 * (nu_ref.reshape(H, 3) @ GtR.T).ravel()
         # speed rows: each contact point's velocity (2 per contact) bounded at every step
-        C = np.vstack([np.array([[1.0, 0.0, -p[1]], [0.0, 1.0, p[0]]]) @ G for p in points])
-        Ac = _block_diagonal(C, H)
-        upper = np.concatenate([np.full(n, np.inf), np.full(Ac.shape[0], cfg.max_speed_mps)])
-        lower = np.concatenate([np.zeros(n), np.full(Ac.shape[0], -cfg.max_speed_mps)])
+        P = np.asarray(points, float)
+        C = np.empty((len(P), 2, m))  # contact point velocity rows: (vx - w py, vy + w px) of G mu
+        C[:, 0] = G[0][None] - P[:, 1:2] * G[2][None]
+        C[:, 1] = G[1][None] + P[:, 0:1] * G[2][None]
+        r = 2 * len(P)
+        Ac = np.zeros((H, r, H, m))
+        Ac[np.arange(H), :, np.arange(H), :] = C.reshape(r, m)
+        Ac = Ac.reshape(H * r, n)
+        upper = np.full(n + H * r, cfg.max_speed_mps)
+        upper[:n] = np.inf
+        lower = np.full(n + H * r, -cfg.max_speed_mps)
+        lower[:n] = 0.0
         mu, _, flag, _ = daqp.solve(Hm, gv, Ac, upper, lower)
         if flag != 1:  # not solved to optimality: no push this period
             return np.zeros(3)
@@ -286,24 +286,28 @@ class PushController(LeafSystem):
             S[k, 0:2, block j] = R_j G_xy dt + (k - j) a G_w dt,   S[k, 2, block j] = G_w dt   (j <= k)."""
         H, dt = self.cfg.horizon, self.cfg.step_s
         m = G.shape[1]
-        v = ref[3:]
+        k, low, lag_dt = self._horizon_terms(H, dt)
+        vx, vy, w = float(ref[3]), float(ref[4]), float(ref[5])
         e0 = x - ref[:3]
         e0[2] = geo.wrap_angle(e0[2])
-        a = np.array([-v[1] * dt, v[0] * dt])
-        k = np.arange(H)
-        th = ref[2] + v[2] * dt * k  # reference headings r_0 .. r_{H-1}
+        a0, a1 = -vy * dt, vx * dt
+        th = ref[2] + w * dt * k  # reference headings r_0 .. r_{H-1}
         c, sn = np.cos(th), np.sin(th)
-        e2 = e0[2] - geo.wrap_angle(v[2] * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
-        e01 = e0[:2] + np.cumsum(a[None] * e2[:H, None] - v[:2] * dt, axis=0)  # e_1 .. e_H
-        f = np.column_stack([e01, e2[1:]]).ravel()
-        nu_ref = np.column_stack([c * v[0] + sn * v[1], -sn * v[0] + c * v[1], np.full(H, v[2])]).ravel()
-        RG = dt * np.stack([c[:, None] * G[0] - sn[:, None] * G[1], sn[:, None] * G[0] + c[:, None] * G[1]], 1)  # (H, 2, m)
-        lag = (k[:, None] - k[None, :]).astype(float)  # k - j
-        low = lag >= 0
+        e2 = e0[2] - geo.wrap_angle(w * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
+        f = np.empty((H, 3))
+        f[:, 0] = e0[0] + np.cumsum(a0 * e2[:H] - vx * dt)  # e_1 .. e_H
+        f[:, 1] = e0[1] + np.cumsum(a1 * e2[:H] - vy * dt)
+        f[:, 2] = e2[1:]
+        nu_ref = np.empty((H, 3))
+        nu_ref[:, 0] = c * vx + sn * vy
+        nu_ref[:, 1] = -sn * vx + c * vy
+        nu_ref[:, 2] = w
+        Gx, Gy, Gw = G
         S = np.zeros((H, 3, H, m))
-        S[:, :2] = (RG.transpose(1, 0, 2)[None] + (lag * dt)[:, None, :, None] * a[None, :, None, None]
-                    * G[2][None, None, None, :]) * low[:, None, :, None]
-        S[:, 2] = low[:, :, None] * (dt * G[2])[None, None, :]
+        S[:, 0] = low[:, :, None] * (dt * (np.outer(c, Gx) - np.outer(sn, Gy)))[None] + lag_dt[:, :, None] * (a0 * Gw)
+        S[:, 1] = low[:, :, None] * (dt * (np.outer(sn, Gx) + np.outer(c, Gy)))[None] + lag_dt[:, :, None] * (a1 * Gw)
+        S[:, 2] = low[:, :, None] * (dt * Gw)
+        f, nu_ref = f.ravel(), nu_ref.ravel()
         return S.reshape(3 * H, H * m), f, nu_ref
 
     def _prediction_loop(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
@@ -336,6 +340,15 @@ class PushController(LeafSystem):
             nu_ref[3 * k:3 * k + 3] = nu_r
             r_pose, r_twist = r_next, tw_next
         return S, f, nu_ref
+
+    @staticmethod
+    @lru_cache(maxsize=8)
+    def _horizon_terms(H: int, dt: float):
+        """Step indices k (H,), the lower-triangular mask j <= k (H, H) and (k - j) dt on it."""
+        k = np.arange(H)
+        lag = (k[:, None] - k[None, :]).astype(float)
+        low = (lag >= 0).astype(float)
+        return k, low, lag * dt * low
 
     def _q_weights(self, H: int) -> np.ndarray:
         """The pose-error weights (q_position, q_position, q_heading) at every step of the horizon."""

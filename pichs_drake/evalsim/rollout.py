@@ -34,7 +34,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, reference_delay_s, verdict
+from pichs_drake.evalsim.rules import (
+    EvalSimConfig,
+    PushMonitor,
+    contact_held,
+    reference_delay_s,
+    verdict,
+)
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.solve import Mode
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
@@ -80,6 +86,7 @@ class _Rig:
     reference: TwistReference
     diagram: object
     base: object  # context at the scene's poses
+    layout: dict = field(default_factory=dict)  # body -> (its position indices, its velocity indices) in the plant's state
 
     @staticmethod
     def build(scene: Scene, cfg: EvalSimConfig, meshcat=None) -> "_Rig":
@@ -97,7 +104,15 @@ class _Rig:
         diagram = b.Build()
         base = diagram.CreateDefaultContext()
         st.set_poses(base, scene.poses())
-        return _Rig(scene, st, ctrl, ref, diagram, base)
+        nq = st.plant.num_positions()
+        layout = {}
+        for name, m in {**st.obstacle_models, **st.robot_models}.items():
+            q = np.array([j.position_start() + i for j in map(st.plant.get_joint, st.plant.GetJointIndices(m))
+                          for i in range(j.num_positions())], dtype=int)
+            v = np.array([nq + j.velocity_start() + i for j in map(st.plant.get_joint, st.plant.GetJointIndices(m))
+                          for i in range(j.num_velocities())], dtype=int)
+            layout[name] = (q, v)
+        return _Rig(scene, st, ctrl, ref, diagram, base, layout)
 
 
 class EvalSim:
@@ -267,12 +282,13 @@ class _Live:
         st.set_poses(ctx, self.start.poses())
         t = 0.0
         if snap is not None:
-            t, bodies, u = snap
-            pc = st.plant_context(ctx)
-            models = {**st.obstacle_models, **st.robot_models}
-            for name, (q, v) in bodies.items():
-                st.plant.SetPositions(pc, models[name], q)
-                st.plant.SetVelocities(pc, models[name], v)
+            t, x, layout, u = snap
+            x_new = st.plant.GetPositionsAndVelocities(st.plant_context(ctx)).copy()
+            for name, (q_new, v_new) in rig.layout.items():  # every body of the old rig is in the new one
+                if name in layout:
+                    q_old, v_old = layout[name]
+                    x_new[q_new], x_new[v_new] = x[q_old], x[v_old]
+            st.plant.SetPositionsAndVelocities(st.plant_context(ctx), x_new)
             ctrl.GetMyMutableContextFromRoot(ctx).SetDiscreteState(u)
         ctrl.set_mode(ctx, self.o, self.contacts if self.pushing else {})
         rig.reference.set(ctx, np.array(self.o.pose), self.twist_W, reference_delay_s(self.ev.cfg))
@@ -289,15 +305,14 @@ class _Live:
         self.guard = None if full else _Guard(self.start, simulated, self.ev.cfg.guard_m)
 
     def _snapshot(self, t: float):
-        """(t, {body: (q, v)}, controller state): what a handover carries over; None without a guard."""
+        """(t, the rig's plant state, its layout, controller state): what a handover carries over;
+        None without a guard."""
         if self.guard is None:
             return None
         st = self.rig.station
-        pc = st.plant_context(self.ctx)
-        bodies = {n: (st.plant.GetPositions(pc, m), st.plant.GetVelocities(pc, m))
-                  for n, m in {**st.obstacle_models, **st.robot_models}.items()}
+        x = st.plant.GetPositionsAndVelocities(st.plant_context(self.ctx))
         u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state().Clone()
-        return t, bodies, u
+        return t, x, self.rig.layout, u
 
     def _handover(self, snap) -> None:
         names = frozenset(p.name for p in self.rig.scene.obstacles) | self.guard.near

@@ -47,7 +47,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
 from pichs_drake.errors import UnreachableError
-from pichs_drake.evalsim.rules import EvalSimConfig, PushMonitor, contact_held, reference_delay_s
+from pichs_drake.evalsim.rules import (
+    EvalSimConfig,
+    PushMonitor,
+    contact_held,
+    reference_delay_s,
+)
 from pichs_drake.execution.planner_service import PlannerService
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit

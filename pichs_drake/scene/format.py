@@ -29,7 +29,6 @@ from pichs_drake.scene.model import (
     Workspace,
 )
 
-
 # The format's limits (docs/scenario-format.md, "Limits"): what the Drake world and the tools are
 # checked to handle. Lengths [m], masses [kg].
 MIN_SIZE_M = 0.01  # box extents, cylinder and robot radii, polygon width, vehicle width, goal radius

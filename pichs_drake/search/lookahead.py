@@ -42,13 +42,30 @@ def far_side_samples(scene: Scene, far_point, width: float, cell_m: float = 0.1)
     return P[ids == 0]
 
 
+class PassageTest:
+    """Whether the start's face at `width` reaches any of `samples` (the face that lay beyond a gap,
+    see far_side_samples), or the corridor exists, in scenes that differ from `scene` only in poses:
+    the gap is open. The clearance graph is built once and updated with what moved (a running push
+    asks this every few checks)."""
+
+    def __init__(self, scene: Scene, samples: np.ndarray, width: float):
+        self._w = WCCG(scene, width)
+        self._samples = samples
+        self._poses = {o.name: o.pose for o in scene.obstacles}
+
+    def __call__(self, scene: Scene) -> bool:
+        moved = {o.name: o.pose for o in scene.obstacles if o.pose != self._poses[o.name]}
+        if moved:
+            self._w.update(moved)
+            self._poses.update(moved)
+        if self._w.query(corridor=False).connected:
+            return True
+        return bool(len(self._samples) and (self._w.face_ids(self._samples) == 0).any())
+
+
 def passage_open(scene: Scene, samples: np.ndarray, width: float) -> bool:
-    """Whether the start's face at `width` now reaches any of `samples` (the face that lay beyond a
-    gap, see far_side_samples), or the corridor exists: the gap is open."""
-    w = WCCG(scene, width)
-    if w.query(corridor=False).connected:
-        return True
-    return bool(len(samples) and (w.face_ids(samples) == 0).any())
+    """PassageTest of one scene."""
+    return PassageTest(scene, samples, width)(scene)
 
 
 def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, samples: np.ndarray | None,

@@ -41,9 +41,9 @@ from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.cost_to_go import CostToGo
 from pichs_drake.search.lookahead import (
+    PassageTest,
     far_side_samples,
     opening_distances,
-    passage_open,
 )
 from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task, state_key
 from pichs_drake.search.push_out import push_out
@@ -328,7 +328,7 @@ class Pichs:
         if samples is None or not len(samples):
             return None
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
-        return lambda s: passage_open(s, samples, width)
+        return PassageTest(state, samples, width)
 
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
         """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
