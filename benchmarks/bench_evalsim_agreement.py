@@ -12,15 +12,42 @@ same success, the final gap width within 5 cm, the pushed obstacle's final pose 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from pichs_drake.apps.generate import generate
 from pichs_drake.evalsim import EvalSim, EvalSimConfig
 from pichs_drake.evalsim.candidates import frontier_candidates
+
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _source_hash(fine_step: float) -> str:
+    """What the fine rollouts depend on: the package's source, the models and the fine step."""
+    h = hashlib.sha1(repr(fine_step).encode())
+    for f in sorted([*(ROOT / "pichs_drake").rglob("*.py"), *(ROOT / "models").rglob("*.urdf")]):
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _load_cache(path: str | None, fine_step: float) -> tuple[dict, str]:
+    key = _source_hash(fine_step)
+    if path and Path(path).exists():
+        data = json.loads(Path(path).read_text())
+        if data.get("key") == key:
+            return data["rollouts"], key
+    return {}, key
+
+
+def _save_cache(path: str | None, key: str, rollouts: dict) -> None:
+    if path:
+        Path(path).write_text(json.dumps({"key": key, "rollouts": rollouts}))
 
 
 def main() -> None:
@@ -31,7 +58,11 @@ def main() -> None:
     ap.add_argument("--max-candidates", type=int, default=100)
     ap.add_argument("--verbose", action="store_true", help="print every candidate that disagrees")
     ap.add_argument("--json", default=None, help="write every candidate's figures here")
+    ap.add_argument("--fine-cache", default=None,
+                    help="keep the fine rollouts' outcomes in this JSON file and reuse them while the package's "
+                         "source, the models and the fine step are unchanged (comparing several --step values)")
     a = ap.parse_args()
+    cache, cache_key = _load_cache(a.fine_cache, a.fine_step)
     n = agree = same_success = 0
     rows = []
     gap_err, pos_err, yaw_err, fast_ms, fine_ms = [], [], [], [], []
@@ -42,8 +73,15 @@ def main() -> None:
             r1 = fast.rollout(name, it.twist_W, mode, robots, (name, other))
             if not r1.simulated:
                 continue
-            r2 = fine.rollout(name, it.twist_W, mode, robots, (name, other))
-            p1, p2 = np.array(r1.final_poses[name]), np.array(r2.final_poses[name])
+            key = f"{s.name}/{name}/{it.label}"
+            if key not in cache:
+                r2 = fine.rollout(name, it.twist_W, mode, robots, (name, other))
+                cache[key] = {"success": r2.success, "reason": r2.reason, "time_s": r2.time_s,
+                              "gap_width_after": r2.gap_width_after, "pose": list(r2.final_poses[name]),
+                              "wall_ms": r2.wall_ms}
+                _save_cache(a.fine_cache, cache_key, cache)
+            r2 = SimpleNamespace(**cache[key])
+            p1, p2 = np.array(r1.final_poses[name]), np.array(r2.pose)
             ge = abs(r1.gap_width_after - r2.gap_width_after)
             pe = float(np.hypot(*(p1[:2] - p2[:2])))
             ye = abs(math.degrees((p1[2] - p2[2] + math.pi) % (2 * math.pi) - math.pi))

@@ -16,7 +16,9 @@ the push controller and the reference (their periodic updates and outputs), the 
 (if it is a Python system), the pose outputs (the plant state to poses), the checks between
 chunks (monitor, guard, contact test), transit planning, and everything else (context restore,
 mode vectors, verdict). Prints a table of medians per rollout (ms) and the median share of each
-part; `--md` appends it to a markdown file with a label.
+part; `--md` appends it to a markdown file with a label. The parts are timed by the wall clock, or
+with `--clock cpu` by the rollout thread's CPU time (steady when the machine is shared; the shares
+are then of the rollout's CPU time).
 """
 from __future__ import annotations
 
@@ -30,16 +32,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 ACC: dict[str, float] = defaultdict(float)
+CLOCK = time.perf_counter  # --clock cpu: time.thread_time (the rollout's own CPU time: steady on a shared machine)
 PARTS = ("drake_step", "controller", "drive", "pose_outputs", "checks", "transit", "other")
 
 
 def _timed(key: str, fn):
     def wrapper(*a, **k):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         try:
             return fn(*a, **k)
         finally:
-            ACC[key] += time.perf_counter() - t0
+            ACC[key] += CLOCK() - t0
     wrapper.__name__ = getattr(fn, "__name__", key)
     return wrapper
 
@@ -66,11 +69,11 @@ def instrument() -> None:
             self._s = real_sim(*a)
 
         def AdvanceTo(self, t):  # noqa: N802
-            t0, s0 = time.perf_counter(), self._s.get_context().get_time()
+            t0, s0 = CLOCK(), self._s.get_context().get_time()
             try:
                 return self._s.AdvanceTo(t)
             finally:
-                ACC["advance"] += time.perf_counter() - t0
+                ACC["advance"] += CLOCK() - t0
                 ACC["simulated_s"] += self._s.get_context().get_time() - s0
 
         def __getattr__(self, k):
@@ -116,7 +119,12 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="write every rollout's figures here")
     ap.add_argument("--md", default=None, help="append the table to this markdown file")
     ap.add_argument("--label", default="", help="the table's heading in --md")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time the parts by the wall clock or by the rollout thread's CPU time")
     a = ap.parse_args()
+    global CLOCK
+    if a.clock == "cpu":
+        CLOCK = time.thread_time
     if "-" in a.seeds:
         lo, hi = (int(x) for x in a.seeds.split("-"))
         seeds = list(range(lo, hi + 1))
@@ -140,14 +148,14 @@ def main() -> None:
         for c in cands:
             name, it = c[0], c[2]
             ACC.clear()
-            t0, c0 = time.perf_counter(), time.process_time()
+            t0, c0, k0 = time.perf_counter(), time.process_time(), CLOCK()
             res = job(c)
-            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            wall, cpu, own = time.perf_counter() - t0, time.process_time() - c0, CLOCK() - k0
             if not res.simulated:
                 continue
             rows.append({"suite": suite, "scene": scene.name, "obstacle": name, "intent": it.label,
                          "success": res.success, "reason": res.reason, "simulated_s": ACC["simulated_s"],
-                         "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu, **breakdown(wall)})
+                         "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu, "timed_ms": 1e3 * own, **breakdown(own)})
         print(f"{scene.name}: {sum(r['scene'] == scene.name for r in rows)} rollouts", file=sys.stderr, flush=True)
     lines = ["| suite | rollouts | median wall [ms] | median CPU [ms] | " + " | ".join(PARTS) + " |",
              "|---|---|---|---|" + "---|" * len(PARTS)]
@@ -156,7 +164,7 @@ def main() -> None:
         med = statistics.median(r["wall_ms"] for r in rs)
         cells = []
         for p in PARTS:
-            share = statistics.median(r[p] / r["wall_ms"] for r in rs)
+            share = statistics.median(r[p] / r["timed_ms"] for r in rs)
             cells.append(f"{statistics.median(r[p] for r in rs):.0f} ({100 * share:.0f} %)")
         cpu = statistics.median(r["cpu_ms"] for r in rs)
         lines.append(f"| {suite} | {len(rs)} | {med:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
