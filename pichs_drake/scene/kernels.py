@@ -1,22 +1,114 @@
-"""Compiled (numba) inner loops: exact planar distances between convex cores (clearance graph),
+"""Compiled inner loops: exact planar distances between convex cores (clearance graph),
 ray exits from grown cores, lens corners, coverage and ray-crossing tests, and the floor friction
 of a sample patch (mechanics).
 
 Shapes come as ShapeArrays fields: V (n, K, 2) padded CCW core vertices, E (n, K, 2) edge vectors,
 rho (n,) sweep radii, k (n,) vertex counts (1 = a point core). Only the first k[j] vertices and
-edges of obstacle j are read. Compiled once and cached next to this file (first import ~10 s).
+edges of obstacle j are read.
+
+One source, two builds with identical results:
+- ahead of time: installing the package (`pip install .` or `pip install -e .`) compiles every
+  public kernel below, at the signature its `_kernel` decorator gives, into the extension module
+  pichs_drake.scene.kernels_aot (setup.py, numba.pycc, about a minute). When that module is there
+  and was built from this very file, the names here are its functions and numba is not imported.
+- just in time: otherwise (no C compiler or no numba.pycc at install, this file edited since the
+  install, or PICHS_JIT=1 in the environment) each kernel is numba.njit(cache=True), compiled
+  on first use (5-10 s for all of them) and cached next to this file.
+`BUILD` tells which ("aot" or "jit"). The compiled functions take positional arguments of exactly
+their signature's types (arrays of that dtype and dimension, any strides) and raise TypeError on
+others; the JIT ones compile for whatever numba accepts. PICHS_NO_AOT=1 at install skips the build.
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
+import os
+import re
+import warnings
+from pathlib import Path
 
 import numpy as np
-from numba import njit
 
 _NOPY = dict(cache=True, nogil=True, fastmath=False)
+_CORES = "f8[:, :, :], f8[:, :, :], f8[:], i8[:]"  # V, E, rho, k
+SIGNATURES: dict[str, str] = {}  # public kernel -> its ahead-of-time signature (numba types)
 
 
-@njit(inline="always", **_NOPY)
+def source_tag(source: bytes) -> int:
+    """The tag of a kernels.py source (60 bits of its SHA-256) that a module compiled from it returns
+    from built_from()."""
+    return int(hashlib.sha256(source).hexdigest()[:15], 16)
+
+
+_AOT = None  # the compiled module, when it is used
+if os.environ.get("PICHS_JIT", "0") in ("", "0"):
+    try:
+        from pichs_drake.scene import kernels_aot as _AOT
+    except ImportError:  # not built (or not importable here): the JIT kernels
+        _AOT = None
+    else:
+        if _AOT.built_from() != source_tag(Path(__file__).read_bytes()):
+            warnings.warn("pichs_drake.scene.kernels_aot was compiled from another kernels.py: using the "
+                          "JIT kernels (re-install the package to compile them again)", stacklevel=2)
+            _AOT = None
+BUILD = "jit" if _AOT is None else "aot"  # which build the kernels here are
+if _AOT is None:
+    from numba import njit
+
+
+def _helper(fn=None, **opts):
+    """A function the kernels call (never Python code): numba-compiled with them."""
+    if fn is None:
+        return lambda f: _helper(f, **opts)
+    return fn if _AOT is not None else njit(**_NOPY, **opts)(fn)
+
+
+_TYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64), "b1": np.dtype(np.bool_)}
+_REAL = (int, float, np.integer, np.floating)
+_INT = (int, np.integer)
+
+
+def _checked(compiled, fn, sig: str):
+    """`compiled` behind a check of its arguments against `sig`: the compiled module reads any
+    array of the right element size as its declared type (an int64 array as float64 bits, a 3-d
+    one as 2-d), so an array of another dtype or number of dimensions, or a non-integer where an
+    int64 is due, raises TypeError (about 1 us a call)."""
+    args = [(_TYPES[t], dims.count(":")) for t, dims in re.findall(r"(\w\d)(\[[^\]]*\])?", sig[sig.rindex("("):])]
+    arrays = [(i, dt, nd) for i, (dt, nd) in enumerate(args) if nd]
+    numbers = [(i, _INT if dt.kind == "i" else _REAL) for i, (dt, nd) in enumerate(args) if not nd]
+    name, n = fn.__name__, len(args)
+
+    def call(*a):
+        if len(a) != n:
+            raise TypeError(f"{name}() takes {n} positional arguments but {len(a)} were given")
+        for i, dt, nd in arrays:
+            x = a[i]
+            if not isinstance(x, np.ndarray) or x.ndim != nd or x.dtype != dt:
+                got = f"a {x.ndim}-d {x.dtype} array" if isinstance(x, np.ndarray) else type(x).__name__
+                raise TypeError(f"{name}: argument {i + 1} must be a {nd}-d {dt} array, not {got}")
+        for i, kinds in numbers:
+            if not isinstance(a[i], kinds):
+                raise TypeError(f"{name}: argument {i + 1} must be {'an integer' if kinds is _INT else 'a number'}, "
+                                f"not {type(a[i]).__name__}")
+        return compiled(*a)
+
+    return functools.update_wrapper(call, fn)
+
+
+def _kernel(sig: str):
+    """A public kernel and its ahead-of-time signature (numba types; `[:, :]` arrays take any
+    strides): the compiled module's function (argument-checked) when it is used, else the JIT
+    dispatcher of the function below."""
+    def wrap(fn):
+        SIGNATURES[fn.__name__] = sig
+        if _AOT is None:
+            return njit(**_NOPY)(fn)
+        return _checked(getattr(_AOT, fn.__name__), fn, sig)
+    return wrap
+
+
+@_helper(inline="always")
 def _pt_seg(px, py, ax, ay, dx, dy):
     dd = dx * dx + dy * dy
     t = 0.0
@@ -31,7 +123,7 @@ def _pt_seg(px, py, ax, ay, dx, dy):
     return math.sqrt((px - qx) ** 2 + (py - qy) ** 2), qx, qy
 
 
-@njit(**_NOPY)
+@_helper
 def _core_closest(V, E, k, j, px, py):
     """Distance from (px, py) to the core of obstacle j (0 inside a polygon) and the closest point."""
     best, bx, by = np.inf, 0.0, 0.0
@@ -42,7 +134,7 @@ def _core_closest(V, E, k, j, px, py):
     return best, bx, by
 
 
-@njit(**_NOPY)
+@_helper
 def _inside_core(V, E, k, j, px, py):
     """Strictly inside the polygon core of obstacle j (never for point cores)."""
     if k[j] < 3:
@@ -53,7 +145,7 @@ def _inside_core(V, E, k, j, px, py):
     return True
 
 
-@njit(**_NOPY)
+@_helper
 def _separated(A, B):
     """Whether some edge normal of A or B (k >= 3) separates the two convex cores (SAT); a point core
     is separated from a polygon unless it lies inside it."""
@@ -77,7 +169,7 @@ def _separated(A, B):
     return A.shape[0] < 3 and B.shape[0] < 3
 
 
-@njit(**_NOPY)
+@_kernel("Tuple((f8, b1))(f8[:, :], f8[:, :])")
 def core_clearance(A, B):
     """(distance between two convex cores A (ka, 2) and B (kb, 2), CCW, whether they intersect):
     the least vertex-to-edge distance either way, exact when they are apart."""
@@ -94,7 +186,7 @@ def core_clearance(A, B):
     return best, True
 
 
-@njit(**_NOPY)
+@_kernel(f"Tuple((f8[:], f8[:, :], f8[:, :]))({_CORES}, i8[:], i8[:])")
 def pair_clearance(V, E, rho, k, I, J):
     """Clearances (m,) and closest points (m, 2) x 2 of obstacle pairs (I, J); negative if they overlap."""
     m = len(I)
@@ -130,7 +222,7 @@ def pair_clearance(V, E, rho, k, I, J):
     return out, PA, PB
 
 
-@njit(**_NOPY)
+@_helper
 def _ray_exit(V, E, k, j, R, bx, by, ux, uy):
     """Largest s with (bx, by) + s u inside core j grown by R (union of vertex disks and edge
     rectangles; the ray starts inside)."""
@@ -167,7 +259,7 @@ def _ray_exit(V, E, k, j, R, bx, by, ux, uy):
     return best
 
 
-@njit(**_NOPY)
+@_helper
 def _unit(x, y):
     n = math.sqrt(x * x + y * y)
     if n < 1e-12:
@@ -175,7 +267,7 @@ def _unit(x, y):
     return x / n, y / n
 
 
-@njit(**_NOPY)
+@_kernel(f"f8[:, :, :]({_CORES}, i8[:], i8[:], f8[:, :], f8[:, :], f8[:], i8, f8, f8)")
 def probes(V, E, rho, k, a, b, pa, pb, d, n, r, eps):
     """Two free points (m, 2, 2) per blocking pair just outside the corners of its lens.
 
@@ -229,7 +321,7 @@ def probes(V, E, rho, k, a, b, pa, pb, d, n, r, eps):
     return out
 
 
-@njit(**_NOPY)
+@_kernel(f"b1[:]({_CORES}, f8[:, :], f8[:], f8[:, :], i8[:, :], f8)")
 def covered(V, E, rho, k, cen, bound, P, skip, r):
     """Whether each point (p, 2) is closer than r to an obstacle (or inside one), ignoring the
     obstacles listed in skip (p, s) (-1 = none)."""
@@ -257,7 +349,7 @@ def covered(V, E, rho, k, cen, bound, P, skip, r):
     return out
 
 
-@njit(**_NOPY)
+@_kernel("b1[:](i8[:], i8[:], i8)")
 def two_core(a, b, n_nodes):
     """Mask of the edges in the 2-core of the graph (repeatedly drop edges at degree-1 nodes)."""
     m = len(a)
@@ -278,7 +370,7 @@ def two_core(a, b, n_nodes):
     return alive
 
 
-@njit(**_NOPY)
+@_kernel("i8[:](i8[:, :], i8[:])")
 def face_keys(sig, H):
     """Per point: 0 if its signature equals point 0's (exact), else a random linear hash of it
     (wrapping int64; equal signatures give equal keys, distinct ones collide with odds ~2^-61)."""
@@ -297,7 +389,7 @@ def face_keys(sig, H):
     return out
 
 
-@njit(**_NOPY)
+@_kernel("i8[:, :](f8[:, :, :], i8[:], i8[:], i8, f8[:, :])")
 def signatures(poly, a, b, n_nodes, P):
     """Winding numbers (p, c) about points P of the fundamental cycles of the blocking graph.
 
@@ -379,7 +471,7 @@ def signatures(poly, a, b, n_nodes, P):
     return sig.T.copy()
 
 
-@njit(**_NOPY)
+@_kernel(f"b1[:]({_CORES}, f8[:, :], f8[:], i8[:], i8[:], f8[:, :], f8[:, :])")
 def occluded(V, E, rho, k, cen, bound, a, b, pa, pb):
     """Whether the closest-point segment of each pair runs through a third obstacle's footprint."""
     m = len(a)
@@ -403,7 +495,7 @@ def occluded(V, E, rho, k, cen, bound, a, b, pa, pb):
     return out
 
 
-@njit(**_NOPY)
+@_kernel("void(f8[:, :, :], i8[:], f8[:, :], i8[:], f8[:, :, :], f8[:, :, :])")
 def pose_cores(body, k, poses, idx, V, E):
     """V[j] = R(theta_j) body[j] + (x_j, y_j) and its edge vectors E[j], for j in idx (in place)."""
     K = body.shape[1]
@@ -419,7 +511,7 @@ def pose_cores(body, k, poses, idx, V, E):
             E[j, v, 1] = V[j, w, 1] - V[j, v, 1]
 
 
-@njit(**_NOPY)
+@_kernel("void(f8[:, :, :], i8[:], f8[:], i8[:], f8[:, :], f8[:])")
 def centres(V, k, rho, idx, cen, bound):
     """Vertex mean of each core and the bounding radius about it (sweep included), for j in idx."""
     for q in range(len(idx)):
@@ -436,7 +528,7 @@ def centres(V, k, rho, idx, cen, bound):
         cen[j, 0], cen[j, 1], bound[j] = cx, cy, r + rho[j]
 
 
-@njit(**_NOPY)
+@_kernel("void(f8[:, :, :], f8[:], i8[:], i8[:], f8, f8, f8[:, :], f8[:, :, :], f8[:, :, :])")
 def walls(V, rho, k, idx, X, Y, DW, PW, QW):
     """Clearance to the sides (left, bottom, right, top), closest points and feet, for j in idx
     (negative when the obstacle crosses the wall)."""
@@ -470,7 +562,7 @@ def walls(V, rho, k, idx, X, Y, DW, PW, QW):
                 DW[j, side] = (lim - py) * sg
 
 
-@njit(**_NOPY)
+@_kernel("i8[:](f8[:, :], f8[:], i8[:], i8[:], f8)")
 def near_pairs(cen, bound, I, J, limit):
     """Indices q of the pairs (I[q], J[q]) whose bounding circles come closer than `limit`."""
     out = np.empty(len(I), dtype=np.int64)
@@ -484,7 +576,7 @@ def near_pairs(cen, bound, I, J, limit):
     return out[:m]
 
 
-@njit(**_NOPY)
+@_kernel("f8[:, :](f8[:], f8[:], f8, f8[:, :])")
 def friction_wrench(px, py, f_point, V):
     """Floor wrench (k, 3) on a patch of sample points (px, py) each carrying f_point of friction,
     for twists V (k, 3) at the origin: every moving point resists its own velocity."""

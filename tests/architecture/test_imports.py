@@ -14,6 +14,8 @@ PKG = Path(__file__).resolve().parents[2] / "pichs_drake"
 LAYERS = ("scene", "wccg", "modes", "world", "control", "evalsim", "search", "execution", "viz", "apps")
 TOP_LEVEL = ("errors", "config")
 HEAVY = ("pydrake", "matplotlib", "numba", "dask", "lcm", "nbformat", "tqdm")  # worth deferring to a function
+# extension modules compiled at install from the package's own source (setup.py): leaves of the graph
+COMPILED = ("pichs_drake.scene.kernels_aot",)
 
 
 def _modules() -> dict[str, Path]:
@@ -35,7 +37,7 @@ def _resolve(name: str) -> str | None:
     parts = name.split(".")
     for k in range(len(parts), 0, -1):
         cand = ".".join(parts[:k])
-        if cand in MODULES:
+        if cand in MODULES or cand in COMPILED:
             return cand
     return None
 
@@ -159,7 +161,7 @@ def _heavy_closure() -> dict[str, set[str]]:
     """The heavy libraries that importing a module (its top-level imports, transitively) loads."""
     G = _graph(top_level_only=True)
     own = {m: {e for e, inner in v.external if e in HEAVY and not inner} for m, (_, v) in SCAN.items()}
-    return {m: own[m].union(*(own[d] for d in nx.descendants(G, m))) for m in MODULES}
+    return {m: own[m].union(*(own.get(d, set()) for d in nx.descendants(G, m))) for m in MODULES}
 
 
 def test_imports_inside_functions_defer_a_real_cost():
