@@ -1,0 +1,202 @@
+"""The kernels compiled at install (pichs_drake.scene.kernels_aot, setup.py) against the JIT kernels
+of the same source: bit-equal results on the calls a real workload makes (and on strided copies
+of them), no numba import when the compiled module is used, and the PICHS_JIT=1 fallback.
+
+Where the compiled module is absent (not built, or built from another kernels.py) the comparisons
+are skipped and the package runs the JIT kernels everywhere."""
+from __future__ import annotations
+
+import ast
+import copy
+import importlib
+import importlib.util
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pichs_drake.scene import kernels as kn
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = [ROOT / "models" / "scenarios" / f for f in ("nominal.yaml", "dense30.yaml")] + \
+    sorted((ROOT / "tests" / "scenes").glob("*.yaml"))
+MAX_CALLS = 40  # recorded calls kept per kernel
+
+
+def _compiled_module():
+    """kernels_aot's raw functions if it is there and was built from this kernels.py, else None."""
+    try:
+        mod = importlib.import_module("pichs_drake.scene.kernels_aot")
+    except ImportError:
+        return None
+    return mod if mod.built_from() == kn.source_tag(Path(kn.__file__).read_bytes()) else None
+
+
+AOT = _compiled_module()
+needs_aot = pytest.mark.skipif(AOT is None, reason="the compiled kernels (kernels_aot) are not built from this "
+                                                   "kernels.py: the package runs the JIT kernels")
+
+
+@pytest.fixture(scope="module")
+def jit():
+    """The JIT build of kernels.py (this process's kernels if they are JIT, else a copy loaded with
+    PICHS_JIT=1: same file, so the same numba cache)."""
+    if kn.BUILD == "jit":
+        return kn
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PICHS_JIT", "1")
+        spec = importlib.util.spec_from_file_location("pichs_jit_reference.kernels", kn.__file__)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    assert mod.BUILD == "jit"
+    return mod
+
+
+def _workload() -> None:
+    """Clearance graphs (build, query with robot access, faces, free points, moves), distances,
+    transit and contact clearance, floor friction, on every scene of the repository."""
+    from pichs_drake.modes import contacts, mechanics
+    from pichs_drake.modes.transit import TransitPlanner
+    from pichs_drake.scene import geometry as geo
+    from pichs_drake.scene.format import load_scene
+    from pichs_drake.wccg.graph import WCCG
+
+    rng = np.random.default_rng(7)
+    for path in SCENES:
+        s = load_scene(path)
+        pts = rng.uniform((0.0, 0.0), s.workspace.size, (300, 2))
+        g = WCCG(s, s.vehicle.width)
+        g.query(corridor=False, robots=True)
+        g.face_ids(pts)
+        g.free(pts)
+        movable = [o for o in s.obstacles if o.movable][:2]
+        if movable:
+            g.update({o.name: (o.pose[0] + 0.3, o.pose[1] - 0.2, o.pose[2] + 0.4) for o in movable})
+            g.query(corridor=False)
+        shapes = [geo.shape2d(o) for o in s.obstacles[:8]]
+        for a in shapes:
+            for b in shapes:
+                geo.distance(a, b)
+        TransitPlanner(s).clear(pts, 0.2)
+        for o in movable:
+            contacts.reachable_mask(s, o, contacts.boundary_candidates(o), 0.18, 0.05)
+            mechanics.friction_wrench_B(mechanics.cached_patch(o, 0.5), rng.normal(size=(6, 3)))
+
+
+@pytest.fixture(scope="module")
+def calls() -> list[tuple[str, tuple]]:
+    """(kernel, copies of its arguments) of the calls the workload makes, at most MAX_CALLS each."""
+    from pichs_drake.modes import mechanics
+
+    out: list[tuple[str, tuple]] = []
+    count: dict[str, int] = {}
+
+    def recorder(name, fn):
+        def call(*args):
+            if count.get(name, 0) < MAX_CALLS:
+                count[name] = count.get(name, 0) + 1
+                out.append((name, copy.deepcopy(args)))
+            return fn(*args)
+        return call
+
+    with pytest.MonkeyPatch.context() as mp:
+        for name in kn.SIGNATURES:
+            mp.setattr(kn, name, recorder(name, getattr(kn, name)))
+        mp.setattr(mechanics, "friction_wrench", kn.friction_wrench)
+        _workload()
+    return out
+
+
+def _strided(x):
+    """The same values in a non-contiguous view (every other element of a twice-wider array)."""
+    if not isinstance(x, np.ndarray) or x.ndim == 0:
+        return x
+    wide = np.zeros(x.shape[:-1] + (2 * x.shape[-1],), dtype=x.dtype)
+    view = wide[..., ::2]
+    view[...] = x
+    return view
+
+
+def _assert_same(a, b, what: str) -> None:
+    if isinstance(a, tuple):
+        assert isinstance(b, tuple) and len(a) == len(b), what
+        for i, (x, y) in enumerate(zip(a, b)):
+            _assert_same(x, y, f"{what}[{i}]")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, what
+        np.testing.assert_array_equal(a, b, err_msg=what, strict=True)
+    else:
+        assert type(a) is type(b) and (a == b or (a != a and b != b)), f"{what}: {a!r} != {b!r}"
+
+
+def _run(fn, args):
+    """fn's result and its arguments after the call (the in-place outputs)."""
+    args = copy.deepcopy(args)
+    return fn(*args), args
+
+
+def test_every_public_function_is_an_exported_kernel():
+    tree = ast.parse(Path(kn.__file__).read_text())
+    public = {f.name: [ast.unparse(d) for d in f.decorator_list] for f in tree.body
+              if isinstance(f, ast.FunctionDef) and not f.name.startswith("_")}
+    kernels = {n for n, decos in public.items() if any(d.startswith("_kernel(") for d in decos)}
+    assert kernels == set(kn.SIGNATURES)
+    assert set(public) - kernels == {"source_tag"}
+
+
+def test_the_workload_calls_every_kernel(calls):
+    assert {name for name, _ in calls} == set(kn.SIGNATURES)
+
+
+@needs_aot
+def test_compiled_kernels_equal_the_jit_kernels(calls, jit):
+    compiled = kn if kn.BUILD == "aot" else AOT  # the argument-checked functions where the package uses them
+    for q, (name, args) in enumerate(calls):
+        want, want_args = _run(getattr(jit, name), args)
+        for variant, a in (("contiguous", args), ("strided", tuple(_strided(x) for x in args))):
+            got, got_args = _run(getattr(compiled, name), a)
+            what = f"call {q}: {name} ({variant})"
+            _assert_same(got, want, f"{what} result")
+            _assert_same(tuple(np.ascontiguousarray(x) if isinstance(x, np.ndarray) else x for x in got_args),
+                         want_args, f"{what} arguments after the call")
+
+
+@needs_aot
+def test_no_numba_import_with_the_compiled_kernels():
+    code = ("import sys, pichs_drake.wccg.graph, pichs_drake.modes.mechanics, pichs_drake.evalsim.rollout\n"
+            "from pichs_drake.scene import kernels\n"
+            "assert kernels.BUILD == 'aot', kernels.BUILD\n"
+            "assert 'numba' not in sys.modules, sorted(m for m in sys.modules if m.startswith('numba'))\n")
+    env = {k: v for k, v in os.environ.items() if k != "PICHS_JIT"}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+
+
+@needs_aot
+def test_compiled_kernels_reject_arguments_of_another_type():
+    if kn.BUILD != "aot":
+        pytest.skip("PICHS_JIT is set: this process runs the JIT kernels")
+    cen, bound, idx = np.zeros((3, 2)), np.ones(3), np.arange(3)
+    assert list(kn.near_pairs(cen, bound, idx, idx[::-1], 0.5)) == [0, 1, 2]
+    for bad in ((cen, bound, idx.astype(float), idx, 0.5),  # float64 bits read as indices: a crash
+                (cen[None], bound, idx, idx, 0.5),
+                (cen.tolist(), bound, idx, idx, 0.5),
+                (cen, bound, idx, idx, "0.5"),
+                (cen, bound, idx, idx)):
+        with pytest.raises(TypeError):
+            kn.near_pairs(*bad)
+    with pytest.raises(TypeError):
+        kn.two_core(idx, idx, 3.0)
+
+
+def test_pichs_jit_forces_the_jit_kernels():
+    code = ("from numba.core.dispatcher import Dispatcher\n"
+            "from pichs_drake.scene import kernels as kn\n"
+            "assert kn.BUILD == 'jit', kn.BUILD\n"
+            "assert all(isinstance(getattr(kn, n), Dispatcher) for n in kn.SIGNATURES)\n")
+    r = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PICHS_JIT": "1"}, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
