@@ -63,10 +63,9 @@ class BuildExt(build_ext):
         except Exception as e:  # noqa: BLE001 - any failure: install without it
             if os.path.exists(path):
                 os.remove(path)
-            msg = (f"pichs-drake: the kernels were not compiled ahead of time ({type(e).__name__}: {e}); "
-                   "they will be JIT-compiled on first use instead")
-            print(f"WARNING: {msg}", file=sys.stderr)
-            warnings.warn(msg, stacklevel=1)
+            why = (str(e).strip().splitlines() or [""])[0]
+            print(f"WARNING: pichs-drake: the kernels were not compiled ahead of time ({type(e).__name__}: {why}); "
+                  "they will be JIT-compiled on first use instead", file=sys.stderr)
 
 
 # sources=[]: BuildExt makes it; optional: a missing module is not an error (e.g. for --inplace copies)
