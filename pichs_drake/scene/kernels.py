@@ -9,7 +9,7 @@ edges of obstacle j are read.
 One source, two builds with identical results:
 - ahead of time: installing the package (`pip install .` or `pip install -e .`) compiles every
   public kernel below, at the signature its `_kernel` decorator gives, into the extension module
-  pichs_drake.scene.kernels_aot (setup.py, numba.pycc, about a minute). When that module is there
+  pichs_drake.scene.kernels_aot (setup.py, numba.pycc, about 15 s). When that module is there
   and was built from this very file, the names here are its functions and numba is not imported.
 - just in time: otherwise (no C compiler or no numba.pycc at install, this file edited since the
   install, or PICHS_JIT=1 in the environment) each kernel is numba.njit(cache=True), compiled
