@@ -9,8 +9,8 @@ from __future__ import annotations
 import ast
 import copy
 import importlib
-import importlib.util
 import os
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -38,21 +38,6 @@ def _compiled_module():
 AOT = _compiled_module()
 needs_aot = pytest.mark.skipif(AOT is None, reason="the compiled kernels (kernels_aot) are not built from this "
                                                    "kernels.py: the package runs the JIT kernels")
-
-
-@pytest.fixture(scope="module")
-def jit():
-    """The JIT build of kernels.py (this process's kernels if they are JIT, else a copy loaded with
-    PICHS_JIT=1: same file, so the same numba cache)."""
-    if kn.BUILD == "jit":
-        return kn
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("PICHS_JIT", "1")
-        spec = importlib.util.spec_from_file_location("pichs_jit_reference.kernels", kn.__file__)
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-    assert mod.BUILD == "jit"
-    return mod
 
 
 def _workload() -> None:
@@ -110,6 +95,34 @@ def calls() -> list[tuple[str, tuple]]:
     return out
 
 
+# Runs the recorded calls on the JIT kernels: the package itself with PICHS_JIT=1, in its own process
+# (so with the numba cache of kernels.py that any JIT use of the package shares).
+_REPLAY = """
+import copy, pickle, sys
+from pichs_drake.scene import kernels as kn
+assert kn.BUILD == "jit", kn.BUILD
+calls = pickle.load(open(sys.argv[1], "rb"))
+out = []
+for name, args in calls:
+    args = copy.deepcopy(args)
+    out.append((getattr(kn, name)(*args), args))
+pickle.dump(out, open(sys.argv[2], "wb"))
+"""
+
+
+@pytest.fixture(scope="module")
+def jit_results(calls, tmp_path_factory) -> list[tuple[object, tuple]]:
+    """(result, arguments after the call) of every recorded call on the JIT kernels."""
+    d = tmp_path_factory.mktemp("kernels_jit")
+    with open(d / "calls.pkl", "wb") as f:
+        pickle.dump(calls, f)
+    r = subprocess.run([sys.executable, "-c", _REPLAY, str(d / "calls.pkl"), str(d / "out.pkl")],
+                       env={**os.environ, "PICHS_JIT": "1"}, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    with open(d / "out.pkl", "rb") as f:
+        return pickle.load(f)
+
+
 def _strided(x):
     """The same values in a non-contiguous view (every other element of a twice-wider array)."""
     if not isinstance(x, np.ndarray) or x.ndim == 0:
@@ -152,10 +165,10 @@ def test_the_workload_calls_every_kernel(calls):
 
 
 @needs_aot
-def test_compiled_kernels_equal_the_jit_kernels(calls, jit):
+def test_compiled_kernels_equal_the_jit_kernels(calls, jit_results):
     compiled = kn if kn.BUILD == "aot" else AOT  # the argument-checked functions where the package uses them
-    for q, (name, args) in enumerate(calls):
-        want, want_args = _run(getattr(jit, name), args)
+    assert len(jit_results) == len(calls)
+    for q, ((name, args), (want, want_args)) in enumerate(zip(calls, jit_results)):
         for variant, a in (("contiguous", args), ("strided", tuple(_strided(x) for x in args))):
             got, got_args = _run(getattr(compiled, name), a)
             what = f"call {q}: {name} ({variant})"
