@@ -48,7 +48,7 @@ if os.environ.get("PICHS_JIT", "0") in ("", "0"):
     except ImportError:  # not built (or not importable here): the JIT kernels
         _AOT = None
     else:
-        if _AOT.built_from() != source_tag(Path(__file__).read_bytes()):
+        if getattr(_AOT, "built_from", lambda: None)() != source_tag(Path(__file__).read_bytes()):
             warnings.warn("pichs_drake.scene.kernels_aot was compiled from another kernels.py: using the "
                           "JIT kernels (re-install the package to compile them again)", stacklevel=2)
             _AOT = None
@@ -73,7 +73,7 @@ def _checked(compiled, fn, sig: str):
     """`compiled` behind a check of its arguments against `sig`: the compiled module reads any
     array of the right element size as its declared type (an int64 array as float64 bits, a 3-d
     one as 2-d), so an array of another dtype or number of dimensions, or a non-integer where an
-    int64 is due, raises TypeError (about 1 us a call)."""
+    int64 is due, raises TypeError (1-2 us a call)."""
     args = [(_TYPES[t], dims.count(":")) for t, dims in re.findall(r"(\w\d)(\[[^\]]*\])?", sig[sig.rindex("("):])]
     arrays = [(i, dt, nd) for i, (dt, nd) in enumerate(args) if nd]
     numbers = [(i, _INT if dt.kind == "i" else _REAL) for i, (dt, nd) in enumerate(args) if not nd]

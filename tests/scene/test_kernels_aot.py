@@ -32,7 +32,8 @@ def _compiled_module():
         mod = importlib.import_module("pichs_drake.scene.kernels_aot")
     except ImportError:
         return None
-    return mod if mod.built_from() == kn.source_tag(Path(kn.__file__).read_bytes()) else None
+    tag = getattr(mod, "built_from", lambda: None)()
+    return mod if tag == kn.source_tag(Path(kn.__file__).read_bytes()) else None
 
 
 AOT = _compiled_module()
