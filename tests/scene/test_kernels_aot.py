@@ -152,13 +152,16 @@ def _run(fn, args):
     return fn(*args), args
 
 
-def test_every_public_function_is_an_exported_kernel():
+def test_every_compiled_function_is_a_kernel_or_a_helper():
+    """Public kernels carry their signature (@_kernel), the functions they call are private
+    @_helper; a bare @njit would never be compiled ahead of time."""
     tree = ast.parse(Path(kn.__file__).read_text())
-    public = {f.name: [ast.unparse(d) for d in f.decorator_list] for f in tree.body
-              if isinstance(f, ast.FunctionDef) and not f.name.startswith("_")}
-    kernels = {n for n, decos in public.items() if any(d.startswith("_kernel(") for d in decos)}
+    decos = {f.name: [ast.unparse(d) for d in f.decorator_list] for f in tree.body if isinstance(f, ast.FunctionDef)}
+    kernels = {n for n, d in decos.items() if any(x.startswith("_kernel(") for x in d)}
+    helpers = {n for n, d in decos.items() if any(x.startswith("_helper") for x in d)}
     assert kernels == set(kn.SIGNATURES)
-    assert set(public) - kernels == {"source_tag"}
+    assert not [n for n in kernels if n.startswith("_")] and not [n for n in helpers if not n.startswith("_")]
+    assert not [n for n, d in decos.items() if any("njit" in x for x in d)]
 
 
 def test_the_workload_calls_every_kernel(calls):
