@@ -140,94 +140,111 @@ class PushController(LeafSystem):
         """Fix the (unconnected) `push_mode` input of `context` (a root context) to this mode."""
         self._mode_in.FixValue(self.GetMyMutableContextFromRoot(context), self.mode_vector(obstacle, contacts))
 
+    def command(self, context) -> np.ndarray:
+        """The command held now (robot_cmd_W, 3 per robot) in the controller's own `context`."""
+        return context.get_discrete_state(self._state).get_value()
+
     def _unpack(self, context):
+        """(pushed obstacle index, [(robot index, p_B, n_B, face extent)]) of the push_mode input
+        (parsed once per mode vector: it is fixed for a whole push)."""
         if not self._mode_in.HasValue(context):
             return 0, []
         vec = self._mode_in.Eval(context)
-        j = int(round(vec[0]))
-        robots = []
-        for i in range(self._n_rob):
-            blk = vec[1 + _BLK * i:1 + _BLK * (i + 1)]
-            if blk[0] > 0.5:
-                robots.append((i, blk[1:3], blk[3:5], blk[5:7]))
-        return j, robots
+        key = vec.tobytes()
+        cache = getattr(self._local, "modes", None)
+        if cache is None or len(cache) > 256:
+            cache = self._local.modes = {}
+        if key not in cache:
+            robots = []
+            for i in range(self._n_rob):
+                blk = vec[1 + _BLK * i:1 + _BLK * (i + 1)]
+                if blk[0] > 0.5:
+                    robots.append((i, *(float(v) for v in blk[1:7])))  # i, px, py, nx, ny, face start, face end
+            cache[key] = int(round(vec[0])), robots
+        return cache[key]
 
     # ------------------------------------------------------------------------------------------
 
     def _update(self, context, discrete_state) -> None:
+        """One control period: the QP's first twist, then each robot's velocity command. Plain
+        floats for the per-robot geometry (2-vectors: numpy's per-call overhead was most of it)."""
         j, robots = self._unpack(context)
         cmd = np.zeros((self._n_rob, 3))
         last = context.get_discrete_state(self._last).get_value()
         x = self._obs.Eval(context)[3 * j:3 * j + 3] if robots else np.zeros(3)
         if robots:
+            cfg = self.cfg
+            xo, yo, th = float(x[0]), float(x[1]), float(x[2])
             # the obstacle's measured world twist over the last period (zero at the first update)
-            v_obs = np.zeros(3)
+            vx = vy = w = 0.0
             if last[3] > 0.5:
-                v_obs = (x - last[:3]) / self.cfg.period_s
-                v_obs[2] = geo.wrap_angle(x[2] - last[2]) / self.cfg.period_s
-            q = self._rob.Eval(context).reshape(-1, 3)
+                vx, vy = (xo - float(last[0])) / cfg.period_s, (yo - float(last[1])) / cfg.period_s
+                w = geo.wrap_angle(th - float(last[2])) / cfg.period_s
+            q = self._rob.Eval(context)
             ref = self._ref.Eval(context)
-            th = x[2]
-            R = geo.rot2(th)
+            c, s = math.cos(th), math.sin(th)
             # where each robot touches its face now (offset along the face from the planned point,
             # clipped to the face): slipped contacts act there, not at the planned point
-            offs = [self._touch_offset(x, R, q[i, :2], p_B, n_B, self._radii[i], ext) for i, p_B, n_B, ext in robots]
-            actual = [p_B + o * np.array([-n_B[1], n_B[0]]) for (_, p_B, n_B, _), o in zip(robots, offs)]
-            gens = [self._cone_at(j, p_act, n_B) for (_, _, n_B, _), p_act in zip(robots, actual)]
-            nu = self.solve(x, ref, gens, actual, t=context.get_time())
-            for (i, p_B, n_B, ext), p_act, off in zip(robots, actual, offs):
-                v_c = R @ np.array([nu[0] - nu[2] * p_act[1], nu[1] + nu[2] * p_act[0]])  # contact point velocity
-                p_W = x[:2] + R @ p_B
-                n_W = R @ n_B
-                target = p_W - n_W * (self._radii[i] - self.cfg.press_m)  # robot centre just pressing in
-                e = target - q[i, :2]
-                e_n = float(e @ n_W)
-                e_t = e - e_n * n_W
-                t_W = np.array([-n_W[1], n_W[0]])  # along the face
-                r_W = R @ p_act
-                v_face = v_obs[:2] + v_obs[2] * np.array([-r_W[1], r_W[0]])  # the face point's measured velocity
-                if e_n > self.cfg.contact_band_m:  # not touching: follow the face and close in gently on it
-                    u = v_face + min(self.cfg.approach_speed_mps, self.cfg.k_normal_per_s * e_n) * n_W \
-                        + self.cfg.k_tangent_per_s * e_t
+            touch = []
+            for i, px, py, nx, ny, e0, e1 in robots:
+                dx, dy = float(q[3 * i]) - xo, float(q[3 * i + 1]) - yo
+                r = float(self._radii[i])
+                bx, by = c * dx + s * dy + nx * r, -s * dx + c * dy + ny * r  # contact point, body frame
+                off = min(max((bx - px) * -ny + (by - py) * nx, e0), e1)
+                touch.append((px - off * ny, py + off * nx, off))
+            gens = [self._cone_at(j, ax, ay, r[3], r[4]) for r, (ax, ay, _) in zip(robots, touch)]
+            nu = self.solve(x, ref, gens, [np.array(t[:2]) for t in touch], t=context.get_time())
+            nu0, nu1, nu2 = float(nu[0]), float(nu[1]), float(nu[2])
+            lead, vmax = cfg.tangent_lead_mps, cfg.max_speed_mps
+            for (i, px, py, nx, ny, _, _), (ax, ay, off) in zip(robots, touch):
+                bx, by = nu0 - nu2 * ay, nu1 + nu2 * ax  # the contact point's velocity, body frame
+                vcx, vcy = c * bx - s * by, s * bx + c * by
+                nwx, nwy = c * nx - s * ny, s * nx + c * ny  # inward normal, world
+                twx, twy = -nwy, nwx  # along the face
+                reach = float(self._radii[i]) - cfg.press_m  # robot centre just pressing in
+                ex = xo + c * px - s * py - nwx * reach - float(q[3 * i])
+                ey = yo + s * px + c * py - nwy * reach - float(q[3 * i + 1])
+                e_n = ex * nwx + ey * nwy
+                etx, ety = ex - e_n * nwx, ey - e_n * nwy
+                rx, ry = c * ax - s * ay, s * ax + c * ay
+                fx, fy = vx - w * ry, vy + w * rx  # the face point's measured velocity
+                if e_n > cfg.contact_band_m:  # not touching: follow the face and close in gently on it
+                    k = min(cfg.approach_speed_mps, cfg.k_normal_per_s * e_n)
+                    ux = fx + k * nwx + cfg.k_tangent_per_s * etx
+                    uy = fy + k * nwy + cfg.k_tangent_per_s * ety
                 else:  # in contact: push along the normal as planned; along the face move as planned, but
                     # at most tangent_lead_mps off the face's own motion (a bounded tangential push, not a slip;
                     # no pulling back toward the planned point, which would drag the box); re-seat near a face end
-                    slipped = max(0.0, abs(off) - self.cfg.slip_deadband_m) * math.copysign(1.0, -off)
+                    slipped = max(0.0, abs(off) - cfg.slip_deadband_m) * math.copysign(1.0, -off)
                     if slipped:  # re-seat: ease off the face (no dragging) and slide back toward the contact
-                        e_n -= self.cfg.reseat_gap_m + self.cfg.press_m
-                    lead = self.cfg.tangent_lead_mps
-                    face_t = float(v_face @ t_W)
-                    u_t = min(max(float(v_c @ t_W), face_t - lead), face_t + lead)
-                    u = float(v_c @ n_W) * n_W + u_t * t_W + self.cfg.k_normal_per_s * e_n * n_W \
-                        + self.cfg.k_tangent_contact_per_s * slipped * t_W
-                sp = float(np.linalg.norm(u))
-                if sp > self.cfg.max_speed_mps:
-                    u *= self.cfg.max_speed_mps / sp
-                cmd[i, :2] = u
+                        e_n -= cfg.reseat_gap_m + cfg.press_m
+                    face_t = fx * twx + fy * twy
+                    u_t = min(max(vcx * twx + vcy * twy, face_t - lead), face_t + lead)
+                    u_n = vcx * nwx + vcy * nwy + cfg.k_normal_per_s * e_n
+                    u_s = cfg.k_tangent_contact_per_s * slipped
+                    ux = u_n * nwx + (u_t + u_s) * twx
+                    uy = u_n * nwy + (u_t + u_s) * twy
+                sp = math.hypot(ux, uy)
+                if sp > vmax:
+                    ux, uy = ux * vmax / sp, uy * vmax / sp
+                cmd[i, 0], cmd[i, 1] = ux, uy
         discrete_state.get_mutable_vector(self._state).SetFromVector(cmd.ravel())
         discrete_state.get_mutable_vector(self._last).SetFromVector(np.array([*x, 1.0 if robots else 0.0]))
 
-    def _cone_at(self, j: int, p_B: np.ndarray, n_B: np.ndarray) -> np.ndarray:
+    def _cone_at(self, j: int, px: float, py: float, nx: float, ny: float) -> np.ndarray:
         """Motion-cone generators of one contact (at p_B rounded to 1 mm so the QP terms cache;
         cached per thread by that point)."""
-        p_B = np.round(p_B, 3)
+        px, py = round(px, 3), round(py, 3)
         cache = getattr(self._local, "cones", None)
         if cache is None or len(cache) > 4096:
             cache = self._local.cones = {}
-        key = (j, p_B.tobytes(), n_B.tobytes())
+        key = (j, px, py, nx, ny)
         if key not in cache:
             o = self._scene.obstacles[j]
             patch = mech.cached_patch(o, self._scene.physics.mu_ground, self._scene.physics.gravity)
             mu = self.cfg.cone_fraction * self._scene.physics.mu_contact
-            cache[key] = motion_cone(patch, p_B[None], n_B[None], mu)
+            cache[key] = motion_cone(patch, np.array([[px, py]]), np.array([[nx, ny]]), mu)
         return cache[key]
-
-    @staticmethod
-    def _touch_offset(x, R, q_W, p_B, n_B, radius, ext) -> float:
-        """Where the robot at q_W touches its face, as an offset along the face from p_B: its
-        centre moved by the radius along the inward normal, clipped to the face's extent."""
-        t_B = R.T @ (q_W - x[:2]) + n_B * radius
-        return float(np.clip((t_B - p_B) @ np.array([-n_B[1], n_B[0]]), ext[0], ext[1]))
 
     def solve(self, x: np.ndarray, ref: np.ndarray, gens: list[np.ndarray], points: list[np.ndarray],
               t: float = 0.0) -> np.ndarray:

@@ -22,6 +22,7 @@ dJ is the control effort: the integral of sum_i |F_i . v_i| over the push, sampl
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -223,7 +224,7 @@ class EvalSim:
         t, effort, reason, success = push_phase(live, monitor, cfg)
         held = held_now(live.poses())
         live.stop_robots()
-        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda poses: live.at_rest(cfg.rest_speed))  # settle
+        t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda poses, x: live.at_rest(cfg.rest_speed))  # settle
         final = sc.with_poses(live.poses())
         with self._lock:
             self.stats["reduced" if live.rig is not self._full else "full"] += 1
@@ -245,9 +246,9 @@ def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig) -> tuple
     effort [J], reason, reached)."""
     effort, end = 0.0, ["horizon reached", False]
 
-    def check(poses: dict) -> bool:
+    def check(poses: dict, x: np.ndarray) -> bool:
         nonlocal effort
-        effort += live.power_W() * cfg.chunk_s
+        effort += live.power_W(x) * cfg.chunk_s
         stop, success, reason = monitor.check(poses)
         if stop:
             end[:] = [reason, success]
@@ -299,19 +300,21 @@ class _Live:
         self.sim = Simulator(rig.diagram, ctx)
         self.sim.Initialize()
         simulated = {p.name for p in rig.scene.obstacles}
-        self._rig_obstacles = [p.name for p in rig.scene.obstacles]
-        self._robots = [r.name for r in rig.scene.robots]
+        self._pc = st.plant_context(ctx)
+        self._ctrl_ctx = ctrl.GetMyContextFromRoot(ctx)
+        moving = [name for name in rig.layout if len(rig.layout[name][0]) == 3]  # planar bodies: x, y, theta
+        self._moving, self._moving_q = moving, np.array([rig.layout[name][0] for name in moving], dtype=int).reshape(-1, 3)
         full = rig is self.ev._full or len(simulated) == len(self.start.obstacles)
         self.guard = None if full else _Guard(self.start, simulated, self.ev.cfg.guard_m)
 
-    def _snapshot(self, t: float):
+    def _snapshot(self, t: float, x: np.ndarray | None = None):
         """(t, the rig's plant state, its layout, controller state): what a handover carries over;
-        None without a guard."""
+        None without a guard. `x`: the plant state now, if already read."""
         if self.guard is None:
             return None
-        st = self.rig.station
-        x = st.plant.GetPositionsAndVelocities(st.plant_context(self.ctx))
-        u = self.rig.controller.GetMyContextFromRoot(self.ctx).get_discrete_state().Clone()
+        if x is None:
+            x = self.state()
+        u = self._ctrl_ctx.get_discrete_state().Clone()
         return t, x, self.rig.layout, u
 
     def _handover(self, snap) -> None:
@@ -320,22 +323,27 @@ class _Live:
         grow = self.handovers <= self.ev.cfg.guard_retries and len(names) < len(self.start.obstacles)
         self._enter(self.ev._rig_for(names) if grow else self.ev._full, snap)
 
-    def poses(self) -> dict:
-        """Every body's pose now, {name: (x, y, theta)} (obstacles left out of the rig where they started)."""
-        po = self.rig.station.pose_outputs
-        sub = po.GetMyContextFromRoot(self.ctx)
+    def state(self) -> np.ndarray:
+        """The rig's plant state now (positions, then velocities; a copy)."""
+        return self.rig.station.plant.GetPositionsAndVelocities(self._pc)
+
+    def poses(self, x: np.ndarray | None = None) -> dict:
+        """Every body's pose now, {name: (x, y, theta)} (obstacles left out of the rig where they
+        started), from the plant state `x` (read if not given)."""
+        if x is None:
+            x = self.state()
         out = dict(self._start_poses)
-        out.update(zip(self._rig_obstacles, map(tuple, po.get_output_port(0).Eval(sub).reshape(-1, 3).tolist())))
-        out.update(zip(self._robots, map(tuple, po.get_output_port(1).Eval(sub).reshape(-1, 3).tolist())))
+        out.update(zip(self._moving, map(tuple, x[self._moving_q].tolist())))
         return out
 
-    def power_W(self) -> float:
+    def power_W(self, x: np.ndarray | None = None) -> float:
         """sum_i |F_i . v_i| now: the drive's (capped) forces times the robots' velocities [W]."""
-        st, ctrl = self.rig.station, self.rig.controller
-        x = st.plant.GetPositionsAndVelocities(st.plant_context(self.ctx))
-        cmd = ctrl.GetOutputPort("robot_cmd_W").Eval(ctrl.GetMyContextFromRoot(self.ctx))
-        F = st.drive.forces(x, cmd.reshape(-1, 3))
-        v = st.pose_outputs.get_output_port(2).Eval(st.pose_outputs.GetMyContextFromRoot(self.ctx)).reshape(-1, 3)
+        if x is None:
+            x = self.state()
+        drive = self.rig.station.drive
+        cmd = self.rig.controller.command(self._ctrl_ctx)
+        F = drive.forces(x, cmd.reshape(-1, 3))
+        v = x[drive.velocity_indices]
         return float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum())
 
     def at_rest(self, speed: float) -> bool:
@@ -349,20 +357,22 @@ class _Live:
         self.rig.controller.set_mode(self.ctx, self.o, {})
 
     def advance(self, t: float, t_end: float, chunk_s: float, check=None) -> float:
-        """Simulate from t to t_end in steps of chunk_s, calling `check(poses) -> stop` after each
-        (never on a step that the guard rejected). Returns the time reached."""
+        """Simulate from t to t_end in steps of chunk_s, calling `check(poses, x) -> stop` after
+        each with the bodies' poses and the plant state (never on a step that the guard
+        rejected). Returns the time reached."""
         snap = self._snapshot(t)
         while t < t_end - 1e-9:
             t_next = round(min(t + chunk_s, t_end), 9)
             self.sim.AdvanceTo(t_next)
-            now = self.poses()
+            x = self.state()
+            now = self.poses(x)
             if self.guard is not None and self.guard(now):
                 self._handover(snap)
                 continue
             t = t_next
-            if check is not None and check(now):
+            if check is not None and check(now, x):
                 return t
-            snap = self._snapshot(t)
+            snap = self._snapshot(t, x)
         return t
 
 
@@ -370,9 +380,15 @@ class _Guard:
     """Trips when a simulated body that has moved (more than 1 cm or 0.02 rad) is within margin_m of
     an obstacle left out of the plant: from then on the reduced rollout could differ from the full
     one. `near` collects the left-out obstacles that were approached (simulated after the
-    handover). Every body's exact shape is kept in one set of arrays (robots as disks), so a check
-    is a few compiled loops: move the moved bodies, prefilter pairs by bounding circles, exact
-    clearances of the rest."""
+    handover). Every body's exact shape is kept in one set of arrays (robots as disks).
+
+    A body's clearance to the left-out ones (which do not move) can shrink by no more than its
+    own displacement bound |dp| + |dtheta| reach (reach: how far its shape extends from its
+    origin), so after an exact check it is checked again only once it has moved its slack (that
+    clearance minus margin_m): most checks are a comparison of a few numbers. The exact check:
+    move the bodies due, prefilter pairs by bounding circles, exact clearances of the rest."""
+
+    LOOKOUT_M = 0.5  # [m] clearances beyond margin + this are not computed exactly (the slack is this)
 
     def __init__(self, start: Scene, simulated: set[str], margin_m: float):
         left = [o for o in start.obstacles if o.name not in simulated]
@@ -385,7 +401,14 @@ class _Guard:
         self._cen, self._bound = np.zeros((n, 2)), np.zeros(n)
         kn.centres(self._sa.V, self._sa.k, self._sa.rho, np.arange(n), self._cen, self._bound)
         self._movers = np.arange(self._n_left, n)
-        self._p0 = self._sa.poses[self._movers].copy()
+        self._mover_names = [self._names[i] for i in self._movers]
+        self._p0 = [tuple(p) for p in self._sa.poses[self._movers].tolist()]
+        sa = self._sa
+        reach = np.hypot(sa.body[self._movers, :, 0], sa.body[self._movers, :, 1]).max(axis=1) + sa.rho[self._movers]
+        self._reach = reach.tolist()
+        self._p_ref = list(self._p0)  # each mover's pose at its last exact check ...
+        self._slack = [-math.inf] * len(self._movers)  # ... and how far it may move from there untested
+        self._left = np.arange(self._n_left)
         self._margin = margin_m
         self.near: set[str] = set()
 
@@ -394,18 +417,33 @@ class _Guard:
         return bool(self.near)
 
     def __call__(self, poses: dict) -> bool:
-        P = np.array([poses[self._names[i]] for i in self._movers], dtype=float)
-        moved = (np.hypot(*(P[:, :2] - self._p0[:, :2]).T) > 0.01) | (np.abs(P[:, 2] - self._p0[:, 2]) > 0.02)
-        if not moved.any():
+        due = []  # plain floats: a check is mostly this loop over a few bodies
+        for r, name in enumerate(self._mover_names):
+            x, y, th = poses[name]
+            x0, y0, th0 = self._p0[r]
+            if math.hypot(x - x0, y - y0) <= 0.01 and abs(th - th0) <= 0.02:
+                continue  # not moved
+            xr, yr, tr = self._p_ref[r]
+            if math.hypot(x - xr, y - yr) + abs(th - tr) * self._reach[r] >= self._slack[r]:
+                due.append(r)
+        if not due or not self._n_left:
             return self.tripped
-        idx = self._movers[moved]
+        P = np.array([poses[self._mover_names[r]] for r in due], dtype=float)
+        rows = np.array(due, dtype=int)
+        idx = self._movers[rows]
         sa = self._sa
-        sa.set_poses(idx, P[moved])
+        sa.set_poses(idx, P)
         kn.centres(sa.V, sa.k, sa.rho, idx, self._cen, self._bound)
         I = np.repeat(idx, self._n_left)
-        J = np.tile(np.arange(self._n_left), len(idx))
-        q = kn.near_pairs(self._cen, self._bound, I, J, self._margin)
+        J = np.tile(self._left, len(idx))
+        lookout = self._margin + self.LOOKOUT_M
+        clearance = np.full(len(idx), lookout)
+        q = kn.near_pairs(self._cen, self._bound, I, J, lookout)
         if len(q):
             d, _, _ = kn.pair_clearance(sa.V, sa.E, sa.rho, sa.k, I[q], J[q])
             self.near.update(self._names[j] for j in J[q][d < self._margin])
+            np.minimum.at(clearance, q // self._n_left, d)
+        for r, p, c in zip(due, P.tolist(), clearance.tolist()):
+            self._p_ref[r] = tuple(p)
+            self._slack[r] = c - self._margin
         return self.tripped

@@ -369,7 +369,9 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
     mu_floor, mu_obst, mu_robot, mu_obst_eff = friction_materials(scene.physics)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=cfg.time_step_s, discrete_contact_approximation=cfg.contact_approximation), builder)
+        MultibodyPlantConfig(time_step=cfg.time_step_s, discrete_contact_approximation=cfg.contact_approximation,
+                             use_sampled_output_ports=False), builder)  # outputs from the state: no contact
+    # results stored at every step (nothing reads them per step; about 10 % of a step)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -scene.physics.gravity])
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))

@@ -37,6 +37,7 @@ class RobotDrive(LeafSystem):
             for k, jn in enumerate(("x", "y", "yaw")):
                 self._v_idx[i, k] = nq + plant.GetJointByName(jn, m).velocity_start()
                 self._u_idx[i, k] = plant.GetJointActuatorByName(jn, m).input_start()
+        self.velocity_indices = self._v_idx  # (n, 3): each robot's (vx, vy, wz) in the plant state vector
         self._max_force = [float(r.max_force) for r in scene.robots]  # plain floats: see `forces`
         self._max_speed = [float(r.max_speed) for r in scene.robots]
         self._kd = cfg.drive_gain_N_per_mps

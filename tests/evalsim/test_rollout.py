@@ -172,3 +172,56 @@ def test_verdict_accepts_a_push_cut_short_only_with_real_widening():
     assert v(reached=True, reason="gap reached W + 0.1 m", before=0.7, after=1.25) == (True, "gap reached W + 0.1 m")
     assert v(reached=True, reason="gap reached W + 0.1 m", before=1.18, after=1.19) == (False, "the gap did not widen")
     assert v(reached=True, reason="gap reached W + 0.1 m", before=1.22, after=1.23)[0] is True  # already wide
+
+
+def test_the_guard_trips_exactly_when_an_exhaustive_clearance_check_does():
+    """The guard skips the exact test of a body until it has moved its slack (a clearance bound):
+    along random walks of the simulated bodies, it trips at the same check and names the same
+    obstacles as a check of every moved body against every left-out one (shapely distances)."""
+    from dataclasses import replace
+
+    import shapely
+
+    from pichs_drake.evalsim.rollout import _Guard
+    from pichs_drake.scene import geometry as geo
+    from pichs_drake.scene.model import Obstacle
+
+    rng = np.random.default_rng(3)
+    s = slot_scene(8.0)
+    while len(s.obstacles) < 11:  # 8 more obstacles, apart from everything (a valid scene)
+        i = len(s.obstacles) - 3
+        o = Obstacle(name=f"x{i}", shape=("box", "cylinder")[i % 2], pose=(float(rng.uniform(0.5, 5.5)),
+                     float(rng.uniform(0.5, 3.5)), float(rng.uniform(-3, 3))), size=(0.3, 0.5) if i % 2 == 0 else None,
+                     radius=0.2 if i % 2 else None, mass=4.0)
+        fp = geo.footprint(o)
+        if all(shapely.distance(fp, geo.footprint(q)) > 0.05 for q in s.obstacles) and \
+                all(fp.distance(shapely.Point(r.pose[:2])) > r.radius + 0.05 for r in s.robots):
+            s = replace(s, obstacles=s.obstacles + (o,))
+    simulated = {"b", "x0", "x1"}
+    margin = 0.05
+    trips = 0
+    for walk in range(12):
+        guard = _Guard(s, simulated, margin)
+        movers = {o.name: np.array(o.pose, float) for o in s.obstacles if o.name in simulated}
+        movers.update({r.name: np.array(r.pose, float) for r in s.robots})
+        start = {k: v.copy() for k, v in movers.items()}
+        left = [o for o in s.obstacles if o.name not in simulated]
+        step = rng.uniform(0.005, 0.06)
+        for k in range(80):
+            for name in movers:
+                movers[name] = movers[name] + rng.normal(0.0, step, 3) * (1.0, 1.0, 2.0)
+            poses = {k2: tuple(v) for k2, v in movers.items()}
+            expect = set()
+            for name, p in movers.items():
+                d0 = start[name] - p
+                if np.hypot(d0[0], d0[1]) <= 0.01 and abs(d0[2]) <= 0.02:
+                    continue
+                shape = geo.footprint(s.obstacle(name).with_pose(p)) if name in simulated else \
+                    shapely.Point(p[0], p[1]).buffer(s.robot(name).radius, 64)
+                expect |= {o.name for o in left if shapely.distance(shape, geo.footprint(o)) < margin - 1e-3}
+            got = guard(poses)
+            assert expect <= guard.near, (walk, k)  # everything the exhaustive check finds, the guard finds
+            if got:
+                trips += 1
+                break
+    assert trips >= 6  # the walks did run into left-out obstacles
