@@ -217,12 +217,17 @@ def parse_yaml(text: str | bytes, source: str = "<yaml>") -> Any:
 
 def load_yaml(path: str | Path, what: str = "YAML file") -> Any:
     """Read and parse a YAML file with every limit of this module; raises InputFileError."""
-    data = read_input(path, what)
+    return parse_yaml_bytes(read_input(path, what), str(path))
+
+
+def parse_yaml_bytes(data: bytes, source: str) -> Any:
+    """`parse_yaml` of a file's bytes (`read_input`'s), which must be UTF-8 text; for a caller
+    that also keeps the bytes (a controller set hashes what it loaded)."""
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise InputFileError(str(path), "(file)", f"is not UTF-8 text (byte {e.start})") from None
-    return parse_yaml(text, str(path))
+        raise InputFileError(source, "(file)", f"is not UTF-8 text (byte {e.start})") from None
+    return parse_yaml(text, source)
 
 
 def yaml_number(value: Any) -> float:

@@ -24,13 +24,15 @@ def test_overrides_and_errors(tmp_path):
     assert load_config(StationConfig, None) == StationConfig()
 
 
-@pytest.mark.parametrize("schema,name", [("pichs_drake.search.pichs:SearchConfig", "search.yaml"),
-                                         ("pichs_drake.execution.supervisor:ExecConfig", "execution.yaml")])
-def test_shipped_config_files_equal_the_defaults(schema, name):
-    import importlib
+def test_sections_fill_their_own_dataclasses_and_a_complete_file_names_what_is_missing(tmp_path):
+    from pichs_drake.config import read_sections
 
-    from pichs_drake.config import CONTROLLERS_DIR
-
-    mod, cls = schema.split(":")
-    c = getattr(importlib.import_module(mod), cls)
-    assert load_config(c, CONTROLLERS_DIR / name) == c()
+    layout = {None: ModeConfig, "world": StationConfig}
+    c = read_sections({"spacing_m": 0.2, "world": {"time_step_s": 0.002}}, layout, "f.yaml")
+    assert c[None].spacing_m == 0.2 and c["world"].time_step_s == 0.002 and c[None].standoff_m == ModeConfig().standoff_m
+    with pytest.raises(InputError, match=r"^f.yaml: world.time_step: unknown setting"):
+        read_sections({"world": {"time_step": 1.0}}, layout, "f.yaml")
+    with pytest.raises(InputError, match=r"^f.yaml: world: expected a mapping"):
+        read_sections({"world": 3}, layout, "f.yaml")
+    with pytest.raises(InputError, match=r"^f.yaml: residual_weights: missing"):
+        read_sections({"world": {}}, layout, "f.yaml", complete=True)
