@@ -15,21 +15,24 @@ import json
 import time
 from pathlib import Path
 
-from pichs_drake.config import SCENARIOS_DIR, controller_file, load_config
-from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.apps.controllers import ControllerSet
+from pichs_drake.config import SCENARIOS_DIR
+from pichs_drake.execution.runner import ExecutionRunner
 from pichs_drake.scene.format import load_scene
-from pichs_drake.search.pichs import Pichs, SearchConfig
+from pichs_drake.search.pichs import Pichs
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("scenes", nargs="*", default=[str(SCENARIOS_DIR / "nominal.yaml"), str(SCENARIOS_DIR / "dense30.yaml")])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--controllers", default=None, metavar="DIR", help="controller set (default: the shipped one)")
     a = ap.parse_args()
+    cs = ControllerSet.load(a.controllers)
     rows = []
     for f in a.scenes:
         scene = load_scene(f)
-        planner = Pichs(scene, load_config(SearchConfig, controller_file("search.yaml")))
+        planner = Pichs(scene, cs.search, eval_cfg=cs.evalsim)
         res = planner.plan()
         replan_wall = [0.0]
         plan = type(planner).plan
@@ -43,7 +46,7 @@ def main() -> None:
 
         type(planner).plan = timed_plan
         try:
-            runner = ExecutionRunner(scene, planner, load_config(ExecConfig, controller_file("execution.yaml")))
+            runner = ExecutionRunner(scene, planner, cs.execution)
             t0 = time.perf_counter()
             ex = runner.run(res)
             wall = time.perf_counter() - t0

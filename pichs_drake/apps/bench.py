@@ -12,7 +12,7 @@ import io
 import json
 import math
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pichs_drake.apps.generate import generate
@@ -22,7 +22,7 @@ from pichs_drake.files import atomic_write
 SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardware")
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
            "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
-           "clearing_time_s")
+           "clearing_time_s", "controllers", "controllers_hash")
 # method -> RunOptions overrides
 METHODS = {
     "pichs": {},
@@ -42,7 +42,8 @@ DEFAULT_SCENES = {"nominal": 40, "dense30": 10, "density8x8": 10, "robots": 10, 
 
 @dataclass(frozen=True)
 class Job:
-    """One scene (by generator arguments) and one method."""
+    """One scene (by generator arguments) and one method, with the controller set it runs (the
+    loaded set itself travels with the job: a worker, local or on a Dask cluster, reads no file)."""
 
     suite: str  # generator suite
     seed: int
@@ -51,6 +52,8 @@ class Job:
     obstacles: int | None = None
     robots: int | None = None
     mismatch: float = 0.0
+    # an apps.controllers.ControllerSet (that module loads Drake: imported where a job runs); None: the shipped set
+    controllers: "ControllerSet | None" = field(default=None, compare=False)  # noqa: F821
 
     def scene(self):
         """The job's generated scene."""
@@ -58,11 +61,14 @@ class Job:
 
     def key(self) -> str:
         """The job's identity in a sweep journal (same command, same keys)."""
-        return f"{self.suite}/{self.seed}/{self.method}/{self.obstacles}/{self.robots}/{self.mismatch:g}/{self.time_limit_s:g}"
+        return f"{self.suite}/{self.seed}/{self.method}/{self.obstacles}/{self.robots}/{self.mismatch:g}/" \
+               f"{self.time_limit_s:g}/{self.controllers.digest[:16] if self.controllers else '-'}"
 
 
-def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_s: float) -> list[Job]:
-    """The jobs of a suite: `scenes` seeds from `seed` (per obstacle count / team size / mismatch)."""
+def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_s: float,
+             controllers=None) -> list[Job]:
+    """The jobs of a suite: `scenes` seeds from `seed` (per obstacle count / team size / mismatch),
+    each with `controllers` (None: the shipped set, loaded where the job runs)."""
     if suite not in SUITE_NAMES:
         raise InputError(f"unknown suite {suite!r} (choose from {', '.join(SUITE_NAMES)})")
     variants: list[dict] = [{}]
@@ -73,7 +79,8 @@ def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_
         gen, variants = "dense30", [{"robots": k} for k in (3, 4)]
     elif suite == "mismatch":
         gen, variants = "nominal", [{"mismatch": f} for f in (0.2, 0.4)]
-    return [Job(gen, seed + i, m, time_limit_s, **v) for v in variants for i in range(scenes) for m in methods]
+    return [Job(gen, seed + i, m, time_limit_s, **v, controllers=controllers) for v in variants
+            for i in range(scenes) for m in methods]
 
 
 def parse_methods(text: str) -> list[str]:
@@ -87,19 +94,23 @@ def parse_methods(text: str) -> list[str]:
 
 def run_job(job: Job) -> dict:
     """Plan and execute one job; a row of results.csv (never raises for a failed run)."""
+    from pichs_drake.apps.controllers import ControllerSet
     from pichs_drake.apps.plan import RunOptions, run_plan
 
     scene = job.scene()
+    cs = job.controllers or ControllerSet.load()
     row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
-           "robots": len(scene.robots), "mismatch": job.mismatch}
+           "robots": len(scene.robots), "mismatch": job.mismatch, "controllers": cs.path,
+           "controllers_hash": cs.digest}
     try:
-        opt = RunOptions(time_limit_s=job.time_limit_s, mismatch=job.mismatch, seed=job.seed, **METHODS[job.method])
+        opt = RunOptions(time_limit_s=job.time_limit_s, mismatch=job.mismatch, seed=job.seed, controllers=cs,
+                         **METHODS[job.method])
         rep = run_plan(scene, opt)
     except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep
         rep = {"status": f"error: {type(e).__name__}: {e}"[:200], "planning_time_s": math.nan,
                "execution_time_s": math.nan, "sim_calls": 0, "pushes": 0, "expansions": 0, "visited": 0,
                "replans": 0, "vehicle_reached_goal": False}
-    row.update({k: rep.get(k) for k in COLUMNS if k in rep})
+    row.update({k: rep.get(k) for k in COLUMNS if k in rep and k not in row})  # the job's own fields stay
     row["success"] = rep["status"] in ("success", "already_clear")
     return row
 

@@ -40,7 +40,7 @@ from pichs_drake.errors import (
     PichsError,
     UnknownObstacleError,
 )
-from pichs_drake.files import atomic_write, check_outputs
+from pichs_drake.files import atomic_write, check_outputs, parse_yaml
 from pichs_drake.scene.format import MAX_SIZE_M, load_scene, save_scene
 from pichs_drake.wccg.graph import WCCG
 
@@ -59,6 +59,16 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # type: ignore[override]
         """Raise InputError with argparse's message instead of printing usage and exiting."""
         raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def controllers(args):
+    """The controller set of a command: `--controllers DIR` (default: the shipped set), loaded and
+    checked once (a bad set: InputFileError naming the file and the key, exit 2)."""
+    if getattr(args, "controller_set", None) is None:
+        from pichs_drake.apps.controllers import ControllerSet
+
+        args.controller_set = ControllerSet.load(getattr(args, "controllers", None))
+    return args.controller_set
 
 
 def _default_scene() -> str:
@@ -169,9 +179,10 @@ def cmd_plan(args) -> int:
     check_outputs(inputs=[args.scene], files=[args.json, args.html],
                   folders=[(args.figures, FIGURE_NAMES)])
     scene = load_scene(args.scene)
-    opt = RunOptions(method=args.method, presearch=not args.no_presearch, mode_table=not args.no_mode_table,
-                     time_limit_s=args.time_limit, seed=args.seed, execute=not args.no_execute,
-                     mismatch=args.mismatch, html=args.html, figures=args.figures)
+    opt = RunOptions(method=args.method, presearch=False if args.no_presearch else None,
+                     mode_table=False if args.no_mode_table else None, time_limit_s=args.time_limit, seed=args.seed,
+                     execute=not args.no_execute, mismatch=args.mismatch, html=args.html, figures=args.figures,
+                     controllers=controllers(args))
     prog = _Progress(args.quiet)
     written: list = []
     try:
@@ -190,7 +201,9 @@ def cmd_bench(args) -> int:
 
     methods = bench.parse_methods(args.methods)
     n = args.scenes if args.scenes is not None else bench.DEFAULT_SCENES.get(args.suite, 10)
-    jobs = bench.jobs_for(args.suite, n, args.seed, methods, args.time_limit)
+    cs = controllers(args)
+    time_limit = args.time_limit if args.time_limit is not None else cs.search.time_limit_s
+    jobs = bench.jobs_for(args.suite, n, args.seed, methods, time_limit, cs)
     check_outputs(folders=[(args.out, bench.OUTPUT_NAMES)])
     ex = None if args.workers == 1 and args.executor == "process" else \
         bench.make_executor(args.executor, args.workers, args.scheduler)
@@ -210,7 +223,7 @@ def cmd_bench(args) -> int:
             if ex is not None:
                 bench.close_executor(ex)
     bench.write_csv(rows, out / "results.csv")
-    text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {args.time_limit:g} s",
+    text = table_md(rows, f"{args.suite}: {n} scenes from seed {args.seed}, time limit {time_limit:g} s",
                     with_paper=args.suite == "nominal")
     atomic_write(out / "table.md", text)
     pngs = save_plots(rows, out, with_paper=args.suite == "nominal")
@@ -237,7 +250,7 @@ def cmd_hardware(args) -> int:
     prog = _Progress(args.quiet)
     try:
         rep = run_hardware(scene, args.lcm_url, faults, log=args.log, time_limit_s=args.time_limit,
-                           progress=prog, html=args.html)
+                           progress=prog, html=args.html, controllers=controllers(args))
     finally:
         prog.close()
     print(f"{scene.name}: {rep['status']} - {rep['pushes']} push(es), {rep['replans']} replans, "
@@ -272,7 +285,7 @@ def cmd_sim_hardware(args) -> int:
 
     scene = load_scene(args.scene)
     lcm = DrakeLcm(args.lcm_url)
-    diagram, st = standin_diagram(scene, lcm, _faults(args))
+    diagram, st = standin_diagram(scene, lcm, _faults(args), controllers(args).execution.time_step_s)
     ctx = diagram.CreateDefaultContext()
     st.set_poses(ctx, scene.poses())
     sim = Simulator(diagram, ctx)
@@ -293,7 +306,7 @@ def cmd_replay(args) -> int:
 
     check_outputs(inputs=[args.log, args.scene], files=[args.html, args.json])
     scene = load_scene(args.scene) if args.scene else None
-    rep = replay_log(args.log, scene, html=args.html)
+    rep = replay_log(args.log, scene, html=args.html, hardware=controllers(args).hardware)
     print(f"{args.log}: {rep['frames']} pose frames over {rep['duration_s']:.1f} s, {rep['commands']} commands "
           f"({rep['zero_commands']} zero), {rep['malformed']} malformed; bodies: {', '.join(rep['bodies'])}"
           + (f"; {rep['gaps_shortened']} pauses longer than {MAX_GAP_S:g} s shortened" if rep["gaps_shortened"]
@@ -314,7 +327,8 @@ def cmd_demo(args) -> int:
     check_outputs(inputs=[scene_file], folders=[(args.out, DEMO_NAMES)])
     scene = load_scene(scene_file)
     out = Path(args.out)
-    opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out))
+    opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out),
+                     controllers=controllers(args))
     prog = _Progress(args.quiet)
     written: list = []
     try:
@@ -386,7 +400,7 @@ def cmd_modes(args) -> int:
     from pichs_drake.modes.report import mode_report
 
     scene, twist = _scene_obstacle_twist(args)
-    result, drawing = mode_report(scene, args.obstacle, twist)
+    result, drawing = mode_report(scene, args.obstacle, twist, controllers(args).modes)
     if args.png:
         from pichs_drake.viz.modes_plot import save_mode_png
 
@@ -415,7 +429,7 @@ def cmd_evalsim(args) -> int:
 
     scene, twist = _scene_obstacle_twist(args)
     try:
-        res = evalsim_candidate(scene, args.obstacle, twist, html=args.html)
+        res = evalsim_candidate(scene, args.obstacle, twist, html=args.html, controllers=controllers(args))
     except NoFrontierGapError as e:
         raise InputError(str(e)) from None
     if args.json:
@@ -430,9 +444,50 @@ def cmd_evalsim(args) -> int:
     return 0
 
 
-def _push_parser(sub, name: str, help_text: str):
-    """A subcommand taking SCENE --obstacle NAME --twist VX VY W [--json]."""
-    q = sub.add_parser(name, help=help_text)
+def cmd_tune(args) -> int:
+    """`pichs tune`: the push controller's step response in EvalSim (one run, or a --sweep of one
+    parameter): tune.json + tune.png, or sweep.json + sweep.png + sweep.md, in -o DIR."""
+    from pichs_drake.apps import tune
+
+    key, values = None, []
+    if args.sweep:
+        key, eq, text = args.sweep.partition("=")
+        values = parse_yaml("[" + text + "]", "--sweep") if eq and key.strip() and text.strip() else None
+        if not isinstance(values, list) or not values:
+            raise InputError(f"--sweep {args.sweep[:80]!r}: expected KEY=V1,V2,...")
+        key = key.strip()
+    names = tune.SWEEP_NAMES if key else tune.TUNE_NAMES
+    check_outputs(inputs=[args.scene], folders=[(args.output, names)])
+    scene, twist = _scene_obstacle_twist(args)
+    cs = controllers(args).with_settings(args.set or [])
+    if key:
+        for v in values:  # every value checked before the first run
+            cs.with_values([(key, v)])
+    try:
+        if key:
+            reports = tune.sweep(scene, args.obstacle, twist, key, values, cs, args.band, args.window)
+            written = tune.write_sweep(reports, args.output)
+        else:
+            reports = [tune.tune(scene, args.obstacle, twist, cs, args.band, args.window)]
+            written = tune.write_tune(reports[0], args.output)
+    except NoFrontierGapError as e:
+        raise InputError(str(e)) from None
+    if args.json:
+        print_json(reports if key else reports[0])
+    else:
+        for r in reports:
+            head = f"{key} = {r['value']}: " if key else ""
+            ev = r["evalsim"]
+            print(f"{head}{'success' if ev['success'] else 'failure'} ({ev['reason']}), {ev['time_s']:.2f} s; "
+                  + tune.summary_line(r))
+        for f in written:
+            print(f"wrote {f}")
+    return 0
+
+
+def _push_parser(add, name: str, help_text: str):
+    """A subcommand (made by `add(name, help=...)`) taking SCENE --obstacle NAME --twist VX VY W [--json]."""
+    q = add(name, help=help_text)
     q.add_argument("scene", metavar="SCENE")
     q.add_argument("--obstacle", required=True, metavar="NAME")
     q.add_argument("--twist", required=True, nargs=3, type=number(-MAX_TWIST, MAX_TWIST), metavar=("VX", "VY", "W"),
@@ -444,18 +499,25 @@ def _push_parser(sub, name: str, help_text: str):
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of `pichs` and all its subcommands (errors raise InputError)."""
     p = _Parser(prog="pichs", description="Physics-informed corridor search for collaborative path clearing.")
+    common = _Parser(add_help=False)  # what every command takes
+    common.add_argument("--controllers", default=None, metavar="DIR",
+                        help="the controller set: a directory of modes.yaml, transit.yaml, push_mpc.yaml, search.yaml, "
+                             "execution.yaml (default: the shipped controllers/)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    v = sub.add_parser("validate", help="check scenario files (exit 0 if valid, 2 with one line if not)")
+    def add(name: str, **kw):
+        return sub.add_parser(name, parents=[common], **kw)
+
+    v = add("validate", help="check scenario files (exit 0 if valid, 2 with one line if not)")
     v.add_argument("files", nargs="+", metavar="FILE")
     v.set_defaults(func=cmd_validate)
 
-    s = sub.add_parser("show", help="draw a scene top-down to a PNG")
+    s = add("show", help="draw a scene top-down to a PNG")
     s.add_argument("file", metavar="FILE")
     s.add_argument("-o", "--output", default="scene.png", help="PNG file (default scene.png)")
     s.set_defaults(func=cmd_show)
 
-    g = sub.add_parser("generate", help="write a seeded random scene of a benchmark suite")
+    g = add("generate", help="write a seeded random scene of a benchmark suite")
     g.add_argument("--suite", required=True, help="nominal | dense30 | density8x8 | hardware")
     g.add_argument("--seed", type=SEED, required=True, help=f"0 to {MAX_SEED}")
     g.add_argument("--obstacles", type=number(1, 1000, integer=True), default=None,
@@ -463,7 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", required=True, metavar="FILE")
     g.set_defaults(func=cmd_generate)
 
-    d = sub.add_parser("demo", help="the whole pipeline on the nominal scene: plan, execute in Drake, drive the "
+    d = add("demo", help="the whole pipeline on the nominal scene: plan, execute in Drake, drive the "
                                     "vehicle; writes the recording, figures and summary to out/")
     d.add_argument("scene", nargs="?", default=None, help=f"scenario file (default {DEFAULT_SCENE})")
     d.add_argument("--out", default="out", help="output directory (default out/)")
@@ -471,17 +533,19 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true", help="no progress display")
     d.set_defaults(func=cmd_demo)
 
-    pl = sub.add_parser("plan", help="plan with PICHS, execute the plan in the Drake world and drive the vehicle")
+    pl = add("plan", help="plan with PICHS, execute the plan in the Drake world and drive the vehicle")
     pl.add_argument("scene", metavar="SCENE")
     pl.add_argument("--method", default="pichs", help="planner (default pichs)")
     pl.add_argument("--no-presearch", action="store_true", help="ablation: rank gaps without C_pre")
     pl.add_argument("--no-mode-table", action="store_true", help="ablation: solve every mode afresh")
-    pl.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S",
-                    help="planning budget [s] (default 100)")
-    pl.add_argument("--seed", type=SEED, default=0, metavar="N", help="seed of the world's perturbation (default 0)")
+    pl.add_argument("--time-limit", type=TIME_LIMIT, default=None, metavar="S",
+                    help="planning budget [s] (default: search.yaml's time_limit_s, 100)")
+    pl.add_argument("--seed", type=SEED, default=None, metavar="N",
+                    help="seed of the world's perturbation (default: execution.yaml's seed, 0)")
     pl.add_argument("--no-execute", action="store_true", help="plan only")
-    pl.add_argument("--mismatch", type=number(0.0, 1.0, hi_open=True), default=0.0, metavar="F",
-                    help="perturb mass, floor friction and force limit by +-F in the world (default 0)")
+    pl.add_argument("--mismatch", type=number(0.0, 1.0, hi_open=True), default=None, metavar="F",
+                    help="perturb mass, floor friction and force limit by +-F in the world "
+                         "(default: execution.yaml's mismatch, 0)")
     pl.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     pl.add_argument("--html", default=None, metavar="FILE", help="save the execution as a Meshcat recording")
     pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")
@@ -502,7 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--seed", type=SEED, default=0, metavar="N",
                        help="seed of the faults' draws: drops, noise, the signs of --mismatch (default 0)")
 
-    hw = sub.add_parser("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
+    hw = add("hardware", help="closed loop over LCM: poses in (PICHS_POSE), commands out (PICHS_CMD)")
     hw.add_argument("scene", metavar="SCENE")
     hw.add_argument("--lcm-url", required=True, type=lcm_url, metavar="URL",
                     help="memq:// (one process) or udpm://239.255.76.67:7667?ttl=0")
@@ -511,12 +575,13 @@ def build_parser() -> argparse.ArgumentParser:
     hw.add_argument("--standin", action="store_true", help="simulate the robots and motion capture on the same bus")
     hw.add_argument("--html", default=None, metavar="FILE",
                     help="show the estimated poses in Meshcat (URL printed) and save them as a recording")
-    hw.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S", help="planning limit [s]")
+    hw.add_argument("--time-limit", type=TIME_LIMIT, default=None, metavar="S",
+                    help="planning limit [s] (default: search.yaml's time_limit_s)")
     hw.add_argument("--quiet", action="store_true")
     fault_options(hw)
     hw.set_defaults(func=cmd_hardware)
 
-    sh = sub.add_parser("sim-hardware", help="a Drake-simulated stand-in for the robots and the motion capture over LCM")
+    sh = add("sim-hardware", help="a Drake-simulated stand-in for the robots and the motion capture over LCM")
     sh.add_argument("scene", metavar="SCENE")
     sh.add_argument("--lcm-url", required=True, type=lcm_url, metavar="URL")
     sh.add_argument("--duration", type=number(0.0, MAX_TIME_S), default=0.0, metavar="S",
@@ -524,7 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     fault_options(sh)
     sh.set_defaults(func=cmd_sim_hardware)
 
-    rp = sub.add_parser("replay", help="replay a recorded LCM log into the estimator (and Meshcat)")
+    rp = add("replay", help="replay a recorded LCM log into the estimator (and Meshcat)")
     rp.add_argument("log", metavar="LOG")
     rp.add_argument("--scene", default=None, help="the run's scenario (for the bodies' shapes in the recording)")
     rp.add_argument("--html", default=None, metavar="FILE", help="save the replay as a Meshcat recording")
@@ -532,7 +597,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write the summary (frames, commands, estop_latency_s, max_command_gap_s, planning_wall_s)")
     rp.set_defaults(func=cmd_replay)
 
-    bn = sub.add_parser("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
+    bn = add("bench", help="run methods on a benchmark suite: results.csv, table.md (Table I), plots")
     bn.add_argument("--suite", default="nominal", help="nominal | dense30 | density8x8 | robots | mismatch | hardware")
     bn.add_argument("--scenes", type=number(1, 10_000, integer=True), default=None, metavar="N",
                     help="scenes per variant (default: per suite)")
@@ -540,7 +605,8 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--methods", default="pichs", help="all or a comma list (default pichs)")
     bn.add_argument("--workers", type=number(1, 256, integer=True), default=1, metavar="K",
                     help="parallel jobs (default 1)")
-    bn.add_argument("--time-limit", type=TIME_LIMIT, default=100.0, metavar="S", help="planning limit per run [s]")
+    bn.add_argument("--time-limit", type=TIME_LIMIT, default=None, metavar="S",
+                    help="planning limit per run [s] (default: search.yaml's time_limit_s)")
     bn.add_argument("--out", default="out/bench", metavar="DIR", help="output directory (default out/bench)")
     bn.add_argument("--executor", default="process", help="process (default) or dask")
     bn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address")
@@ -549,7 +615,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="keep the runs already in OUT/journal.jsonl (an interrupted sweep) and run the rest")
     bn.set_defaults(func=cmd_bench)
 
-    w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
+    w = add("wccg", help="W-clearance connectivity: corridor or frontier gaps")
     w.add_argument("scene", metavar="SCENE")
     w.add_argument("--width", type=number(0.0, MAX_SIZE_M, lo_open=True), default=None,
                    help="W [m] (default: the scene's vehicle width)")
@@ -557,12 +623,23 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--robots", action="store_true", help="with --json: also say which robots reach each side")
     w.add_argument("--png", default=None, metavar="FILE", help="draw the overlay (paper Fig. 3 style)")
     w.set_defaults(func=cmd_wccg)
-    m = _push_parser(sub, "modes", "the best pushing mode for an obstacle and a twist")
+    m = _push_parser(add, "modes", "the best pushing mode for an obstacle and a twist")
     m.add_argument("--png", default=None, metavar="FILE", help="draw the mode")
     m.set_defaults(func=cmd_modes)
-    e = _push_parser(sub, "evalsim", "simulate one candidate push in Drake: does it open the gap?")
+    e = _push_parser(add, "evalsim", "simulate one candidate push in Drake: does it open the gap?")
     e.add_argument("--html", default=None, metavar="FILE", help="save the rollout as a Meshcat recording")
     e.set_defaults(func=cmd_evalsim)
+    tn = _push_parser(add, "tune", "the push controller's step response in EvalSim: tracking, velocities, "
+                                   "forces, slip; settling time, overshoot, steady-state error")
+    tn.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
+                    help="change a parameter of the set for this run (repeatable; e.g. q_position=50)")
+    tn.add_argument("--sweep", default=None, metavar="KEY=V1,V2,...", help="one run per value of a parameter")
+    tn.add_argument("--band", type=number(0.0, 10.0, lo_open=True), default=0.02, metavar="M",
+                    help="settling band of the position error [m] (default 0.02)")
+    tn.add_argument("--window", type=number(0.0, MAX_TIME_S, lo_open=True), default=1.0, metavar="S",
+                    help="steady-state window: the push's last S seconds (default 1)")
+    tn.add_argument("-o", "--output", required=True, metavar="DIR", help="folder for the report")
+    tn.set_defaults(func=cmd_tune)
     return p
 
 
@@ -632,6 +709,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
             raise InputError(f"{parser.prog}: a command is required (see {parser.prog} --help)")
+        if getattr(args, "controllers", None) is not None:
+            controllers(args)  # a set named on the command line is checked before any work
         return int(args.func(args) or 0)
     except PichsError as e:
         print(one_line(f"error: {e}"), file=sys.stderr)

@@ -25,18 +25,18 @@ from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.framework import LeafSystem
 
+from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.apps.plan import plan_report
 from pichs_drake.apps.standin import Faults, add_standin
-from pichs_drake.config import controller_file, load_config
-from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.execution.runner import ExecutionRunner
 from pichs_drake.files import AtomicFile
 from pichs_drake.scene.model import Scene
-from pichs_drake.search.pichs import Pichs, SearchConfig
+from pichs_drake.search.pichs import Pichs
 from pichs_drake.search.plan import SearchResult
 from pichs_drake.viz.meshcat_viz import set_top_camera, start_meshcat
 from pichs_drake.viz.pose_display import PoseDisplay
 from pichs_drake.world import lcm_io
-from pichs_drake.world.lcm_station import HardwareConfig, make_hardware_station
+from pichs_drake.world.lcm_station import make_hardware_station
 
 
 class TrafficLog:
@@ -131,12 +131,14 @@ class HardwareSetup:
     waits_for_planner = False
 
     def __init__(self, scene: Scene, lcm_url: str | DrakeLcm, standin: Faults | None = None, log: str | None = None,
-                 cfg: HardwareConfig | None = None, realtime: bool | None = None, meshcat=None):
-        """`lcm_url`: a URL, or the bus itself (a DrakeLcm)."""
+                 controllers: ControllerSet | None = None, realtime: bool | None = None, meshcat=None):
+        """`lcm_url`: a URL, or the bus itself (a DrakeLcm); `controllers`: the station's limits
+        (execution.yaml's hardware section) and the stand-in's plant step (default: the shipped set)."""
+        cs = controllers or ControllerSet.load()
         self.scene = self.world = self.controller_scene = scene
         self.lcm = lcm_url if isinstance(lcm_url, DrakeLcm) else DrakeLcm(lcm_url)
-        self.station = make_hardware_station(scene, self.lcm, cfg)
-        self.standin = standin
+        self.station = make_hardware_station(scene, self.lcm, cs.hardware)
+        self.standin, self.standin_step_s = standin, cs.execution.time_step_s
         self.realtime = (standin is None) if realtime is None else realtime
         self._log_path, self.traffic, self._ctx = log, None, None
         self.sim_station = self.status_publisher = None
@@ -146,7 +148,7 @@ class HardwareSetup:
         """Add the LCM station, the stand-in (if any) and the Meshcat display of the estimated poses (if any)."""
         builder.AddSystem(self.station.diagram)
         if self.standin is not None:
-            self.sim_station = add_standin(builder, self.scene, self.lcm, self.standin)
+            self.sim_station = add_standin(builder, self.scene, self.lcm, self.standin, self.standin_step_s)
         if self.meshcat is not None:
             d = self.station.diagram
             self.display = builder.AddSystem(PoseDisplay(self.scene, self.meshcat))
@@ -205,7 +207,8 @@ class HardwareSetup:
 
 
 def run_hardware(scene: Scene, lcm_url: str | DrakeLcm, standin: Faults | None = None, log: str | None = None,
-                 time_limit_s: float = 100.0, progress=None, html: str | None = None, planner=None) -> dict:
+                 time_limit_s: float | None = None, progress=None, html: str | None = None, planner=None,
+                 controllers: ControllerSet | None = None) -> dict:
     """Wait for poses, then run the loop over LCM: the supervisor asks the planner service for the
     first plan from the observed poses, executes it and replans as needed, the loop running on
     while the planner works; an e-stop ends the run (status estopped). The report has the fields of
@@ -215,26 +218,29 @@ def run_hardware(scene: Scene, lcm_url: str | DrakeLcm, standin: Faults | None =
     (`lcm_io.loop_figures`: estop_latency_s, max_command_gap_s, planning_wall_s).
 
     `lcm_url`: a URL or the bus itself (a DrakeLcm); `progress(dict)` gets every status message
-    (`status_fields`); `planner`: by default PICHS with controllers/search.yaml and time_limit_s."""
+    (`status_fields`); `planner`: by default PICHS with the set's search (and time_limit_s [s] when
+    given); `controllers`: every parameter (default: the shipped set), recorded in the report."""
+    cs = controllers or ControllerSet.load()
     meshcat = None
     if html:
         meshcat = start_meshcat()
         set_top_camera(meshcat, scene.workspace.size)
-    hw = HardwareSetup(scene, lcm_url, standin, log, meshcat=meshcat)
+    hw = HardwareSetup(scene, lcm_url, standin, log, controllers=cs, meshcat=meshcat)
     if planner is None:
-        planner = Pichs(scene, replace(load_config(SearchConfig, controller_file("search.yaml")), time_limit_s=time_limit_s))
-    runner = ExecutionRunner(scene, planner, load_config(ExecConfig, controller_file("execution.yaml")), backend=hw)
+        search = cs.search if time_limit_s is None else replace(cs.search, time_limit_s=time_limit_s)
+        planner = Pichs(scene, search, eval_cfg=cs.evalsim)
+    runner = ExecutionRunner(scene, planner, cs.execution, backend=hw)
     if progress is not None:
         hw.lcm.Subscribe(lcm_io.STATUS_CHANNEL, lambda data: _on_status(progress, data))
     t_wall = time.perf_counter()
     try:
         if not runner.advance_until(lambda: hw.tracking(runner.ctx), 5.0, step_s=0.05):
             hw.finish(runner.diagram, runner.ctx)
-            return _report("execution_failed", "no poses on " + lcm_io.POSE_CHANNEL, None, hw, runner, t_wall)
+            return _report("execution_failed", "no poses on " + lcm_io.POSE_CHANNEL, None, hw, runner, t_wall, cs)
         ex = runner.run(None)
         if hw.display is not None:
             hw.display.save_html(html)
-        return _report(ex.status, ex.reason, ex, hw, runner, t_wall)
+        return _report(ex.status, ex.reason, ex, hw, runner, t_wall, cs)
     except KeyboardInterrupt:
         hw.stop_all(runner.ctx)
         raise
@@ -248,14 +254,16 @@ def _on_status(progress, data: bytes) -> None:
         progress(status_fields(m))
 
 
-def _report(status, reason, ex, hw: HardwareSetup, runner: ExecutionRunner, t_wall: float) -> dict:
+def _report(status, reason, ex, hw: HardwareSetup, runner: ExecutionRunner, t_wall: float,
+            controllers: ControllerSet) -> dict:
     """`plan_report` of the run (of its first plan, or an empty search when none was made), with
     the hardware's status and reason, the estimated final poses, the bus counters, the e-stop and
     the loop's timing figures."""
     c = hw.counters(runner.ctx)
     res = (ex.search if ex is not None else None) or SearchResult(status, [], runner.observed(), 0.0, 0, 0, 0,
                                                                   reason=reason)
-    rep = plan_report(res, ex, final_poses={o.name: o.pose for o in runner.observed().obstacles})
+    rep = plan_report(res, ex, final_poses={o.name: o.pose for o in runner.observed().obstacles},
+                      controllers=controllers)
     rep.update({"status": status, "reason": reason, "malformed_messages": c["malformed"],
                 "rejected_poses": c["rejected"], "wall_time_s": round(time.perf_counter() - t_wall, 2),
                 "estop_at_s": None if ex is None or ex.estop_at_s is None else round(ex.estop_at_s, 3),

@@ -7,15 +7,14 @@ vehicle_touched, corridor_exists; after an execution clearing_time_s, replan_rea
 execution_reason)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from pichs_drake.config import controller_file, load_config
+from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.errors import InputError
-from pichs_drake.execution.runner import ExecConfig, ExecResult, ExecutionRunner
+from pichs_drake.execution.runner import ExecResult, ExecutionRunner
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.baselines import PLANNERS
-from pichs_drake.search.pichs import SearchConfig
 from pichs_drake.search.plan import SearchResult
 from pichs_drake.viz.meshcat_viz import Recording
 
@@ -24,29 +23,45 @@ OK_STATUSES = ("success", "already_clear")
 
 @dataclass
 class RunOptions:
-    """The options of `pichs plan` (and of one `pichs bench` job)."""
+    """The options of `pichs plan` (and of one `pichs bench` job). None: the controller set's value
+    (search.yaml's presearch, mode_table, time_limit_s; execution.yaml's seed and mismatch)."""
 
     method: str = "pichs"
-    presearch: bool = True
-    mode_table: bool = True
-    time_limit_s: float = 100.0
-    seed: int = 0
+    presearch: bool | None = None
+    mode_table: bool | None = None
+    time_limit_s: float | None = None  # [s]
+    seed: int | None = None
     execute: bool = True
-    mismatch: float = 0.0
+    mismatch: float | None = None  # [-]
     html: str | None = None
     figures: str | None = None
-    search_config: str | None = None  # None: controllers/search.yaml if present, else the defaults
-    exec_config: str | None = None  # None: controllers/execution.yaml if present, else the defaults
+    controllers: ControllerSet = field(default_factory=ControllerSet.load)  # every parameter (default: the shipped set)
+
+    def search(self):
+        """The set's SearchConfig with these options applied."""
+        return _given(self.controllers.search, time_limit_s=self.time_limit_s, presearch=self.presearch,
+                      mode_table=self.mode_table)
+
+    def execution(self):
+        """The set's ExecConfig with these options applied."""
+        return _given(self.controllers.execution, mismatch=self.mismatch, seed=self.seed)
+
+
+def _given(cfg, **values):
+    """`cfg` with the values that are not None."""
+    return replace(cfg, **{k: v for k, v in values.items() if v is not None})
 
 
 def _poses(obstacles) -> dict[str, list[float]]:
     return {o.name: list(map(float, o.pose)) for o in obstacles}
 
 
-def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: dict | None = None) -> dict:
+def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: dict | None = None,
+                controllers: ControllerSet | None = None) -> dict:
     """The report of a run (a JSON-ready dict): the search's result, and the execution's when
     there was one. `final_poses` ({name: pose}) overrides the poses reported (default: the
-    execution's measured ones, else the plan's predicted end state)."""
+    execution's measured ones, else the plan's predicted end state); `controllers`: the set that
+    ran (its path and hash: `controllers`)."""
     rep = {"status": res.status, "reason": res.reason, "planning_time_s": round(res.planning_time_s, 3),
            "execution_time_s": 0.0, "sim_calls": res.sim_calls, "pushes": res.pushes,
            "expansions": res.expansions, "visited": res.visited, "replans": 0,
@@ -65,6 +80,8 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
             "corridor_exists": ex.corridor_exists})
     if final_poses is not None:
         rep["final_poses"] = {k: list(map(float, v)) for k, v in final_poses.items()}
+    if controllers is not None:
+        rep["controllers"] = controllers.provenance()
     return rep
 
 
@@ -74,9 +91,8 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None, written: list | None 
     written = [] if written is None else written
     if opt.method not in PLANNERS:
         raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
-    cfg = replace(load_config(SearchConfig, controller_file("search.yaml", opt.search_config)),
-                  time_limit_s=opt.time_limit_s, presearch=opt.presearch, mode_table=opt.mode_table)
-    planner = PLANNERS[opt.method](scene, cfg)
+    cs = opt.controllers
+    planner = PLANNERS[opt.method](scene, opt.search(), eval_cfg=cs.evalsim)
     say = progress or (lambda d: None)
     say({"phase": "planning"})
     res = planner.plan(progress=lambda d: say({"phase": "planning", **d}))
@@ -85,12 +101,11 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None, written: list | None 
 
         written.append(save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png"))
     if not opt.execute:
-        return plan_report(res)
+        return plan_report(res, controllers=cs)
     if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
-        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles})
+        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs)
     say({"phase": "executing"})
-    exec_cfg = replace(load_config(ExecConfig, controller_file("execution.yaml", opt.exec_config)),
-                       mismatch=opt.mismatch, seed=opt.seed)
+    exec_cfg = opt.execution()
     rec = Recording(opt.html, scene.workspace.size)
     runner = ExecutionRunner(scene, planner, exec_cfg, meshcat=rec.meshcat)
     rec.start(runner.station.visualizer)
@@ -103,4 +118,4 @@ def run_plan(scene: Scene, opt: RunOptions, progress=None, written: list | None 
         states = [scene] + ex.snapshots
         titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
         written.append(save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png"))
-    return plan_report(res, ex)
+    return plan_report(res, ex, controllers=cs)

@@ -20,7 +20,7 @@ from pichs_drake.scene.format import MAX_ROOM_M
 from pichs_drake.scene.model import Obstacle, Robot, Scene, Vehicle, Workspace
 from pichs_drake.viz.pose_display import save_animation_html
 from pichs_drake.world import lcm_io
-from pichs_drake.world.lcm_station import make_hardware_station
+from pichs_drake.world.lcm_station import HardwareConfig, make_hardware_station
 
 
 def read_log(path: str):
@@ -76,16 +76,18 @@ def _scene_from_frames(events) -> Scene:
     return Scene("replay", Workspace((X, Y)), Vehicle(0.5, (0.3, 0.3), (X - 0.3, Y - 0.3)), robots, obstacles)
 
 
-def replay_log(path: str, scene: Scene | None = None, html: str | None = None, sample_s: float = 0.1) -> dict:
+def replay_log(path: str, scene: Scene | None = None, html: str | None = None, sample_s: float = 0.1,
+               hardware: HardwareConfig | None = None) -> dict:
     """Replay a log's pose frames into a hardware station's estimator at their recorded times; a
     summary dict: frames, commands, zero_commands, duration_s, malformed, bodies, final_poses, and
     the timing figures estop_latency_s, max_command_gap_s, planning_wall_s (`lcm_io.loop_figures`).
 
-    Without `scene`, bodies are guessed from the frames; `html` saves a Meshcat animation (every sample_s [s])."""
+    Without `scene`, bodies are guessed from the frames; `html` saves a Meshcat animation (every
+    sample_s [s]); `hardware`: the estimator's limits (a controller set's hardware section)."""
     events = sorted(read_log(path), key=lambda e: e[0])
     scene = scene or _scene_from_frames(events)
     lcm = DrakeLcm("memq://")
-    st = make_hardware_station(scene, lcm)
+    st = make_hardware_station(scene, lcm, hardware)
     ctx = st.diagram.CreateDefaultContext()
     sim = Simulator(st.diagram, ctx)
     sim.Initialize()

@@ -155,10 +155,10 @@ class EStopButton(LeafSystem):
         state.get_mutable_abstract_state(int(self._state)).set_value(sent)
 
 
-def add_standin(builder: DiagramBuilder, scene: Scene, lcm, faults: Faults, time_step_s: float = 0.005,
-                meshcat=None):
+def add_standin(builder: DiagramBuilder, scene: Scene, lcm, faults: Faults, time_step_s: float, meshcat=None):
     """Add the simulated robots and motion capture (and the e-stop faults) to `builder`; returns
-    their station (of the scene, with its physics perturbed by `faults.mismatch`)."""
+    their station (of the scene, with its physics perturbed by `faults.mismatch`; plant step
+    `time_step_s`: the execution world's, execution.yaml)."""
     st = make_station(perturbed(scene, faults.mismatch, faults.seed), StationConfig(time_step_s=time_step_s),
                       meshcat=meshcat)
     builder.AddSystem(st.diagram)
@@ -174,8 +174,8 @@ def add_standin(builder: DiagramBuilder, scene: Scene, lcm, faults: Faults, time
     return st
 
 
-def standin_diagram(scene: Scene, lcm, faults: Faults, time_step_s: float = 0.005):
-    """The stand-in alone (for `pichs sim-hardware`): (diagram, station)."""
+def standin_diagram(scene: Scene, lcm, faults: Faults, time_step_s: float):
+    """The stand-in alone (for `pichs sim-hardware`; `time_step_s` as in add_standin): (diagram, station)."""
     from pydrake.systems.lcm import LcmInterfaceSystem
 
     b = DiagramBuilder()

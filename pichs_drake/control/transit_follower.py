@@ -8,6 +8,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pichs_drake.control.reference import TimedPath
+from pichs_drake.modes.transit import TransitConfig
 
 
 def timed_path(points: np.ndarray, speed_mps: float, t0_s: float, dwell_s: float = 0.0) -> TimedPath:
@@ -37,7 +38,7 @@ def paths_done(paths: dict[int, TimedPath], q: np.ndarray, t_s: float, tol_m: fl
 
 class TransitFollower(LeafSystem):
     """Velocity commands that move each robot with a path along it (feed-forward plus proportional
-    correction, capped at `max_speed_mps`); robots without a path get zero.
+    correction, capped at `follow_max_speed_mps`); robots without a path get zero.
 
     .. pydrake_system::
 
@@ -49,9 +50,10 @@ class TransitFollower(LeafSystem):
         - robot_cmd_W    (3 per robot)
     """
 
-    def __init__(self, n_robots: int, kp_per_s: float = 3.0, max_speed_mps: float = 0.6):
+    def __init__(self, n_robots: int, cfg: TransitConfig):
+        """`cfg`: its gain and speed cap (follow_gain_per_s, follow_max_speed_mps: controllers/transit.yaml)."""
         super().__init__()
-        self._n, self._kp, self._vmax = n_robots, kp_per_s, max_speed_mps
+        self._n, self._kp, self._vmax = n_robots, cfg.follow_gain_per_s, cfg.follow_max_speed_mps
         self._poses = self.DeclareVectorInputPort("robot_poses_W", 3 * n_robots)
         self._paths = self.DeclareAbstractInputPort("paths", AbstractValue.Make({}))
         self.DeclareVectorOutputPort("robot_cmd_W", 3 * n_robots, self._calc)

@@ -21,11 +21,12 @@ def gap_beside(scene: Scene, obstacle: str) -> FrontierGap:
     return min(gaps, key=lambda g: g.width)
 
 
-def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1, with_gap: bool = False):
+def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1, with_gap: bool = False,
+                        cfg: ModeConfig | None = None):
     """(obstacle, other side, intent, mode, robots) for the first movable obstacle of each of the
     first `n_gaps` frontier gaps and its best `n_intents` intents (and the FrontierGap last, with
-    `with_gap`)."""
-    standoff = ModeConfig().standoff_m
+    `with_gap`), with the pushing-mode parameters `cfg` (default: the code's)."""
+    cfg = cfg or ModeConfig()
     out = []
     for g in WCCG(scene).query(corridor=False).frontier_gaps[:n_gaps]:
         if not g.movable:
@@ -33,10 +34,10 @@ def frontier_candidates(scene: Scene, n_gaps: int = 3, n_intents: int = 1, with_
         name = g.movable[0]
         o = scene.obstacle(name)
         try:
-            best = best_modes_for_gap(scene, o, g)
+            best = best_modes_for_gap(scene, o, g, cfg)
         except PichsError:
             continue
         for it, mode in best[:n_intents]:
-            c = (name, g.other(name), it, mode, mode_robots(scene, o, mode, standoff))
+            c = (name, g.other(name), it, mode, mode_robots(scene, o, mode, cfg.standoff_m))
             out.append(c + (g,) if with_gap else c)
     return out

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pichs_drake.control.push_mpc import PushMpcConfig
+from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.transit import TransitConfig
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
@@ -33,12 +34,17 @@ class EvalSimConfig:
     settle_s: float = 0.5  # [s] settling after the push at most ...
     settle_check_s: float = 0.1  # [s] ... checked this often: it ends when every body is at rest
     rest_speed: float = 0.01  # [m/s, rad/s] at rest: every joint speed of the plant below this
-    standoff_m: float = 0.03  # [m] pre-contact gap (as in ModeConfig)
     near_m: float = 0.3  # [m] simulate only obstacles this close to the pushed one or the gap's other side (0: all)
     guard_m: float = 0.05  # [m] ... and add an obstacle once a moving body comes this close to it:
     guard_retries: int = 8  # [-] ... hand the run over this many times to a diagram with the approached ones, then to the whole scene
     mpc: PushMpcConfig = field(default_factory=PushMpcConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
+    modes: ModeConfig = field(default_factory=ModeConfig)  # the pushing modes whose candidates it rolls out
+
+    @property
+    def standoff_m(self) -> float:
+        """The robots' pre-contact gap [m]: the modes' (pre-contact poses are theirs)."""
+        return self.modes.standoff_m
 
 
 def reference_delay_s(cfg: EvalSimConfig) -> float:
@@ -128,10 +134,17 @@ def contact_held(poses: dict, obstacle: str, contacts: dict, radii: dict, tol_no
     """Every robot still touches its face (within tol_normal_m) near its contact point (within
     tol_along_m along the face: the controller tolerates some slip there). `poses` {name: pose},
     `contacts` {robot: (p_B, n_B)}, `radii` {robot: radius [m]}."""
-    x = poses[obstacle]
-    R = geo.rot2(x[2])
     for name, (p_B, n_B) in contacts.items():
-        d_B = R.T @ (np.array(poses[name][:2]) - np.array(x[:2])) - (p_B - n_B * radii[name])
-        if abs(float(d_B @ n_B)) > tol_normal_m or abs(float(d_B @ [-n_B[1], n_B[0]])) > tol_along_m:
+        off_n, off_t = contact_offset(poses[obstacle], poses[name], p_B, n_B, radii[name])
+        if abs(off_n) > tol_normal_m or abs(off_t) > tol_along_m:
             return False
     return True
+
+
+def contact_offset(obstacle_pose, robot_pose, p_B, n_B, radius_m: float) -> tuple[float, float]:
+    """Where a robot is against its contact (p_B, inward normal n_B, body frame): the offset [m] of
+    its centre from the touching pose, along the normal (< 0: off the face) and along the face
+    (the slip from the planned point)."""
+    x = obstacle_pose
+    d_B = geo.rot2(x[2]).T @ (np.array(robot_pose[:2]) - np.array(x[:2])) - (p_B - n_B * radius_m)
+    return float(d_B @ n_B), float(d_B @ [-n_B[1], n_B[0]])

@@ -146,7 +146,7 @@ class ExecutionRunner:
         self.backend.populate(b)
         self.controller = b.AddSystem(PushController(self.backend.controller_scene, self.push_cfg.mpc))
         self.reference = b.AddSystem(TwistReference())
-        self.follower = b.AddSystem(TransitFollower(n))
+        self.follower = b.AddSystem(TransitFollower(n, self.push_cfg.transit))
         self.supervisor = b.AddSystem(SupervisorSystem(scene, self.world, self.service, self.controller, self.cfg,
                                                        self.push_cfg, drive=self.backend.drives_vehicle))
         add = b.AddSystem(Adder(2, 3 * n))

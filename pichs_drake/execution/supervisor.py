@@ -74,7 +74,6 @@ class ExecConfig:
     replan_angle_rad: float = math.pi / 4  # [rad]
     gap_tol_m: float = 0.05  # [m] the gap "did not open" when this much short of its prediction
     max_replans: int = 3  # [-]
-    vehicle_speed_mps: float = 0.4  # [m/s]
     vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
     drive_timeout_s: float = 120.0  # [s]
     drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
@@ -518,7 +517,8 @@ class SupervisorSystem(LeafSystem):
         v = self.scene.vehicle
         if math.dist(poses[VEHICLE][:2], v.start) > self.cfg.arrive_tol_m:
             return  # not there yet
-        path = timed_path(np.array(p.corridor), self.cfg.vehicle_speed_mps, t, self.cfg.vehicle_dwell_s)
+        speed = self._planner.cfg.vehicle_speed_mps  # the speed the planner's presearch assumed (search.yaml)
+        path = timed_path(np.array(p.corridor), speed, t, self.cfg.vehicle_dwell_s)
         p.paths = {self._index[VEHICLE]: path}
         p.until_s, p.phase = path.end_time_s + self.cfg.drive_timeout_s, "drive"
 

@@ -29,6 +29,9 @@ class TransitConfig:
     margin_m: float = 0.02  # [m] extra clearance around the robot disk (less than the 3 cm pre-contact standoff)
     speed_mps: float = 0.5  # [m/s] transit speed
     check_step_m: float = 0.01  # [m] spacing of the exact checks along a shortcut
+    follow_gain_per_s: float = 3.0  # [1/s] the transit follower's correction toward its path (robots, the vehicle)
+    follow_max_speed_mps: float = 0.6  # [m/s] the follower's command cap: above speed_mps and the vehicle's speed,
+    # so a robot or the vehicle that lags its path catches up
 
 
 @dataclass(frozen=True)

@@ -69,7 +69,8 @@ class SearchConfig:
     workers: int = 0  # [-] processes that run a round's rollouts (this one and workers - 1 forked ones); 0: one per core
     modes_per_obstacle: int = 3  # [-] (intent, mode) candidates simulated per obstacle and gap, at most
     grid_m: float = 0.1  # [m] presearch grid
-    vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
+    vehicle_speed_mps: float = 0.4  # [m/s] the vehicle's cruise speed: its drive in the execution, and the
+    # presearch's travel cost
     corridor_margin_m: float = 0.02  # [m] the goal: a corridor this much wider than W on each side
     # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W)
 
@@ -112,9 +113,13 @@ class Pichs:
 
     def __init__(self, scene: Scene, cfg: SearchConfig | None = None, mode_cfg: ModeConfig | None = None,
                  eval_cfg: EvalSimConfig | None = None, table: ModeTable | None = None):
+        """`mode_cfg` given: it replaces `eval_cfg.modes` (the search and its rollouts share one)."""
         self.scene = scene
         self.cfg = cfg or SearchConfig()
-        self.mode_cfg = mode_cfg or ModeConfig()
+        eval_cfg = eval_cfg or EvalSimConfig()
+        if mode_cfg is not None:
+            eval_cfg = replace(eval_cfg, modes=mode_cfg)
+        self.mode_cfg = eval_cfg.modes
         self.evalsim = EvalSim(scene, eval_cfg)
         self.table = (table or ModeTable()) if self.cfg.mode_table else None
         self._mode_solves = 0
@@ -155,7 +160,7 @@ class Pichs:
     def with_scene(self, scene: Scene) -> Pichs:
         """The same planner (class, configurations) for a scene with other physics (its own
         EvalSim and ModeTable: both depend on the masses)."""
-        return type(self)(scene, self.cfg, self.mode_cfg, self.evalsim.cfg)
+        return type(self)(scene, self.cfg, eval_cfg=self.evalsim.cfg)
 
     # ------------------------------------------------------------------------------------- search
 

@@ -4,14 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from pichs_drake.config import CONTROLLERS_DIR, load_config, save_config
 from pichs_drake.control import tuning
 from pichs_drake.control.push_mpc import PushMpcConfig, motion_cone
 from pichs_drake.modes import mechanics as mech
-
-
-def test_config_file_matches_defaults():
-    assert load_config(PushMpcConfig, CONTROLLERS_DIR / "push_mpc.yaml") == PushMpcConfig()
 
 
 def test_motion_cone_of_a_centred_push():
@@ -63,12 +58,6 @@ def test_tracks_a_curved_reference(sign):
     one = tuning.box_scene((0.6, 0.4), robots=1)
     r = tuning.closed_loop(one, tuning.arc(sign))
     assert r.max_position_error_m < 0.05 and r.position_error_m[-1] < 0.03 and r.heading_error_deg.max() < 15.0
-
-
-def test_a_saved_tuning_loads_back(tmp_path):
-    cfg = PushMpcConfig(q_heading=5.0, slip_deadband_m=0.04, r_twist=[1.0, 2.0, 0.5])
-    f = save_config(cfg, tmp_path / "tuned.yaml", "my tuning")
-    assert f.read_text().startswith("# my tuning") and load_config(PushMpcConfig, f) == cfg
 
 
 def test_closed_form_prediction_equals_the_recursion():

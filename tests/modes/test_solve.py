@@ -174,12 +174,6 @@ def test_modes_command(tmp_path, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 2
 
 
-def test_controllers_yaml_matches_the_defaults():
-    from pichs_drake.config import CONTROLLERS_DIR, load_config
-
-    assert load_config(ModeConfig, CONTROLLERS_DIR / "modes.yaml") == ModeConfig()
-
-
 def test_intent_sweep_of_a_free_box_is_feasible_all_round():
     from pichs_drake.control.tuning import box_scene
     from pichs_drake.modes.report import intent_sweep

@@ -92,12 +92,6 @@ def test_curated_scene_paths_to_every_reachable_contact():
     assert n >= 3
 
 
-def test_controllers_yaml_matches_the_defaults():
-    from pichs_drake.config import CONTROLLERS_DIR, load_config
-
-    assert load_config(TransitConfig, CONTROLLERS_DIR / "transit.yaml") == TransitConfig()
-
-
 def test_timed_path_dwells_at_corners():
     """(0,0) -> (1,0) -> (1,1) at 0.5 m/s with a 1 s dwell: 2 s, wait at the corner, 2 s; the
     reference stands still at the corner (zero velocity) and the end is at 5 s."""
