@@ -144,12 +144,14 @@ class EvalSim:
             return self._rigs[names]
 
     def rollout(self, obstacle: str, twist_W, mode: Mode, robots: list[str], gap: tuple[str, str],
-                on_context=None, state: Scene | None = None, opened=None) -> EvalResult:
+                on_context=None, state: Scene | None = None, opened=None, on_check=None) -> EvalResult:
         """Push `obstacle` with `mode` (robots[i] on mode contact i) along world twist `twist_W` to
         open the passage `gap` = (obstacle, other), from `state` (the scene's poses by default;
         the same bodies, other poses: a search node). `opened(scene) -> bool`, if given, is a second
         test of success (the search passes "the gap's far side joined the start's face at W + margin",
-        which also covers passages whose both sides are one component, such as a door in a doorway)."""
+        which also covers passages whose both sides are one component, such as a door in a doorway).
+        `on_check(live)`, if given, sees the running push at every check (`_Live`: its rig and
+        context; the tuning report logs it)."""
         sc = self.scene if state is None else state
         rig, names = self._full, frozenset(o.name for o in sc.obstacles)
         if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
@@ -163,7 +165,7 @@ class EvalSim:
             before = geo.gap_width(sc, gap)
             return EvalResult(False, f"unreachable: {e}", gap, before, before, 0.0, 0.0, sc.poses(),
                               1e3 * (time.perf_counter() - t_wall), simulated=False)
-        res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened)
+        res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened, on_check)
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
         return res
 
@@ -186,8 +188,8 @@ class EvalSim:
                 self._planners.pop(next(iter(self._planners)))
             return planner
 
-    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened
-             ) -> EvalResult:
+    def _run(self, rig: _Rig, sc: Scene, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened,
+             on_check=None) -> EvalResult:
         """One rollout from `sc` with the robots at their pre-contact poses `pre`: push, then settle.
         It starts on `rig`; when a moving body comes near an obstacle left out of it, the run hands
         over to a rig that has that obstacle too (`_Live`), from the last check before."""
@@ -205,7 +207,7 @@ class EvalSim:
                                 cfg.contact_tol_m + cfg.mpc.slip_deadband_m)
 
         monitor = PushMonitor(sc, obstacle, gap, cfg, opened, held_now)
-        t, effort, reason, success = push_phase(live, monitor, cfg)
+        t, effort, reason, success = push_phase(live, monitor, cfg, on_check)
         held = held_now(live.poses())
         live.stop_robots()
         t = live.advance(t, t + cfg.settle_s, cfg.settle_check_s, lambda poses: live.at_rest(cfg.rest_speed))  # settle
@@ -224,14 +226,17 @@ class EvalSim:
                           transit={k: p.points for k, p in paths.items()})
 
 
-def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig) -> tuple[float, float, str, bool]:
+def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig, on_check=None
+               ) -> tuple[float, float, str, bool]:
     """Advance a started push (mode and reference set) in checks of cfg.chunk_s until a
-    PushMonitor rule stops it or the horizon ends, measuring the effort. Returns (end time,
-    effort [J], reason, reached)."""
+    PushMonitor rule stops it or the horizon ends, measuring the effort (and calling
+    `on_check(live)` first at each check, if given). Returns (end time, effort [J], reason, reached)."""
     effort, end = 0.0, ["horizon reached", False]
 
     def check(poses: dict) -> bool:
         nonlocal effort
+        if on_check is not None:
+            on_check(live)
         effort += live.power_W() * cfg.chunk_s
         stop, success, reason = monitor.check(poses)
         if stop:
