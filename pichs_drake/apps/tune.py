@@ -225,7 +225,8 @@ def sweep_table(reports: list[dict]) -> str:
 
 
 def _cell(x) -> str:
-    return "-" if x is None else f"{x:.4g}"
+    """A number of the table: "-" for None, 0 for what is 0 to 1e-6 (a straight push's heading)."""
+    return "-" if x is None else "0" if abs(x) < 1e-6 else f"{x:.4g}"
 
 
 def write_tune(rep: dict, out: str | Path) -> list[Path]:

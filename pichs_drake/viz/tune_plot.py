@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pichs_drake.viz.scene_plot import new_figure, save_figure
+from pichs_drake.viz.scene_plot import save_figure
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
@@ -17,15 +17,15 @@ def save_tune_png(reports: list[dict], path: str | Path, table: tuple[list[str],
                   ) -> Path:
     """Draw `reports` side by side to a PNG, with `table` (row labels, and per label one cell per
     report) across the bottom."""
+    from matplotlib.figure import Figure
+
     n = max(1, len(reports))
-    fig, axes = new_figure((4.6 * n, 11.5 + (3.0 if table else 0.0)), 5 if table else 4, n, squeeze=False)
+    fig = Figure(figsize=(4.6 * n, 11.5 + (3.0 if table else 0.0)))
+    gs = fig.add_gridspec(5 if table else 4, n, height_ratios=[1, 1, 1, 1] + ([1.1] if table else []))
     for j, rep in enumerate(reports):
-        _column(axes[:4, j], rep)
-        if table:
-            axes[4, j].axis("off")
-    fig.tight_layout()
+        _column([fig.add_subplot(gs[i, j]) for i in range(4)], rep)
     if table:
-        _table(fig, axes[4, :], table)
+        _table(fig.add_subplot(gs[4, :]), table)
     return save_figure(fig, path, dpi=90)
 
 
@@ -75,11 +75,9 @@ def _column(ax, rep: dict) -> None:
         a.legend(fontsize=6, loc="best")
 
 
-def _table(fig, axes, table: tuple[list[str], list[list[str]]]) -> None:
-    """The numbers (row labels, one row of cells per label: a cell per column) across the bottom row."""
+def _table(ax, table: tuple[list[str], list[list[str]]]) -> None:
+    """The numbers (row labels, one row of cells per label: a cell per column) in `ax`, across the bottom."""
     labels, cells = table
-    box = axes[0].get_position().union([a.get_position() for a in axes])
-    ax = fig.add_axes(box)
     ax.axis("off")
     t = ax.table(cellText=cells, rowLabels=labels, cellLoc="center", bbox=[0.16, 0.0, 0.84, 1.0])  # labels on the left
     t.auto_set_font_size(False)

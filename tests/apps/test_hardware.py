@@ -148,7 +148,7 @@ def test_standin_faults_drop_and_delay_frames():
     s = load_scene(HW)
     lcm = DrakeLcm("memq://")
     got = []
-    diagram, st = standin_diagram(s, lcm, Faults(drop=0.5, latency_s=0.1, noise_m=0.01))
+    diagram, st = standin_diagram(s, lcm, Faults(drop=0.5, latency_s=0.1, noise_m=0.01), 0.005)
     ctx = diagram.CreateDefaultContext()
     st.set_poses(ctx, s.poses())
     sim = Simulator(diagram, ctx)
