@@ -1,7 +1,5 @@
 """Every notebook runs top to bottom in a fresh kernel, with short settings passed as parameters
 (a cell inserted after the one tagged `parameters`), and is committed without outputs."""
-import re
-
 import nbformat
 import pytest
 from conftest import ROOT
@@ -11,7 +9,7 @@ SHORT = {
     "01_wccg.ipynb": "scenes = ['nominal.yaml', 'hardware_5x6.yaml']",
     "02_pushing_modes.ipynb": "n_intents = 8",
     "03_pichs_search.ipynb": "scene_file = 'tests/scenes/one_box.yaml'\nexecute = True\ntime_limit_s = 30.0",
-    "04_push_controller_tuning.ipynb": "q_heading_values = [2.0]\nslip_deadband_values = [0.05]\narc_length_m = 0.75",
+    "04_push_controller_tuning.ipynb": "sweep_values = [1.0, 100.0]",
     "05_hardware_loop.ipynb": "drop = 0.2\nlatency_s = 0.1\nblackout = (4.0, 1.0)",
 }
 
@@ -28,10 +26,8 @@ def test_notebook_runs(name, tmp_path):
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     checks = {"01_wccg.ipynb": "connected = False", "02_pushing_modes.ipynb": "hits 1",
               "03_pichs_search.ipynb": "success vehicle reached goal: True",
+              "04_push_controller_tuning.ipynb": "pichs plan used the tuned set: True",
               "05_hardware_loop.ipynb": "'status': 'success'"}
-    if name == "04_push_controller_tuning.ipynb":
-        # two robots recover from the kick (0.6 m/s, 0.9 rad/s) to within 2 cm of the reference
-        errs = [float(x) for x in re.findall(r"after the kick, final position error ([0-9.]+) cm", text)]
-        assert errs and max(errs) < 2.0, text
-    else:
-        assert checks[name] in text
+    assert checks[name] in text, text[-2000:]
+    if name == "04_push_controller_tuning.ipynb":  # the sweep picked the stiffer position gain (it settles)
+        assert "q_position = 100.0" in text.split("saved ")[1].splitlines()[0], text
