@@ -303,6 +303,9 @@ def test_an_estop_during_a_push(tmp_path):
     rep = run_hardware(load_scene(HW), bus, Faults(), log=str(log))
     t_e = _assert_estopped(rep, log, "push")
     assert op.pressed_s is not None and rep["estop_reason"] == "test: during a push"
+    from pichs_drake.apps.controllers import ControllerSet
+
+    assert rep["controllers"] == ControllerSet.load().provenance()  # the set that ran, in the report
     before = [lcm_io.command_t.decode(d) for t, ch, d in _log(log) if ch == lcm_io.CMD_CHANNEL and t < t_e]
     assert not lcm_io.zero_command(before[-1])  # they were moving when it came
 
