@@ -31,6 +31,7 @@ import dataclasses
 import hashlib
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -102,8 +103,9 @@ def qualified(file: str, section: str | None, key: str) -> str:
     return ".".join(x for x in (Path(file).stem, section, key) if x)
 
 
+@lru_cache(maxsize=1)
 def parameters() -> dict[str, tuple[str, str | None, str, type]]:
-    """Every parameter of a set: {qualified name: (file, section, key, dataclass)}."""
+    """Every parameter of a set: {qualified name: (file, section, key, dataclass)} (not to be changed)."""
     return {qualified(f, s, k): (f, s, k, schema) for f, layout in LAYOUT.items() for s, schema in layout.items()
             for k in settings(schema)}
 
@@ -187,7 +189,7 @@ class ControllerSet:
     def with_values(self, pairs) -> "ControllerSet":
         """This set with parameters (name, value as loaded from YAML) changed, each checked like a
         file's (see with_settings); raises InputError."""
-        cs, sources = self, {}
+        cs = self
         for key, raw in pairs:
             f, s, k, schema = resolve(key)
             q = qualified(f, s, k)
@@ -195,8 +197,8 @@ class ControllerSet:
             attr = ATTRIBUTE[(f, s)]
             cs = dataclasses.replace(cs, **{attr: dataclasses.replace(getattr(cs, attr), **{k: value})},
                                      overrides=tuple((n, v) for n, v in cs.overrides if n != q) + ((q, value),))
-            sources[q] = "--set"
-        cs.check({n: sources.get(n, str(Path(self.path) / f)) for n, (f, *_) in parameters().items()})
+        changed = dict(cs.overrides)
+        cs.check({n: "--set" if n in changed else str(Path(self.path) / f) for n, (f, *_) in parameters().items()})
         return cs
 
     def check(self, sources: dict[str, str]) -> None:
