@@ -102,13 +102,25 @@ def candidates(seeds: list[int], dense: bool):
     from pichs_drake.evalsim.candidates import frontier_candidates
     from pichs_drake.scene.format import load_scene
 
+    def with_gaps(s, n_gaps):
+        try:
+            return frontier_candidates(s, n_gaps, 2, with_gap=True)
+        except TypeError:  # an older commit: find each candidate's gap the same way
+            from pichs_drake.wccg import WCCG
+            gaps = WCCG(s).query(corridor=False).frontier_gaps[:n_gaps]
+            out = []
+            for c in frontier_candidates(s, n_gaps, 2):
+                g = next(g for g in gaps if g.movable and g.movable[0] == c[0] and g.other(c[0]) == c[1])
+                out.append((*c, g))
+            return out
+
     out = []
     for seed in seeds:
         s = generate("nominal", seed, obstacles=15)
-        out.append(("nominal", s, frontier_candidates(s, 3, 2, with_gap=True)))
+        out.append(("nominal", s, with_gaps(s, 3)))
     if dense:
         s = load_scene(SCENARIOS_DIR / "dense30.yaml")
-        out.append(("dense30", s, frontier_candidates(s, 5, 2, with_gap=True)))
+        out.append(("dense30", s, with_gaps(s, 5)))
     return out
 
 
