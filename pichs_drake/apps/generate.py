@@ -3,8 +3,11 @@
 Each suite is a `SuiteSpec`. A scene is drawn obstacle by obstacle: some uniformly over the middle of
 the room, the others inside the region through which the vehicle could still pass, so the clutter
 ends up blocking. A scene is accepted only when it is valid (the scenario rules) and blocked with a
-margin: even a vehicle `BLOCK_MARGIN_M` narrower than W finds no corridor. The same (suite, seed,
-obstacles) always gives the same file.
+margin: even a vehicle `BLOCK_MARGIN_M` narrower than W finds no corridor. The vehicle's start and
+goal disks and the robots are free by the scenario rules' own test (`batch.disk_overlaps`, through
+`parse_scene`, the final word; the clearance graph uses it too), with margins on top: obstacles
+keep GOAL_CLEARANCE_M off the vehicle's disks and ROBOT_CLEARANCE_M off the robots, robots keep
+apart (`geo.overlapping`). The same (suite, seed, obstacles) always gives the same file.
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ BLOCK_MARGIN_M = 0.04
 # Smallest clearance between generated obstacles, and between obstacles and the start/goal disks [m].
 OBSTACLE_GAP_M = 0.03
 GOAL_CLEARANCE_M = 0.10
+ROBOT_CLEARANCE_M = 0.25  # no obstacle this close to a robot's disk [m]
 
 
 @dataclass(frozen=True)
@@ -164,7 +168,7 @@ def _attempt(spec: SuiteSpec, rng: np.random.Generator, k: int, name: str) -> Sc
                  obstacles=(), physics=Physics())
     keep_out = [Point(vehicle.start).buffer(0.5 * W + GOAL_CLEARANCE_M),
                 Point(vehicle.goal).buffer(0.5 * W + GOAL_CLEARANCE_M)]
-    keep_out += [Point(r.pose[:2]).buffer(r.radius + 0.25) for r in robots]
+    keep_out += [Point(r.pose[:2]).buffer(r.radius + ROBOT_CLEARANCE_M) for r in robots]
     keep_out_u = shapely.union_all(keep_out)
     weights = np.array([kd.weight for kd in spec.kinds])
     weights /= weights.sum()
@@ -223,9 +227,9 @@ def _place_robots(spec: SuiteSpec, rng: np.random.Generator, vehicle: Vehicle, x
     for i in range(spec.robots):
         for _ in range(200):
             p = np.array(xy(rng.uniform(r + 0.05, 1.6), rng.uniform(r + 0.05, S - r - 0.05)))
-            if np.linalg.norm(p - vehicle.start) < vehicle.radius + r + 0.05:
+            if geo.overlapping(math.dist(p, vehicle.start) - vehicle.radius - r - 0.05):
                 continue
-            if any(np.linalg.norm(p - q.pose[:2]) < 2 * r + 0.1 for q in out):
+            if any(geo.overlapping(math.dist(p, q.pose[:2]) - 2 * r - 0.1) for q in out):
                 continue
             out.append(Robot(name=f"r{i}", radius=r, pose=(round(float(p[0]), 4), round(float(p[1]), 4), 0.0),
                              max_force=spec.robot_max_force))

@@ -10,7 +10,6 @@ import numpy as np
 
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
-from pichs_drake.scene import kernels as kn
 from pichs_drake.scene.model import Obstacle, Scene
 
 
@@ -113,14 +112,9 @@ def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: fl
     `margin_m`, the transit planner's margin) of every other obstacle (the pushed one is touched
     only at the contact). Whether the robot can travel there is the transit planner's question."""
     c_W = precontact_centres_W(o, cand, robot_radius, standoff_m)
-    X, Y = scene.workspace.size
-    r = robot_radius + margin_m
-    ok = (c_W[:, 0] >= r) & (c_W[:, 1] >= r) & (c_W[:, 0] <= X - r) & (c_W[:, 1] <= Y - r)
-    if len(scene.obstacles) > 1 and ok.any():
-        sa, cen, bound, index = gb.scene_arrays(scene)
-        skip = np.full((len(c_W), 1), index.get(o.name, -1), dtype=np.int64)
-        ok &= ~kn.covered(sa.V, sa.E, sa.rho, sa.k, cen, bound, np.ascontiguousarray(c_W), skip, r)
-    return ok
+    arrays = gb.scene_arrays(scene)
+    skip = np.full((len(c_W), 1), arrays[3].get(o.name, -1), dtype=np.int64)
+    return gb.disks_free(arrays, scene.workspace.size, c_W, robot_radius + margin_m, skip)
 
 
 def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndarray:

@@ -16,8 +16,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from pichs_drake.errors import UnreachableError
-from pichs_drake.scene import kernels as kn
-from pichs_drake.scene.batch import scene_arrays
+from pichs_drake.scene.batch import disks_free, scene_arrays
 from pichs_drake.scene.model import Scene
 
 
@@ -57,12 +56,7 @@ class TransitPlanner:
     def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
         """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""
         P = np.ascontiguousarray(np.atleast_2d(pts), dtype=float)
-        X, Y = self.scene.workspace.size
-        ok = (P[:, 0] >= radius) & (P[:, 1] >= radius) & (P[:, 0] <= X - radius) & (P[:, 1] <= Y - radius)
-        if self._arrays is not None:
-            sa, cen, bound, _ = self._arrays
-            skip = np.full((len(P), 1), -1, dtype=np.int64)
-            ok &= ~kn.covered(sa.V, sa.E, sa.rho, sa.k, cen, bound, P, skip, radius)
+        ok = disks_free(self._arrays, self.scene.workspace.size, P, radius)
         for c, r in others:
             ok &= np.hypot(P[:, 0] - c[0], P[:, 1] - c[1]) >= radius + r
         return ok

@@ -37,16 +37,21 @@ class ShapeArrays:
     @staticmethod
     def from_scene(scene: Scene) -> "ShapeArrays":
         """The padded arrays of every obstacle of `scene`, posed at its scene pose."""
-        cores = [_core_B(o.shape, o.size, o.vertices, o.radius) for o in scene.obstacles]
+        return ShapeArrays.from_obstacles(scene.obstacles)
+
+    @staticmethod
+    def from_obstacles(obstacles) -> "ShapeArrays":
+        """The padded arrays of `obstacles` (a sequence of Obstacle), each at its pose."""
+        cores = [_core_B(o.shape, o.size, o.vertices, o.radius) for o in obstacles]
         K = max([len(c) for c in cores] + [1])
         n = len(cores)
         body = np.zeros((n, K, 2))
         for i, c in enumerate(cores):
             body[i, :len(c)] = c
             body[i, len(c):] = c[-1]
-        rho = np.array([float(o.radius) if o.shape == "cylinder" else 0.0 for o in scene.obstacles])
+        rho = np.array([float(o.radius) if o.shape == "cylinder" else 0.0 for o in obstacles])
         k = np.array([len(c) for c in cores], dtype=np.int64)
-        poses = np.array([o.pose for o in scene.obstacles], dtype=float).reshape(n, 3)
+        poses = np.array([o.pose for o in obstacles], dtype=float).reshape(n, 3)
         sa = ShapeArrays(np.zeros_like(body), rho, k, body, poses)
         sa.set_poses(np.arange(n), poses)
         return sa
@@ -60,6 +65,15 @@ class ShapeArrays:
         self.poses[idx] = poses
 
 
+def obstacle_arrays(obstacles) -> tuple:
+    """(ShapeArrays, centres, bounding radii) of `obstacles` at their poses (for disk_overlaps)."""
+    sa = ShapeArrays.from_obstacles(obstacles)
+    n = len(sa.rho)
+    cen, bound = np.zeros((n, 2)), np.zeros(n)
+    kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
+    return sa, cen, bound
+
+
 _LAST_SCENE: list = [None, None]  # (weak reference to the last scene, its arrays)
 
 
@@ -70,10 +84,35 @@ def scene_arrays(scene: Scene):
     ref, arrays = _LAST_SCENE
     if ref is not None and ref() is scene:
         return arrays
-    sa = ShapeArrays.from_scene(scene)
-    n = len(scene.obstacles)
-    cen, bound = np.zeros((n, 2)), np.zeros(n)
-    kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
-    arrays = (sa, cen, bound, {q.name: i for i, q in enumerate(scene.obstacles)})
+    arrays = (*obstacle_arrays(scene.obstacles), {q.name: i for i, q in enumerate(scene.obstacles)})
     _LAST_SCENE[:] = [weakref.ref(scene), arrays]
     return arrays
+
+
+# What a disk overlaps (disk_overlaps): nothing, or the room's wall; else an obstacle's index.
+FREE, WALL_HIT = -1, -2
+
+
+def disk_overlaps(arrays, size, pts, r: float, skip: np.ndarray | None = None) -> np.ndarray:
+    """What a disk of radius r [m] centred at each point (p, 2) overlaps: FREE (-1), WALL_HIT (-2)
+    when it leaves the room [0, X] x [0, Y], else the index of an obstacle it overlaps.
+
+    The one test of a free disk (the vehicle's start and goal, robots, the clearance graph's free
+    points): touching is free, an overlap is more than geo.OVERLAP_TOL in. `arrays` is
+    (ShapeArrays, centres, bounding radii) of the obstacles (`scene_arrays(scene)[:3]`; None: no
+    obstacles); `skip` (p, s) lists obstacles to ignore per point (-1 = none)."""
+    P = np.ascontiguousarray(np.atleast_2d(np.asarray(pts, float)))
+    r_in = float(r) - geo.OVERLAP_TOL
+    X, Y = size
+    out = np.full(len(P), FREE, dtype=np.int64)
+    if arrays is not None and len(arrays[0].rho):
+        sa, cen, bound = arrays[:3]
+        skip = np.full((len(P), 1), -1, dtype=np.int64) if skip is None else np.asarray(skip, dtype=np.int64)
+        out = kn.first_covering(sa.V, sa.E, sa.rho, sa.k, cen, bound, P, skip, r_in)
+    inside = (P[:, 0] >= r_in) & (P[:, 1] >= r_in) & (P[:, 0] <= X - r_in) & (P[:, 1] <= Y - r_in)
+    return np.where(inside, out, WALL_HIT)
+
+
+def disks_free(arrays, size, pts, r: float, skip: np.ndarray | None = None) -> np.ndarray:
+    """Whether a disk of radius r [m] at each point is free (see disk_overlaps)."""
+    return disk_overlaps(arrays, size, pts, r, skip) == FREE

@@ -18,6 +18,7 @@ from shapely import STRtree
 
 from pichs_drake.errors import InputFileError, ScenarioError
 from pichs_drake.files import atomic_write, kind, load_yaml, yaml_number
+from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import (
     SHAPES,
@@ -306,48 +307,42 @@ def _check_names(rd: _Reader, scene: Scene) -> None:
         seen[o.name] = f"obstacles[{i}]"
 
 
-# Geometric tolerance for "touching is allowed, overlapping is not" [m].
-OVERLAP_TOL = 1e-6
-
-
 def _check_geometry(rd: _Reader, scene: Scene) -> None:
-    W, H = scene.workspace.size
-    polys = [geo.footprint(o) for o in scene.obstacles]
-    for i, (o, p) in enumerate(zip(scene.obstacles, polys)):
-        xmin, ymin, xmax, ymax = p.bounds
-        if xmin < -OVERLAP_TOL or ymin < -OVERLAP_TOL or xmax > W + OVERLAP_TOL or ymax > H + OVERLAP_TOL:
-            raise rd.fail(f"obstacles[{i}].pose", f"obstacle {o.name!r} leaves the workspace")
+    """Obstacles inside the room and apart, robots and the vehicle's start and goal disks free
+    (`batch.disk_overlaps`, the clearance graph's test too); touching is allowed everywhere."""
+    size = scene.workspace.size
     shapes = [geo.shape2d(o) for o in scene.obstacles]
+    for i, (o, sh) in enumerate(zip(scene.obstacles, shapes)):
+        if geo.overlapping(float(geo.wall_distances(sh, size).min())):
+            raise rd.fail(f"obstacles[{i}].pose", f"obstacle {o.name!r} leaves the workspace")
+    polys = [geo.footprint(o) for o in scene.obstacles]
     tree = STRtree(polys)
     for i, p in enumerate(polys):
         for j in tree.query(p):
             j = int(j)
             if j <= i:
                 continue
-            if geo.overlap_depth(shapes[i], shapes[j]) > OVERLAP_TOL:
+            if geo.overlapping(geo.distance(shapes[i], shapes[j])):
                 raise rd.fail(f"obstacles[{j}].pose",
                               f"obstacle {scene.obstacles[j].name!r} overlaps {scene.obstacles[i].name!r}")
+    arrays = gb.obstacle_arrays(scene.obstacles)
     for i, r in enumerate(scene.robots):
-        x, y, _ = r.pose
-        if x - r.radius < -OVERLAP_TOL or y - r.radius < -OVERLAP_TOL or x + r.radius > W + OVERLAP_TOL \
-                or y + r.radius > H + OVERLAP_TOL:
+        hit = int(gb.disk_overlaps(arrays, size, [r.pose[:2]], r.radius)[0])
+        if hit == gb.WALL_HIT:
             raise rd.fail(f"robots[{i}].pose", f"robot {r.name!r} leaves the workspace")
-        for j, sh in enumerate(shapes):
-            if geo.point_distance(sh, (x, y)) < r.radius - OVERLAP_TOL:
-                raise rd.fail(f"robots[{i}].pose", f"robot {r.name!r} overlaps obstacle {scene.obstacles[j].name!r}")
-        for k, q in enumerate(scene.robots[:i]):
-            if math.hypot(x - q.pose[0], y - q.pose[1]) < r.radius + q.radius - OVERLAP_TOL:
+        if hit != gb.FREE:
+            raise rd.fail(f"robots[{i}].pose", f"robot {r.name!r} overlaps obstacle {scene.obstacles[hit].name!r}")
+        for q in scene.robots[:i]:
+            if geo.overlapping(math.dist(r.pose[:2], q.pose[:2]) - r.radius - q.radius):
                 raise rd.fail(f"robots[{i}].pose", f"robot {r.name!r} overlaps robot {q.name!r}")
     v = scene.vehicle
     for key, c in (("start", v.start), ("goal", v.goal)):
-        x, y = c
-        rv = v.radius
-        if x - rv < -OVERLAP_TOL or y - rv < -OVERLAP_TOL or x + rv > W + OVERLAP_TOL or y + rv > H + OVERLAP_TOL:
+        hit = int(gb.disk_overlaps(arrays, size, [c], v.radius)[0])
+        if hit == gb.WALL_HIT:
             raise rd.fail(f"vehicle.{key}", f"the vehicle's {key} disk (diameter {v.width}) overlaps the wall")
-        for j, sh in enumerate(shapes):
-            if geo.point_distance(sh, (x, y)) < rv - OVERLAP_TOL:
-                raise rd.fail(f"vehicle.{key}",
-                              f"the vehicle's {key} disk overlaps obstacle {scene.obstacles[j].name!r}")
+        if hit != gb.FREE:
+            raise rd.fail(f"vehicle.{key}",
+                          f"the vehicle's {key} disk overlaps obstacle {scene.obstacles[hit].name!r}")
 
 
 # --------------------------------------------------------------------------------------------

@@ -23,6 +23,9 @@ QUAD_SEGS = 16
 # The room's boundary as a gap side: "wall" (any side) or "wall:left", "wall:bottom", ...
 WALL = "wall"
 SIDES = ("left", "bottom", "right", "top")
+# Touching is allowed, overlapping by more than this is not [m]: the one tolerance of "free" and
+# "overlap" for the scenario rules, the generator and the clearance graph (see `overlapping`).
+OVERLAP_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -177,6 +180,12 @@ def distance(a: Shape2d, b: Shape2d) -> float:
     if intersect:
         return closest_points(a, b)[0]
     return d - a.rho - b.rho
+
+
+def overlapping(clearance: float) -> bool:
+    """Whether a signed clearance [m] (> 0 apart, 0 touching, < 0 inside) is an overlap: more than
+    OVERLAP_TOL in. Touching, and float noise of a touch, is not."""
+    return clearance < -OVERLAP_TOL
 
 
 def overlap_depth(a: Shape2d, b: Shape2d) -> float:

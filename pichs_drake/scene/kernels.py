@@ -270,11 +270,11 @@ def probes(V, E, rho, k, a, b, pa, pb, d, n, r, eps):
 
 
 @njit(**_NOPY)
-def covered(V, E, rho, k, cen, bound, P, skip, r):
-    """Whether each point (p, 2) is closer than r to an obstacle (or inside one), ignoring the
-    obstacles listed in skip (p, s) (-1 = none)."""
+def first_covering(V, E, rho, k, cen, bound, P, skip, r):
+    """For each point (p, 2), the first obstacle closer than r to it (or containing it), -1 for
+    none, ignoring the obstacles listed in skip (p, s) (-1 = none)."""
     p = len(P)
-    out = np.zeros(p, dtype=np.bool_)
+    out = np.full(p, -1, dtype=np.int64)
     for q in range(p):
         px, py = P[q, 0], P[q, 1]
         for j in range(len(rho)):
@@ -288,13 +288,20 @@ def covered(V, E, rho, k, cen, bound, P, skip, r):
             if (px - cen[j, 0]) ** 2 + (py - cen[j, 1]) ** 2 >= lim * lim:
                 continue
             if _inside_core(V, E, k, j, px, py):
-                out[q] = True
+                out[q] = j
                 break
             d, _, _ = _core_closest(V, E, k, j, px, py)
             if d - rho[j] < r:
-                out[q] = True
+                out[q] = j
                 break
     return out
+
+
+@njit(**_NOPY)
+def covered(V, E, rho, k, cen, bound, P, skip, r):
+    """Whether each point (p, 2) is closer than r to an obstacle (or inside one), ignoring the
+    obstacles listed in skip (p, s) (-1 = none)."""
+    return first_covering(V, E, rho, k, cen, bound, P, skip, r) >= 0
 
 
 @njit(**_NOPY)

@@ -305,17 +305,12 @@ class WCCG:
                            np.where(P.b[sel] < n, P.b[sel], -1), P.pa[sel], P.pb[sel])
 
     def free(self, pts: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
-        """Whether the vehicle's centre may be at each point (clear of obstacles and wall by W/2).
+        """Whether the vehicle's centre may be at each point: its disk of diameter W is free of the
+        obstacles and the wall (`batch.disks_free`, the scenario rules' test: touching is free).
 
         `skip` (p, s): obstacles known to be clear of each point (-1 for none)."""
-        pts = np.atleast_2d(pts)
-        in_room = np.all((pts >= self.r) & (pts <= self.size - self.r), axis=1)
-        if not len(self.names):
-            return in_room
-        sa = self.shapes
-        skip = np.full((len(pts), 1), -1, dtype=np.int64) if skip is None else np.asarray(skip, dtype=np.int64)
-        return in_room & ~kn.covered(sa.V, sa.E, sa.rho, sa.k, self._c, self._R, np.ascontiguousarray(pts, float),
-                                     skip, self.r)
+        arrays = (self.shapes, self._c, self._R) if self.names else None
+        return gb.disks_free(arrays, self.size, pts, self.r, skip)
 
     def face_ids(self, pts: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
         """Face labels of points (0 = the face of `ref`, default the vehicle's start; -1 = not free)."""

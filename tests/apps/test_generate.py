@@ -6,6 +6,7 @@ from pichs_drake.apps.cli import main
 from pichs_drake.apps.generate import SUITES, generate
 from pichs_drake.errors import InputError
 from pichs_drake.scene.format import dump_scene, load_scene, parse_scene, scene_to_dict
+from pichs_drake.wccg.graph import WCCG
 
 # The raster is accurate to about one cell; checking a slightly narrower vehicle keeps the answer
 # certain for W itself (blocked for W - 2 cm implies blocked for W).
@@ -36,6 +37,8 @@ def test_suite_seeds_0_to_99_valid_and_blocked(suite):
         assert len(s.obstacles) in spec.obstacles
         assert s.workspace.size == spec.room and len(s.robots) == spec.robots
         parse_scene(scene_to_dict(s), f"{suite}-{seed}")  # valid by the scenario rules
+        q = WCCG(s).query(corridor=False)  # and its ends free by the clearance graph's (the same) test
+        assert q.start_free and q.goal_free
         W = s.vehicle.width
         assert not raster_ref.connected(s, W - RASTER_SLACK_M), f"{suite} seed {seed} is not blocked"
         if suite == "density8x8":

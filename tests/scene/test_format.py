@@ -293,3 +293,59 @@ def test_files_that_would_hang_or_explode_are_refused_in_one_line(tmp_path, caps
         assert main(["validate", str(f)]) == 2, f
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: {f}: ") and word in err[0], err
+
+
+def _judged(d: dict) -> tuple[bool, bool, bool, bool]:
+    """(validate accepts, WCCG start_free, WCCG goal_free, disk_overlaps says both ends free) of
+    one scene mapping; the WCCG and the disk test get the scene even when validation refuses it."""
+    import dataclasses
+
+    from pichs_drake.scene import batch as gb
+    from pichs_drake.wccg.graph import WCCG
+
+    try:
+        parse_scene(d)
+        ok = True
+    except ScenarioError:
+        ok = False
+    ok_d = dict(d, vehicle=dict(d["vehicle"], start=[0.6, 2.0], goal=[5.4, 2.0]))
+    base = parse_scene(ok_d)  # the same room with ends known to be free, then the ends put back
+    s = dataclasses.replace(base, vehicle=dataclasses.replace(base.vehicle, start=tuple(d["vehicle"]["start"]),
+                                                              goal=tuple(d["vehicle"]["goal"])))
+    q = WCCG(s).query(corridor=False)
+    both = gb.disks_free(gb.obstacle_arrays(s.obstacles), s.workspace.size, [s.vehicle.start, s.vehicle.goal],
+                         s.vehicle.radius).all()
+    return ok, q.start_free, q.goal_free, bool(both)
+
+
+@pytest.mark.parametrize("offset_m,free", [(0.0, True), (-1e-3, False), (1e-3, True)])
+@pytest.mark.parametrize("what", ["wall", "box", "rotated box", "cylinder", "polygon"])
+def test_validate_and_the_wccg_judge_a_start_disk_alike(what, offset_m, free):
+    """One notion of free: the vehicle's start disk (W = 0.8 m) touching a wall or a fixed obstacle
+    exactly, 1 mm into it, or 1 mm clear of it: validate, the WCCG's start_free and the disk test
+    agree (touching is free, 1 mm in is an overlap). The goal is always free. (Before one test
+    decided for all, the validator allowed 1e-6 m and the WCCG none: a touch computed as
+    0.3999999999999999 m from the box's face was valid but not free.)"""
+    d = base_scene_dict()
+    d["obstacles"] = [{"name": "far", "shape": "box", "size": [0.2, 0.2], "pose": [3.0, 0.2, 0.0]}]
+    r = 0.4  # W = 0.8 m: W/2 and the positions below are not exact binary fractions (a touch computed
+    # in floating point is a few 1e-16 m either way)
+    x, y = 1.3, 2.1  # the start; the obstacle is placed so that its nearest point is r + offset away
+    gap = r + offset_m
+    if what == "wall":
+        x = 6.0 - gap  # the right wall
+    elif what == "box":
+        d["obstacles"].append({"name": "f", "shape": "box", "size": [0.4, 1.0], "pose": [x + gap + 0.2, y, 0.0],
+                               "movable": False})
+    elif what == "rotated box":  # a corner pointing at the start along +x
+        h = 0.3 / math.sqrt(2)
+        d["obstacles"].append({"name": "f", "shape": "box", "size": [0.3, 0.3], "pose": [x + gap + h, y, math.pi / 4],
+                               "movable": False})
+    elif what == "cylinder":
+        d["obstacles"].append({"name": "f", "shape": "cylinder", "radius": 0.25, "pose": [x, y + gap + 0.25, 0.0],
+                               "movable": False})
+    else:  # a triangle with a vertical edge facing the start
+        d["obstacles"].append({"name": "f", "shape": "polygon", "vertices": [[0.0, -0.3], [0.4, 0.0], [0.0, 0.3]],
+                               "pose": [x + gap, y, 0.0], "movable": False})
+    d["vehicle"] = {"width": 2 * r, "start": [x, y], "goal": [5.4, 2.0]}
+    assert _judged(d) == (free, free, True, free)
