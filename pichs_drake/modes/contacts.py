@@ -10,7 +10,10 @@ import numpy as np
 
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
+from pichs_drake.modes.transit import planner_for
 from pichs_drake.scene.model import Obstacle, Scene
+
+TRANSIT_MARGIN_M = 0.02  # [m] the transit planner's clearance around a robot disk (TransitConfig.margin_m)
 
 
 @dataclass(frozen=True)
@@ -107,14 +110,19 @@ def team_precontact_W(scene: Scene, o: Obstacle, robots: list[str], points_B, no
 
 
 def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: float, standoff_m: float,
-                   margin_m: float = 0.02) -> np.ndarray:
+                   margin_m: float = TRANSIT_MARGIN_M) -> np.ndarray:
     """Candidates where a robot disk at the pre-contact pose fits: inside the room and clear (by
     `margin_m`, the transit planner's margin) of every other obstacle (the pushed one is touched
-    only at the contact). Whether the robot can travel there is the transit planner's question."""
+    only at the contact), in free space connected to a robot's (`TransitPlanner.reachable`: a face
+    walled off from the team, such as the far side of a box jammed in a slot, is no contact). The
+    exact path is the transit planner's question."""
     c_W = precontact_centres_W(o, cand, robot_radius, standoff_m)
     arrays = gb.scene_arrays(scene)
     skip = np.full((len(c_W), 1), arrays[3].get(o.name, -1), dtype=np.int64)
-    return gb.disks_free(arrays, scene.workspace.size, c_W, robot_radius + margin_m, skip)
+    ok = gb.disks_free(arrays, scene.workspace.size, c_W, robot_radius + margin_m, skip)
+    if ok.any():
+        ok[ok] = planner_for(scene).reachable(c_W[ok], robot_radius + margin_m)
+    return ok
 
 
 def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndarray:
@@ -126,8 +134,11 @@ def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndar
     return cand.n_B[:, 0] * ux + cand.n_B[:, 1] * uy > tol * max(1.0, math.hypot(vx, vy) + abs(w))
 
 
-def overlapping_pairs(c_W: np.ndarray, robot_radius: float) -> list[tuple[int, int]]:
-    """Index pairs of pre-contact poses whose robot disks overlap (two robots cannot stand there)."""
+def overlapping_pairs(c_W: np.ndarray, robot_radius: float, margin_m: float = TRANSIT_MARGIN_M
+                      ) -> list[tuple[int, int]]:
+    """Index pairs of pre-contact poses too close for two robots to stand there: their disks come
+    closer than `margin_m` (the transit planner's margin, which it keeps between robots too: a
+    closer pair is a mode no transit reaches)."""
     d = np.linalg.norm(c_W[:, None, :] - c_W[None, :, :], axis=2)
-    I, J = np.nonzero(np.triu(d < 2 * robot_radius, 1))
+    I, J = np.nonzero(np.triu(d < 2 * robot_radius + margin_m, 1))
     return list(zip(I.tolist(), J.tolist()))

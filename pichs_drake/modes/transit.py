@@ -9,9 +9,11 @@ anything is simulated.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -52,6 +54,7 @@ class TransitPlanner:
         nx, ny = int(X / h), int(Y / h)
         self._gx, self._gy = np.meshgrid((np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * h)
         self._free: dict[float, np.ndarray] = {}  # radius -> grid cells clear of the room and obstacles
+        self._reach: dict[float, tuple] = {}  # radius -> (free cells' labels, the robots' labels)
 
     def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
         """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""
@@ -94,6 +97,33 @@ class TransitPlanner:
         for c, rr in others:
             free &= np.hypot(gx - c[0], gy - c[1]) >= r + rr
         return free
+
+    def reachable(self, pts: np.ndarray, radius: float) -> np.ndarray:
+        """Whether a robot disk of `radius` [m] (margin included) at each point is in free space
+        that some robot of the scene can travel to: the point's free grid cell (the nearest within
+        two cells) is connected, 8-neighbour, to a robot's. The other robots are not obstacles
+        here; the team's transit decides the order (plan_team_transit)."""
+        if radius not in self._reach:
+            free = self._grid_free(radius, ())
+            labels, _ = ndimage.label(free, structure=np.ones((3, 3), bool))
+            starts = {self._label_near(labels, r.pose[:2]) for r in self.scene.robots}
+            self._reach[radius] = (labels, starts - {0})
+        labels, starts = self._reach[radius]
+        P = np.atleast_2d(np.asarray(pts, float))
+        return np.array([self._label_near(labels, p) in starts for p in P], dtype=bool)
+
+    def _label_near(self, labels: np.ndarray, p) -> int:
+        """The label of the free cell nearest to point p within two cells (0: none)."""
+        h = self.cfg.cell_m
+        ny, nx = labels.shape
+        i0, j0 = int(p[1] / h), int(p[0] / h)
+        best, label = np.inf, 0
+        for i in range(max(0, i0 - 2), min(ny, i0 + 3)):
+            for j in range(max(0, j0 - 2), min(nx, j0 + 3)):
+                d = math.hypot(self._gx[i, j] - p[0], self._gy[i, j] - p[1])
+                if labels[i, j] and d < best:
+                    best, label = d, int(labels[i, j])
+        return label
 
     def _grid_path(self, a, b, r, others, robot) -> np.ndarray:
         h = self.cfg.cell_m
@@ -153,10 +183,35 @@ def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: 
                       planner: TransitPlanner | None = None) -> dict[str, TransitPath]:
     """Paths for several robots, one after another: each avoids the final poses of those already
     moved and the current poses of the others (a prioritised scheme: the robots move in sequence,
-    so the team's transit time is the sum of the paths' times). Raises UnreachableError."""
+    so the team's transit time is the sum of the paths' times). The robots go in the order of
+    `goals`; when one cannot pass (a robot already at its goal in a narrow doorway blocks the next),
+    in the other orders of `team_orders`. The result's order is the order they move in. Raises
+    UnreachableError (the first order's) when no order works."""
     planner = planner or TransitPlanner(scene, cfg)
+    first: UnreachableError | None = None
+    for order in team_orders(list(goals)):
+        try:
+            return _team_in_order(scene, goals, order, planner)
+        except UnreachableError as e:
+            first = first or e
+    raise first  # type: ignore[misc]
+
+
+def team_orders(names: list[str]) -> list[list[str]]:
+    """The orders a team's transit tries: as given, then each rotation, then the reverse of each
+    (at most 2n orders of n robots; all of them for up to 3)."""
+    n = len(names)
+    rot = [names[k:] + names[:k] for k in range(n)]
+    out: list[list[str]] = []
+    for o in rot + [list(reversed(r)) for r in rot]:
+        if o not in out:
+            out.append(o)
+    return out
+
+
+def _team_in_order(scene: Scene, goals: dict, order: list[str], planner: TransitPlanner) -> dict[str, TransitPath]:
     out: dict[str, TransitPath] = {}
-    for name in goals:
+    for name in order:
         others = []
         for r in scene.robots:
             if r.name == name:
@@ -165,3 +220,17 @@ def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: 
             others.append((np.asarray(where, float), r.radius))
         out[name] = planner.plan(name, goals[name], others)
     return out
+
+
+_LAST_PLANNER: list = [None, None]  # (weak reference to the last scene asked about, its planner)
+
+
+def planner_for(scene: Scene) -> TransitPlanner:
+    """A TransitPlanner (default configuration) of `scene`, kept for the last scene asked about
+    (by identity: scenes are immutable; a mode solve asks about one scene many times)."""
+    ref, planner = _LAST_PLANNER
+    if ref is not None and ref() is scene:
+        return planner
+    planner = TransitPlanner(scene)
+    _LAST_PLANNER[:] = [weakref.ref(scene), planner]
+    return planner

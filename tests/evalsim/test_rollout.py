@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from conftest import base_scene_dict
 
+from pichs_drake.errors import InfeasibleModeError
 from pichs_drake.evalsim.rollout import EvalSim
 from pichs_drake.evalsim.rules import EvalSimConfig, verdict
 from pichs_drake.modes import contacts as ct
@@ -96,8 +97,13 @@ def test_a_push_into_the_wall_fails():
 
 def test_unreachable_precontact_fails_without_simulating():
     s = slot_scene(8.0)
-    mode, robots = candidate(s, (-0.3, 0.0, 0.0))  # push from the far side of the slot...
-    d = scene_to_dict(s)  # ...after closing the far side with a fixed rack
+    # a push from the far side of the slot, as the mode solver finds it with the robots over there
+    # (from where they stand it offers no contact on that side: they could not get there)...
+    far = s.with_poses({"r0": (5.5, 0.5, 0.0), "r1": (5.5, 3.5, 0.0)})
+    with pytest.raises(InfeasibleModeError):
+        solve_mode(s, s.obstacle("b"), np.array([-0.3, 0.0, 0.0]))
+    mode, robots = candidate(far, (-0.3, 0.0, 0.0))
+    d = scene_to_dict(s)  # ...rolled out with the robots on this side and the far side closed by a fixed rack
     d["obstacles"].append({"name": "rack", "shape": "box", "size": [0.3, 3.8], "pose": [4.6, 2.0, 0.0],
                            "movable": False})
     s2 = parse_scene(d)

@@ -114,3 +114,40 @@ def test_timed_path_dwells_at_corners():
     np.testing.assert_allclose(pos[:2], [1.0, 0.5])
     np.testing.assert_allclose(vel[:2], [0.0, 0.5])
     assert timed_path(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0.5, 10.0).end_time_s == pytest.approx(14.0)
+
+
+def test_team_transit_tries_another_order_when_the_first_blocks_the_way():
+    """A dead-end passage 0.45 m wide (a robot and its margins fit, two abreast do not): r0's goal is
+    at its mouth, r1's at its end. In the order given, r0 would stand in r1's way; the team goes in
+    the other order (the result's order), and each path keeps clear of the goal reached before it."""
+    walls = [{"name": "lo", "shape": "box", "size": [2.2, 0.6], "pose": [3.0, 1.475, 0.0], "movable": False},
+             {"name": "hi", "shape": "box", "size": [2.2, 0.6], "pose": [3.0, 2.525, 0.0], "movable": False},
+             {"name": "end", "shape": "box", "size": [0.2, 0.45], "pose": [4.0, 2.0, 0.0], "movable": False}]
+    robots = [{"name": "r0", "radius": 0.18, "pose": [0.5, 1.0, 0.0]},
+              {"name": "r1", "radius": 0.18, "pose": [0.5, 3.0, 0.0]}]
+    s = scene_with(walls, robots)
+    goals = {"r0": (2.2, 2.0), "r1": (3.6, 2.0)}
+    with pytest.raises(UnreachableError):
+        TransitPlanner(s).plan("r1", goals["r1"], [(np.array(goals["r0"]), 0.18)])
+    paths = plan_team_transit(s, goals)
+    assert list(paths) == ["r1", "r0"]
+    assert LineString(paths["r0"].points).distance(LineString([goals["r1"], (3.6, 2.0001)])) >= 0.36 + 0.02 - 2e-3
+
+
+def test_only_contacts_the_team_can_travel_to_are_offered():
+    """A box jammed in a slot between two fixed obstacles (the robots on its left): every contact
+    candidate offered is on its left face; the right face, walled off from the team, is none."""
+    from pichs_drake.modes import contacts as ct
+
+    walls = [{"name": "lo", "shape": "box", "size": [0.6, 1.5], "pose": [3.0, 0.75, 0.0], "movable": False},
+             {"name": "hi", "shape": "box", "size": [0.6, 1.5], "pose": [3.0, 3.25, 0.0], "movable": False},
+             {"name": "b", "shape": "box", "size": [0.6, 1.0], "pose": [3.0, 2.0, 0.0]}]
+    s = scene_with(walls)
+    o = s.obstacle("b")
+    cand = ct.boundary_candidates(o)
+    ok = ct.reachable_mask(s, o, cand, 0.18, 0.03)
+    left = cand.n_B[:, 0] > 0.9  # inward normal +x: the left face
+    assert ok.any() and not ok[~left].any() and ok[left].all()
+    # two robots abreast need their disks and the transit margin apart
+    c = np.array([[0.0, 0.0], [0.37, 0.0], [0.0, 0.39]])
+    assert ct.overlapping_pairs(c, 0.18) == [(0, 1)]
