@@ -39,10 +39,11 @@ def opening_direction(gap, obstacle: str) -> np.ndarray:
     return d / n if n > 1e-9 else np.array([1.0, 0.0])
 
 
-def intents_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None) -> list[Intent]:
-    """Away from the gap's other side, oblique variants (+-30, +-60, +-90 deg), and two turning pushes."""
+def intents_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None, away=None) -> list[Intent]:
+    """Away from the gap's other side (or along `away`, a unit world direction, when given),
+    oblique variants (+-30, +-60, +-90 deg: the last two along the passage), and two turning pushes."""
     cfg = cfg or ModeConfig()
-    d = opening_direction(gap, obstacle.name)
+    d = opening_direction(gap, obstacle.name) if away is None else np.asarray(away, float)
     out = []
     for turn in TURNS_DEG:
         u = geo.rotate(d, math.radians(turn))
@@ -58,12 +59,13 @@ def _intent(o: Obstacle, v_W, label: str) -> Intent:
     return Intent(o.name, tuple(float(x) for x in v_W), tuple(float(x) for x in v_B), label)
 
 
-def best_modes_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None, table=None
-                       ) -> list[tuple[Intent, Mode]]:
-    """The `keep_best` (intent, mode) pairs of lowest J_MF for pushing `obstacle` to open `gap`."""
+def best_modes_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None, table=None,
+                       away=None) -> list[tuple[Intent, Mode]]:
+    """The `keep_best` (intent, mode) pairs of lowest J_MF for pushing `obstacle` to open `gap`
+    (intents_for_gap's, with `away`)."""
     cfg = cfg or ModeConfig()
     found = []
-    for it in intents_for_gap(scene, obstacle, gap, cfg):
+    for it in intents_for_gap(scene, obstacle, gap, cfg, away):
         v_B = np.array(it.twist_B)
         try:
             mode = table.get_or_solve(scene, obstacle, v_B, cfg) if table is not None else \

@@ -119,6 +119,10 @@ class Scene:
         out.update({r.name: r.pose for r in self.robots})
         return out
 
+    def fixed_only(self) -> "Scene":
+        """A copy without the movable obstacles: what no push can change."""
+        return dataclasses.replace(self, obstacles=tuple(o for o in self.obstacles if not o.movable))
+
     def with_physics(self, **changes: float) -> "Scene":
         """A copy with the given Physics fields (e.g. mu_ground=0.5) replaced."""
         return dataclasses.replace(self, physics=dataclasses.replace(self.physics, **changes))

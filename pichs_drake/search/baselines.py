@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
 
 import numpy as np
 import shapely
@@ -33,11 +32,11 @@ from pichs_drake.modes.solve import Mode, solve_mode
 from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Obstacle, Scene
+from pichs_drake.search.corridor_gaps import fixed_corridor
 from pichs_drake.search.lookahead import far_side_samples, moved_pose
 from pichs_drake.search.pichs import Pichs, fixed_only_blocked
 from pichs_drake.search.plan import Budget, SearchResult, make_task, state_key
 from pichs_drake.search.push_out import intent_along, push_out
-from pichs_drake.wccg.corridor import corridor_polyline
 
 
 def centred_mode(scene: Scene, o: Obstacle, d_W: np.ndarray, standoff_m: float) -> Mode:
@@ -150,8 +149,7 @@ class DfsWccg(_Baseline):
 
 def swept_route(scene: Scene) -> list[tuple[float, float]]:
     """The vehicle's route ignoring movable obstacles: the corridor among the fixed ones."""
-    fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
-    route = corridor_polyline(fixed, scene.vehicle.width)
+    route = fixed_corridor(scene, scene.vehicle.width)
     return route if route else [tuple(scene.vehicle.start), tuple(scene.vehicle.goal)]
 
 

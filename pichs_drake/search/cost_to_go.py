@@ -3,9 +3,11 @@
 On a grid, a cell is where the vehicle's centre could be. Entering a cell costs the vehicle's
 travel time, plus, for every movable obstacle closer than W/2 to the cell's centre, the time and
 weighted work to slide that obstacle out of the way over one cell (mu m g per metre); a cell
-blocked by a fixed obstacle or a wall cannot be entered. Dijkstra from the goal gives C_pre for
-any gap: the cost to go from its far side, i.e. the downstream gap-crossing cost weighted by
-widening effort.
+blocked by a fixed obstacle or a wall cannot be entered. Blocked means closer than W/2 less half
+a cell: a passage among fixed obstacles just wider than W leaves the vehicle's centre a strip
+narrower than a cell, which may hold no cell centre, and the presearch must not close what the
+clearance graph leaves open. Dijkstra from the goal gives C_pre for any gap: the cost to go from
+its far side, i.e. the downstream gap-crossing cost weighted by widening effort.
 """
 from __future__ import annotations
 
@@ -35,8 +37,9 @@ class CostToGo:
         P = np.column_stack([gx.ravel(), gy.ravel()])
         R = scene.vehicle.radius
         h = min(self._h)
+        R_fixed = R - 0.5 * max(self._h)  # blocked by fixed geometry: no cell centre in the strip of a W-wide passage
         cost = np.full(len(P), h / vehicle_speed_mps)
-        wall = (P[:, 0] < R) | (P[:, 1] < R) | (P[:, 0] > X - R) | (P[:, 1] > Y - R)
+        wall = (P[:, 0] < R_fixed) | (P[:, 1] < R_fixed) | (P[:, 0] > X - R_fixed) | (P[:, 1] > Y - R_fixed)
         cost[wall] = np.inf
         pts = shapely.points(P)
         ph = scene.physics
@@ -44,10 +47,11 @@ class CostToGo:
             fp = geo.footprint(o)
             x0, y0, x1, y1 = fp.bounds  # only cells within R of its bounding box can be near it
             box = np.flatnonzero((P[:, 0] > x0 - R) & (P[:, 0] < x1 + R) & (P[:, 1] > y0 - R) & (P[:, 1] < y1 + R))
-            near = box[shapely.distance(pts[box], fp) < R]
+            dist = shapely.distance(pts[box], fp)
             if not o.movable:
-                cost[near] = np.inf
+                cost[box[dist < R_fixed]] = np.inf
             else:
+                near = box[dist < R]
                 cost[near] += h / push_speed_mps + alpha_s_per_J * ph.mu_ground * o.mass * ph.gravity * h
         self.cell_cost = cost.reshape(nx, ny)
         idx = np.arange(nx * ny).reshape(nx, ny)

@@ -33,13 +33,17 @@ from pichs_drake.errors import PichsError
 from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.evalsim.rollout import EvalResult, EvalSim
 from pichs_drake.evalsim.rules import EvalSimConfig
+from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
 from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
 from pichs_drake.modes.report import mode_robots
 from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.table import ModeTable
+from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
+from pichs_drake.search.corridor_gaps import CorridorGap, corridor_gaps
 from pichs_drake.search.cost_to_go import CostToGo
+from pichs_drake.search.escape import Escape, escape_for
 from pichs_drake.search.lookahead import (
     far_side_samples,
     opening_distances,
@@ -71,7 +75,11 @@ class SearchConfig:
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.5  # [m/s] the vehicle's cruise speed (presearch travel cost)
     corridor_margin_m: float = 0.02  # [m] the goal: a corridor this much wider than W on each side
-    # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W)
+    # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W;
+    # less where the vehicle's start or goal disk has less room than that: `goal_width`)
+    escape_step_m: float = 2.0  # [m] a push along a passage (escape.py) goes at most this far (the rollout's
+    # horizon covers about 2.4 m at the push speed); a longer passage takes several pushes
+    escape_reach_m: float = 6.0  # [m] how far along a passage its way out is looked for
 
 
 @dataclass
@@ -103,8 +111,22 @@ class _Node:
 def fixed_only_blocked(scene: Scene, width_m: float | None = None) -> bool:
     """True when no corridor `width_m` wide (W by default) exists even with every movable obstacle
     removed: nothing can help."""
-    fixed = replace(scene, obstacles=tuple(o for o in scene.obstacles if not o.movable))
-    return not WCCG(fixed, width_m).query(corridor=False).connected
+    return not WCCG(scene.fixed_only(), width_m).query(corridor=False).connected
+
+
+def end_room_m(scene: Scene) -> float:
+    """How far [m] the vehicle's start and goal disks could grow before touching a fixed obstacle
+    or the wall (the least of the two; 0 when one touches): no corridor is wider at its ends."""
+    arrays = gb.obstacle_arrays(scene.fixed_only().obstacles)
+    lo, hi = 0.0, 1.0
+    ends = [scene.vehicle.start, scene.vehicle.goal]
+    if gb.disks_free(arrays, scene.workspace.size, ends, scene.vehicle.radius + hi).all():
+        return hi
+    for _ in range(20):  # bisection to 1 micrometre
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gb.disks_free(arrays, scene.workspace.size, ends, scene.vehicle.radius + mid).all() \
+            else (lo, mid)
+    return lo
 
 
 class Pichs:
@@ -118,6 +140,7 @@ class Pichs:
         self.evalsim = EvalSim(scene, eval_cfg)
         self.table = (table or ModeTable()) if self.cfg.mode_table else None
         self._mode_solves = 0
+        self._margin_m = min(self.cfg.corridor_margin_m, end_room_m(scene))  # fixed obstacles never move
 
     # ------------------------------------------------------------------------------------ ranking
 
@@ -145,8 +168,16 @@ class Pichs:
         return out
 
     def goal_width(self, scene: Scene) -> float:
-        """The corridor width a plan opens: W + 2 corridor_margin_m."""
-        return scene.vehicle.width + 2 * self.cfg.corridor_margin_m
+        """The corridor width a plan opens: W + 2 corridor_margin_m, or less when the vehicle's start
+        or goal disk has less room than that to a fixed obstacle or the wall (`end_room_m`; a start
+        that touches a wall is free at W, and a corridor from it is at most W wide there)."""
+        return scene.vehicle.width + 2 * self._margin_m
+
+    def gaps_to_open(self, state: Scene, q) -> list[tuple[FrontierGap, float, float]]:
+        """The ranked gaps (`rank`) a node of `state` expands: its WCCG query `q`'s frontier gaps; when
+        none of them can be ranked (none has a movable side, or what lies beyond cannot reach the
+        goal), the gaps of the movable obstacles in the fixed obstacles' corridor (`corridor_gaps`)."""
+        return self.rank(state, q.frontier_gaps) or self.rank(state, corridor_gaps(state, self.goal_width(state)))
 
     def goal_wccg(self, scene: Scene) -> WCCG:
         """The WCCG of the goal test and the frontier: at `goal_width`."""
@@ -190,15 +221,19 @@ class Pichs:
         if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
             return self.clear_ends(root, budget, progress)
         tie = itertools.count()
-        ranked0 = self.rank(root, q.frontier_gaps)
-        heap = [_Node(cfg.heuristic_weight * min((c + p for _, c, p in ranked0), default=0.0), next(tie), 0.0, root,
-                      [], ranked0)]
+        ranked0 = self.gaps_to_open(root, q)
+        if not ranked0:
+            return done("infeasible", [], root, "no movable obstacle borders a frontier gap or lies in the corridor "
+                                                "the fixed obstacles leave")
+        heap = [_Node(cfg.heuristic_weight * (ranked0[0][1] + ranked0[0][2]), next(tie), 0.0, root, [], ranked0)]
+        deep = False  # a node was left unexpanded at max_depth
         with RolloutPool(self, cfg.workers or available_cores()) as pool:
             while heap:
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
                     return done("success", node.plan, node.state, "corridor open", ranked0)
                 if len(node.plan) >= cfg.max_depth:
+                    deep = True
                     continue
                 # selective expansion: one gap per pop; the node returns with its next-ranked gap
                 g = node.gaps[node.k][0]
@@ -211,9 +246,10 @@ class Pichs:
                     progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                               "elapsed_s": time.perf_counter() - t0})
                 samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
+                route = list(g.route) if isinstance(g, CorridorGap) else None
                 lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
                 sims_left = budget.sim_calls - sims
-                used, stopped = self._roll_lanes(pool, node, lanes, samples, trace,
+                used, stopped = self._roll_lanes(pool, node, lanes, samples, route, trace,
                                                  lambda n: budget.out_of_time() or n >= sims_left)
                 sims += used
                 if stopped:
@@ -223,13 +259,14 @@ class Pichs:
                 for ln in lanes:  # children in lane order: one validated push per obstacle and gap
                     if ln.hit is None:
                         continue
-                    (it, mode, robots, other), res, i_trace = ln.hit
+                    (it, mode, robots, other, escape), res, i_trace = ln.hit
                     child = node.state.with_poses(res.final_poses)
                     key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                     if key not in seen:
                         seen.add(key)
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
-                        plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side)]
+                        plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side,
+                                                      route, escape)]
                         cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
@@ -237,13 +274,15 @@ class Pichs:
                             if cq.connected:
                                 heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid))
                             else:
-                                ranked = self.rank(child, cq.frontier_gaps)
+                                ranked = self.gaps_to_open(child, cq)
                                 if ranked:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
                                     heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
-        return done("infeasible", [], root, "no validated push opens the way (search space exhausted)", ranked0)
+        within = f" within {cfg.max_depth} pushes" if deep else ""
+        return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
+                    ranked0)
 
-    def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, trace: list,
+    def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, route, trace: list,
                     over_budget) -> tuple[int, bool]:
         """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
         or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
@@ -258,9 +297,10 @@ class Pichs:
                 return used, False
             if over_budget(used):
                 return used, True
-            results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples) for ln, c in jobs])
+            results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples, c[4], route)
+                                for ln, c in jobs])
             used += sum(r.simulated for r in results)
-            for (ln, (it, _, robots, other)), r in zip(jobs, results):
+            for (ln, (it, _, robots, other, _)), r in zip(jobs, results):
                 spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
                 trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
                               "obstacle": ln.name, "intent": it.label, "robots": list(robots),
@@ -272,39 +312,50 @@ class Pichs:
                         ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
 
     def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
-                    samples: np.ndarray | None) -> EvalResult:
+                    samples: np.ndarray | None, escape: Escape | None = None, route=None) -> EvalResult:
         """One EvalSim rollout of a search candidate (a RolloutPool job: plain, picklable arguments)."""
         return self.evalsim.rollout(name, np.array(twist_W), mode, robots, (name, other), state=state,
-                                    opened=self.opened_test(state, samples))
+                                    opened=self.opened_test(state, samples, escape, route, name))
 
     def clear_ends(self, root: Scene, budget: Budget, progress=None) -> SearchResult:
         """Push the movable obstacles off the vehicle's start and goal disks first (they may land
-        there in execution; the WCCG has no start face then), each out to W/2 + margin/2 of the
-        disk's centre, validated by EvalSim; then plan from there (this planner's `plan`, with
-        what is left of `budget`). The plan starts with those pushes."""
+        there in execution; the WCCG has no start face then), each obstacle within half the goal
+        width of an end out to W/2 + margin/2 of it, validated by EvalSim; then plan from there
+        (this planner's `plan`, with what is left of `budget`). The plan starts with those pushes.
+        Out of budget on the way: budget_exhausted; an obstacle no push takes off, or one pushed
+        onto an end: infeasible, naming it."""
         t0 = time.perf_counter()
-        R = root.vehicle.radius
-        clear = R + self.evalsim.cfg.safety_margin_m / 2
+        R = 0.5 * self.goal_width(root)
+        clear = root.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
         s, tasks, sims = root, [], 0
-        for end in (root.vehicle.start, root.vehicle.goal):
+
+        def result(status: str, reason: str) -> SearchResult:
+            return SearchResult(status, [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
+                                reason=reason)
+
+        for key, end in (("start", root.vehicle.start), ("goal", root.vehicle.goal)):
             route = [tuple(end), (end[0] + 1e-3, end[1])]
             for o in root.obstacles:
                 o = s.obstacle(o.name)
                 if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
                     continue
-                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, stop=budget.out_of_time)
+                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, stop=budget.out_of_time,
+                                  max_sims=budget.sim_calls - sims)
                 sims += n
                 if out is None:
-                    return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
-                                        reason=f"{o.name} sits on the vehicle's start or goal disk and could not be "
-                                               "pushed off")
+                    if budget.out_of_time() or sims >= budget.sim_calls:
+                        return result("budget_exhausted", "cancelled" if budget.cancelled() else
+                                      "time limit" if budget.out_of_time() else "simulation budget")
+                    return result("infeasible", f"{o.name} sits on the vehicle's {key} disk and could not be pushed off")
                 it, mode, robots, res = out
                 tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
                 s = s.with_poses(res.final_poses)
         q = self.goal_wccg(s).query(corridor=False)
         if not (q.start_free and q.goal_free):
-            return SearchResult("infeasible", [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
-                                reason="pushing one obstacle off the start or goal disk put another on it")
+            key, end = ("start", s.vehicle.start) if not q.start_free else ("goal", s.vehicle.goal)
+            on = [o.name for o in s.obstacles if geo.footprint(o).distance(shapely.Point(end)) < R]
+            return result("infeasible", f"pushing obstacles off the vehicle's start and goal disks left "
+                                        f"{', '.join(on) or 'an obstacle'} on its {key} disk")
         rest = self.plan(state=s, progress=progress, budget=budget.spent(sims))
         return replace(rest, plan=tasks + rest.plan if rest.status in ("success", "already_clear") else [],
                        status="success" if rest.status == "already_clear" else rest.status,
@@ -312,45 +363,66 @@ class Pichs:
                        expansions=rest.expansions + len(tasks), visited=rest.visited + len(tasks))
 
     def task_opened(self, state: Scene, task: PushTask):
-        """The push-success test of a plan's task in `state` (used by execution): off the route for
-        a route task, the gap's far face joined otherwise; None: the gap width alone decides."""
-        if task.route is not None:
-            line = shapely.LineString(task.route)
+        """The push-success test of a plan's task in `state` (used by execution), as the search's
+        rollout had it (`opened_test`): off the route for a route task, the escape's distance
+        travelled, the gap's far face joined; None: the gap width alone decides."""
+        samples = None if task.beyond_side is None or task.escape is not None else \
+            far_side_samples(state, task.beyond_side, self.goal_width(state))
+        return self.opened_test(state, samples, task.escape, task.route, task.obstacle)
+
+    def opened_test(self, state: Scene, samples: np.ndarray | None, escape: Escape | None = None, route=None,
+                    name: str | None = None):
+        """EvalSim's second success test for a push of obstacle `name` in `state`: any of the face
+        beyond its gap (`samples`, from far_side_samples) joining the start's face at W + margin, the
+        `escape` reached (a push along a passage: instead of the face test, which a push along the
+        passage meets as soon as the start's face has followed the obstacle into it), the obstacle
+        off the `route` polyline by W/2 + margin/2 (a corridor gap's, or a push off the vehicle's
+        start or goal disk). None when there is none of them (`samples` None: a side plugged by
+        further obstacles; the gap width decides)."""
+        tests = []
+        if samples is not None and len(samples) and escape is None:
+            width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+            tests.append(lambda s: passage_open(s, samples, width))
+        if escape is not None:
+            tests.append(escape.reached)
+        if route is not None:
+            line = shapely.LineString(route)
             clear = state.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
-            return lambda s: geo.footprint(s.obstacle(task.obstacle)).distance(line) >= clear
-        if task.beyond_side is None:
+            tests.append(lambda s: geo.footprint(s.obstacle(name)).distance(line) >= clear)
+        if not tests:
             return None
-        return self.opened_test(state, far_side_samples(state, task.beyond_side, self.goal_width(state)))
-    def opened_test(self, state: Scene, samples: np.ndarray | None):
-        """EvalSim's second success test for a gap of `state`: the face beyond it (`samples`, from
-        far_side_samples) joins the start's face at W + margin; None for a side plugged by further
-        obstacles (`samples` None: the gap width decides)."""
-        if samples is None or not len(samples):
-            return None
-        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
-        return lambda s: passage_open(s, samples, width)
+        return lambda s: any(t(s) for t in tests)
 
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
-        """(intent, mode, robots, other side) for pushing `name` to open `g`: modes for every intent
-        (modes/), ordered: modes that balance the friction first, then by the kinematic look-ahead
-        (shortest travel that opens the gap at W + margin), then J_MF; the first
-        `modes_per_obstacle` of them."""
+        """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: modes for every
+        intent (modes/; a corridor gap's intents turn about its `away` direction), ordered: modes
+        that balance the friction first, then by the kinematic look-ahead (shortest travel that
+        opens the gap at W + margin; for an obstacle boxed in by fixed geometry, a translation
+        along the passage takes its escape distance instead, with that `Escape` as its goal), then
+        J_MF; the first `modes_per_obstacle` of them."""
         o = state.obstacle(name)
         other = g.other(name)
+        away = g.away if isinstance(g, CorridorGap) else None
         misses = self.table.misses if self.table is not None else 0
-        n_int = len(intents_for_gap(state, o, g, self.mode_cfg))
+        n_int = len(intents_for_gap(state, o, g, self.mode_cfg, away))
         try:
-            best = best_modes_for_gap(state, o, g, replace(self.mode_cfg, keep_best=n_int), table=self.table)
+            best = best_modes_for_gap(state, o, g, replace(self.mode_cfg, keep_best=n_int), table=self.table,
+                                      away=away)
         except PichsError:
             return []
         self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
         width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
         dist = opening_distances(state, name, g, [it.twist_W for it, _ in best], width, samples)
+        # beyond the passage's end, room for a robot to pass behind the obstacle (and push it aside next)
+        behind = max(2 * (r.radius + TRANSIT_MARGIN_M) for r in state.robots) + self.mode_cfg.standoff_m
+        escapes = [escape_for(state, name, it.twist_W, width, self.cfg.escape_step_m, self.cfg.escape_reach_m, behind)
+                   for it, _ in best]
+        dist = [e.distance_m if e is not None else d for d, e in zip(dist, escapes)]
         order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
         out = []
         for i in order[:self.cfg.modes_per_obstacle]:
             it, mode = best[i]
             if len(mode.contacts) > len(state.robots):
                 continue
-            out.append((it, mode, mode_robots(state, o, mode, self.mode_cfg.standoff_m), other))
+            out.append((it, mode, mode_robots(state, o, mode, self.mode_cfg.standoff_m), other, escapes[i]))
         return out

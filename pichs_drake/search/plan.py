@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 from pichs_drake.evalsim.rollout import EvalResult
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
+from pichs_drake.search.escape import Escape
 from pichs_drake.wccg.graph import FrontierGap
 
 
@@ -54,7 +55,9 @@ class PushTask:
     transit: dict[str, list[tuple[float, float]]]  # robot -> waypoints [m]
     predicted: dict  # gap_width_before/after [m], time_s, effort [J], poses {name: [x, y, theta]}
     beyond_side: tuple[float, float] | None = None  # a free point beyond the gap [m]
-    route: list[tuple[float, float]] | None = None  # sl-push: the route the obstacle must leave [m]
+    route: list[tuple[float, float]] | None = None  # the route the obstacle must leave [m] (sl-push, a push
+    # off the vehicle's start or goal disk, a corridor gap's: the fixed obstacles' corridor)
+    escape: Escape | None = None  # a push along a passage: the distance the obstacle must travel
 
     def to_json(self) -> dict:
         """JSON-ready dict (the `plan` entries of `pichs plan --json`)."""
@@ -64,7 +67,8 @@ class PushTask:
                 "transit": {k: [list(map(float, q)) for q in v] for k, v in self.transit.items()},
                 "predicted": self.predicted,
                 "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side)),
-                "route": None if self.route is None else [list(map(float, q)) for q in self.route]}
+                "route": None if self.route is None else [list(map(float, q)) for q in self.route],
+                "escape": None if self.escape is None else self.escape.to_json()}
 
 
 @dataclass
@@ -98,9 +102,10 @@ def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
 
 
 def make_task(name: str, gap: tuple[str, str], intent, mode, robots: list[str], res: EvalResult | None,
-              beyond=None, route=None) -> PushTask:
+              beyond=None, route=None, escape: Escape | None = None) -> PushTask:
     """The plan entry for pushing `name` with `mode` along `intent`, as rollout `res` validated it
-    (None: not simulated, rec-namo)."""
+    (None: not simulated, rec-namo), with its success tests (`beyond`, `route`, `escape`: see
+    Pichs.opened_test)."""
     return PushTask(
         gap=gap, obstacle=name, intent=intent.label, twist_W=tuple(intent.twist_W), robots=list(robots),
         contacts_B=[(tuple(map(float, p)), tuple(map(float, n))) for p, n in zip(mode.points_B, mode.normals_B)],
@@ -109,4 +114,4 @@ def make_task(name: str, gap: tuple[str, str], intent, mode, robots: list[str], 
                    {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
                     "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
                     "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
-        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route)
+        beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route, escape=escape)

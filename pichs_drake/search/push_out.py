@@ -23,12 +23,13 @@ def intent_along(o: Obstacle, d_W: np.ndarray, label: str, speed: float = 0.3) -
 
 
 def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_m: float,
-             angles_deg=(0.0, 45.0, -45.0), stop=None):
+             angles_deg=(0.0, 45.0, -45.0), stop=None, max_sims: int | None = None):
     """((intent, mode, robots, rollout) or None, rollouts made): push `o` until its footprint is
     clear_m from the polyline `route` (two points or more; a tiny segment for a disk). Directions:
     straight away from the route's nearest point, turned by each of `angles_deg`, then the same on
     the other side; the first EvalSim success wins. `stop() -> bool` (the caller's budgets) is
-    asked before each rollout: True ends the attempt as a failure."""
+    asked before each rollout, and at most `max_sims` rollouts are simulated: either ends the
+    attempt as a failure."""
     line = shapely.LineString(route)
     p = np.array(o.pose[:2])
     foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
@@ -43,7 +44,7 @@ def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_
 
     sims = 0
     for d in [geo.rotate(sgn * side, math.radians(a)) for sgn in (1.0, -1.0) for a in angles_deg]:
-        if stop is not None and stop():
+        if (stop is not None and stop()) or (max_sims is not None and sims >= max_sims):
             break
         it = intent_along(o, d, "out-of-route")
         try:

@@ -268,3 +268,59 @@ def test_a_cancelled_search_stops_between_rollouts():
     r = p.plan(budget=Budget.starting_now(100.0, 200, cancel=lambda: calls.append(1) or len(calls) > 1))
     assert r.status == "budget_exhausted" and r.reason == "cancelled"
     assert 1 <= r.sim_calls <= SearchConfig().rollouts_per_round and not r.plan
+
+
+def test_ends_that_touch_a_wall_or_a_fixed_obstacle_are_planned_from():
+    """The start disk touching the left wall and the goal disk touching a fixed pillar are valid
+    (validate) and free (the WCCG at W); the goal corridor cannot be wider than W there, so the
+    planner's goal width is W (not W + 4 cm, at which the start would not be free and the answer
+    would be a false infeasible), and with one door pushed open the answer is success."""
+    from dataclasses import replace
+
+    from pichs_drake.scene.format import parse_scene, scene_to_dict
+    from pichs_drake.search.pichs import end_room_m
+    from pichs_drake.wccg.graph import WCCG
+
+    s = load_scene(SCENES / "one_box.yaml")
+    d = scene_to_dict(s)
+    d["vehicle"]["start"] = [0.4, 2.0]
+    d["obstacles"].append({"name": "pillar", "shape": "cylinder", "radius": 0.2, "pose": [7.0, 2.6, 0.0],
+                           "movable": False})  # touches the goal disk (7, 2) of radius 0.4
+    s = parse_scene(d, "touching")
+    q = WCCG(s).query(corridor=False)
+    assert q.start_free and q.goal_free
+    assert end_room_m(s) == pytest.approx(0.0, abs=1e-5)
+    p = Pichs(s)
+    assert p.goal_width(s) == pytest.approx(s.vehicle.width, abs=1e-5)
+    r = p.plan()
+    assert r.status == "success" and [t.obstacle for t in r.plan] == ["door"]
+    assert raster_ref.connected(r.state, s.vehicle.width - 0.02)  # the raster's cell of slack at the ends
+    # ends moved off: the start has 0.6 m to the wall, the goal (6, 2) hypot(1, 0.6) - 0.2 m to the pillar's centre
+    moved = replace(s, vehicle=replace(s.vehicle, start=(1.0, 2.0), goal=(6.0, 2.0)))
+    assert end_room_m(moved) == pytest.approx(math.hypot(1.0, 0.6) - 0.2 - 0.4, abs=1e-5)
+
+
+def test_cost_to_go_keeps_a_passage_just_wider_than_w_open():
+    """A doorway among fixed obstacles W + 4 cm wide leaves the vehicle's centre a strip 4 cm wide,
+    narrower than the 10 cm grid: the presearch still finds the way through it (as the clearance
+    graph does), so the gaps beyond it are not dropped; a doorway W - 4 cm wide stays closed."""
+    from pichs_drake.scene.format import parse_scene, scene_to_dict
+
+    s = load_scene(SCENES / "walled_off.yaml")
+    d = scene_to_dict(s)
+    W = s.vehicle.width
+    for gap_m, finite in ((W + 0.04, True), (W - 0.04, False)):
+        lo = (4.0 - gap_m) / 2 - 0.013  # the doorway straddles grid lines off-centre
+        hi = 4.0 - lo - gap_m
+        d["obstacles"] = [{"name": "lo", "shape": "box", "size": [0.2, lo], "pose": [4.0, lo / 2, 0.0], "movable": False},
+                          {"name": "hi", "shape": "box", "size": [0.2, hi], "pose": [4.0, 4.0 - hi / 2, 0.0],
+                           "movable": False}]
+        sc = parse_scene(d, "door")
+        assert WCCG_connected(sc) is finite
+        assert math.isfinite(CostToGo(sc, 0.1, 0.02, 0.5, 0.3).at(sc.vehicle.start)) is finite
+
+
+def WCCG_connected(scene) -> bool:
+    from pichs_drake.wccg.graph import WCCG
+
+    return WCCG(scene).query(corridor=False).connected
