@@ -48,6 +48,7 @@ DEFAULT_SCENE = "models/scenarios/nominal.yaml"
 # What `plan --figures DIR` and `demo --out DIR` write into their folders.
 FIGURE_NAMES = ("ranked_gaps.png", "snapshots.png")
 DEMO_NAMES = ("demo.html", "summary.json", "demo.png") + FIGURE_NAMES
+MAP_COORD_M = 10_000.0  # [m] largest |coordinate| of a map-frame point given on the command line
 # Option types shared by several commands (apps.options: one rule, one message, exit 2).
 SEED = number(0, MAX_SEED, integer=True)
 TIME_LIMIT = number(0.0, MAX_TIME_S, lo_open=True)
@@ -96,6 +97,42 @@ def cmd_generate(args) -> int:
     scene = generate(args.suite, args.seed, args.obstacles)
     save_scene(scene, args.output)
     print(f"wrote {args.output} ({scene.name}: {len(scene.obstacles)} obstacles, W = {scene.vehicle.width:g} m)")
+    return 0
+
+
+def _scene_line(out, scene) -> str:
+    n_mov = sum(o.movable for o in scene.obstacles)
+    return (f"wrote {out} ({scene.name}: {len(scene.obstacles)} obstacles, {n_mov} movable, {len(scene.robots)} "
+            f"robots, W = {scene.vehicle.width:g} m)")
+
+
+def cmd_import(args) -> int:
+    """`pichs import` without its source: bad input."""
+    raise InputError("pichs import: a source is required: svg or map (see pichs import --help)")
+
+
+def cmd_import_svg(args) -> int:
+    """`pichs import svg`: a floor plan drawn as SVG to a scenario file (validated before it is written)."""
+    from pichs_drake.apps.import_svg import SvgOptions, import_svg
+
+    check_outputs(inputs=[args.file], files=[args.output])
+    scene = import_svg(args.file, SvgOptions(scale_m=args.scale, name=args.name, width_m=args.width))
+    save_scene(scene, args.output)
+    print(_scene_line(args.output, scene))
+    return 0
+
+
+def cmd_import_map(args) -> int:
+    """`pichs import map`: a ROS map_server occupancy grid (and its extras) to a scenario file."""
+    from pichs_drake.apps.import_map import MapOptions, import_map
+
+    check_outputs(inputs=[args.file, args.extras], files=[args.output])
+    opt = MapOptions(extras=args.extras, name=args.name, width_m=args.width,
+                     start=tuple(args.start) if args.start else None, goal=tuple(args.goal) if args.goal else None,
+                     robots=[tuple(r) for r in args.robot or []], robot_radius_m=args.robot_radius)
+    scene = import_map(args.file, opt)
+    save_scene(scene, args.output)
+    print(_scene_line(args.output, scene))
     return 0
 
 
@@ -548,6 +585,35 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--resume", action="store_true",
                     help="keep the runs already in OUT/journal.jsonl (an interrupted sweep) and run the rest")
     bn.set_defaults(func=cmd_bench)
+
+    im = sub.add_parser("import", help="a floor plan (SVG) or an occupancy map (ROS map_server) as a scenario file")
+    im_sub = im.add_subparsers(dest="source", metavar="SOURCE", parser_class=_Parser)
+    im.set_defaults(func=cmd_import)
+    isv = im_sub.add_parser("svg", help="an SVG floor plan (conventions: docs/import.md)")
+    isv.add_argument("file", metavar="FILE.svg")
+    isv.add_argument("-o", "--output", required=True, metavar="FILE", help="the scenario file to write")
+    isv.add_argument("--scale", type=number(0.0, 1000.0, lo_open=True), default=0.001, metavar="M",
+                     help="metres per SVG user unit (default 0.001: the drawing is in millimetres)")
+    isv.add_argument("--width", type=number(0.0, MAX_SIZE_M, lo_open=True), default=None, metavar="W",
+                     help="the vehicle's width [m] (default: the start circle's diameter)")
+    isv.add_argument("--name", default=None, help="the scene's name (default: the file's stem)")
+    isv.set_defaults(func=cmd_import_svg)
+    ima = im_sub.add_parser("map", help="a ROS map_server map (YAML + PGM/PNG image)")
+    ima.add_argument("file", metavar="MAP.yaml")
+    ima.add_argument("-o", "--output", required=True, metavar="FILE", help="the scenario file to write")
+    ima.add_argument("--extras", default=None, metavar="FILE",
+                     help="YAML with the vehicle, robots, movable obstacles (map frame), physics, name")
+    coord = number(-MAP_COORD_M, MAP_COORD_M)
+    ima.add_argument("--width", type=number(0.0, MAX_SIZE_M, lo_open=True), default=None, metavar="W",
+                     help="the vehicle's width [m]")
+    ima.add_argument("--start", type=coord, nargs=2, default=None, metavar=("X", "Y"), help="vehicle start (map frame)")
+    ima.add_argument("--goal", type=coord, nargs=2, default=None, metavar=("X", "Y"), help="vehicle goal (map frame)")
+    ima.add_argument("--robot", type=coord, nargs=2, action="append", metavar=("X", "Y"),
+                     help="a robot at X Y (map frame; repeatable)")
+    ima.add_argument("--robot-radius", type=number(0.01, MAX_SIZE_M), default=0.18, metavar="R",
+                     help="radius [m] of the --robot robots (default 0.18)")
+    ima.add_argument("--name", default=None, help="the scene's name (default: the map file's stem)")
+    ima.set_defaults(func=cmd_import_map)
 
     w = sub.add_parser("wccg", help="W-clearance connectivity: corridor or frontier gaps")
     w.add_argument("scene", metavar="SCENE")

@@ -359,21 +359,23 @@ def load_scene(path: str | Path) -> Scene:
     return parse_scene(data, str(path))
 
 
+def obstacle_to_dict(o: Obstacle) -> dict[str, Any]:
+    """The scenario-format mapping of one obstacle (defaults written out explicitly)."""
+    d: dict[str, Any] = {"name": o.name, "shape": o.shape}
+    if o.shape == "box":
+        d["size"] = [float(v) for v in o.size]  # type: ignore[union-attr]
+    elif o.shape == "polygon":
+        d["vertices"] = [[float(a), float(b)] for a, b in o.vertices]  # type: ignore[union-attr]
+    else:
+        d["radius"] = float(o.radius)  # type: ignore[arg-type]
+    d["pose"] = [float(v) for v in o.pose]
+    d["mass"] = float(o.mass)
+    d["movable"] = bool(o.movable)
+    return d
+
+
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
     """The scenario-format mapping of a scene (defaults written out explicitly)."""
-    def obstacle(o: Obstacle) -> dict[str, Any]:
-        d: dict[str, Any] = {"name": o.name, "shape": o.shape}
-        if o.shape == "box":
-            d["size"] = [float(v) for v in o.size]  # type: ignore[union-attr]
-        elif o.shape == "polygon":
-            d["vertices"] = [[float(a), float(b)] for a, b in o.vertices]  # type: ignore[union-attr]
-        else:
-            d["radius"] = float(o.radius)  # type: ignore[arg-type]
-        d["pose"] = [float(v) for v in o.pose]
-        d["mass"] = float(o.mass)
-        d["movable"] = bool(o.movable)
-        return d
-
     return {
         "name": scene.name,
         "workspace": {"size": [float(v) for v in scene.workspace.size]},
@@ -388,7 +390,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
              "max_speed": float(r.max_speed), "max_force": float(r.max_force)}
             for r in scene.robots
         ],
-        "obstacles": [obstacle(o) for o in scene.obstacles],
+        "obstacles": [obstacle_to_dict(o) for o in scene.obstacles],
         "physics": {k: float(v) for k, v in dataclasses.asdict(scene.physics).items()},
     }
 

@@ -90,6 +90,7 @@ def test_plan_never_overwrites_its_scenario(tmp_path, capsys):
     ["plan", "{scene}", "--json", "{out}"], ["plan", "{scene}", "--figures", "{out}"],
     ["bench", "--out", "{out}", "--quiet"], ["demo", "{scene}", "--out", "{out}", "--quiet"],
     ["generate", "--suite", "nominal", "--seed", "1", "-o", "{out}"],
+    ["import", "svg", "{scene}", "-o", "{out}"], ["import", "map", "{scene}", "-o", "{out}"],
 ])
 def test_bad_output_paths_are_exit_2_before_the_work(tmp_path, capsys, command):
     """A directory, a device, a path below a file: refused in one line before any planning (the
@@ -164,6 +165,10 @@ BAD_OPTIONS = [
     ["wccg", HW, "--width", "-1"], ["wccg", HW, "--width", "1e400"],
     ["modes", HW, "--obstacle", "o0", "--twist", "nan", "0", "0"],
     ["evalsim", HW, "--obstacle", "o0", "--twist", "0", "inf", "0"],
+    ["import", "svg", HW, "-o", "x.yaml", "--scale", "0"], ["import", "svg", HW, "-o", "x.yaml", "--width", "-1"],
+    ["import", "map", HW, "-o", "x.yaml", "--start", "nan", "1"], ["import", "map", HW, "-o", "x.yaml", "--robot", "1"],
+    ["import", "map", HW, "-o", "x.yaml", "--robot-radius", "0"], ["import", "tiff", HW, "-o", "x.yaml"],
+    ["import"],
 ]
 
 

@@ -181,6 +181,8 @@ OPTION_TEMPLATES = [  # (argv before the option, option, integer?, bad values be
                                                    "udpm://239.1.1.1:7667?ttl=300", "udpm://1.2.3.4"]),
     (["wccg", "{scene}"], "--width", False, ["0", "-1", "51"]),
     (["modes", "{scene}", "--obstacle", "o0"], "--twist", False, ["101", "-1e9"]),
+    (["import", "svg", "{scene}", "-o", "{out}/i.yaml"], "--scale", False, ["0", "-1", "1001"]),
+    (["import", "map", "{scene}", "-o", "{out}/i.yaml"], "--width", False, ["0", "-1", "51"]),
 ]
 
 
