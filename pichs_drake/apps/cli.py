@@ -22,6 +22,8 @@ from pathlib import Path
 from pichs_drake.apps import bench
 from pichs_drake.apps.bench_report import save_plots, table_md
 from pichs_drake.apps.generate import generate
+from pichs_drake.apps.import_map import MapOptions, import_map
+from pichs_drake.apps.import_svg import SvgOptions, import_svg
 from pichs_drake.apps.options import (
     DROP,
     LATENCY_S,
@@ -113,8 +115,6 @@ def cmd_import(args) -> int:
 
 def cmd_import_svg(args) -> int:
     """`pichs import svg`: a floor plan drawn as SVG to a scenario file (validated before it is written)."""
-    from pichs_drake.apps.import_svg import SvgOptions, import_svg
-
     check_outputs(inputs=[args.file], files=[args.output])
     scene = import_svg(args.file, SvgOptions(scale_m=args.scale, name=args.name, width_m=args.width))
     save_scene(scene, args.output)
@@ -124,8 +124,6 @@ def cmd_import_svg(args) -> int:
 
 def cmd_import_map(args) -> int:
     """`pichs import map`: a ROS map_server occupancy grid (and its extras) to a scenario file."""
-    from pichs_drake.apps.import_map import MapOptions, import_map
-
     check_outputs(inputs=[args.file, args.extras], files=[args.output])
     opt = MapOptions(extras=args.extras, name=args.name, width_m=args.width,
                      start=tuple(args.start) if args.start else None, goal=tuple(args.goal) if args.goal else None,
