@@ -48,7 +48,9 @@ def corridor_polyline(scene: Scene, width: float) -> list[tuple[float, float]] |
         free = free_polygon(scene, width, margin)
         piece = _piece_with(free, s, g)
         if piece is not None:
-            return _path_in(piece, s, g)
+            path = _path_in(piece, s, g)
+            if path is not None:
+                return path
     return None
 
 
@@ -65,7 +67,8 @@ def _piece_with(free, s: Point, g: Point):
     return pieces[i]
 
 
-def _path_in(poly, s: Point, g: Point) -> list[tuple[float, float]]:
+def _path_in(poly, s: Point, g: Point) -> list[tuple[float, float]] | None:
+    """The taut path from s to g inside `poly`, or None when its triangles hold none."""
     shapely.prepare(poly)
     a = np.array(nearest_points(poly, s)[0].coords[0]) if not poly.covers(s) else np.array(s.coords[0])
     b = np.array(nearest_points(poly, g)[0].coords[0]) if not poly.covers(g) else np.array(g.coords[0])
@@ -73,6 +76,8 @@ def _path_in(poly, s: Point, g: Point) -> list[tuple[float, float]]:
         pts = [a, b]
     else:
         pts = _triangle_path(poly, a, b)
+        if pts is None:
+            return None
         pts = _tighten(poly, _shortcut(poly, pts))
     out = [tuple(map(float, s.coords[0]))]
     out += [tuple(map(float, p)) for p in pts if np.linalg.norm(np.array(p) - out[-1]) > 1e-9]
@@ -81,16 +86,15 @@ def _path_in(poly, s: Point, g: Point) -> list[tuple[float, float]]:
     return out
 
 
-def _triangle_path(poly, a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
+def _triangle_path(poly, a: np.ndarray, b: np.ndarray) -> list[np.ndarray] | None:
     """Dijkstra over the triangles of a constrained Delaunay triangulation; the nodes are points at
-    PORTAL_FRACTIONS along every edge two triangles share, linked within each triangle."""
-    tris = list(shapely.constrained_delaunay_triangles(poly).geoms)
-    coords = [np.array(t.exterior.coords[:3]) for t in tris]
-    owners: dict[tuple, list[int]] = {}
-    for k, c in enumerate(coords):
-        for i in range(3):
-            e = tuple(sorted((tuple(np.round(c[i], 9)), tuple(np.round(c[(i + 1) % 3], 9)))))
-            owners.setdefault(e, []).append(k)
+    PORTAL_FRACTIONS along the segment two triangles share, linked within each triangle. Two
+    triangles are neighbours when they share a segment of positive length, not only when they
+    have an edge with the same two vertices: where obstacles that touch are grown, the free
+    polygon's boundary has vertices a hair off a straight line, and one triangle's edge can be two
+    edges of its neighbour (that gap once left start and goal unlinked and the path was the
+    straight line through a wall). None when no path links a to b."""
+    tris = [t for t in shapely.constrained_delaunay_triangles(poly).geoms if t.area > 0]
     tree = shapely.STRtree(tris)
     ka = int(tree.query_nearest(Point(a))[0])
     kb = int(tree.query_nearest(Point(b))[0])
@@ -98,14 +102,23 @@ def _triangle_path(poly, a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
         return [a, b]
     pos: list[np.ndarray] = [a, b]  # node 0 = start, 1 = goal
     tri_nodes: dict[int, list[int]] = {ka: [0], kb: [1]}
-    for e, ks in owners.items():
-        if len(ks) != 2:
-            continue
-        p0, p1 = np.array(e[0]), np.array(e[1])
-        for f in PORTAL_FRACTIONS:
-            pos.append(p0 + f * (p1 - p0))
-            for k in ks:
-                tri_nodes.setdefault(k, []).append(len(pos) - 1)
+    bounds = [t.buffer(1e-9) for t in tris]
+    for i, t in enumerate(tris):
+        for j in tree.query(bounds[i]):
+            j = int(j)
+            if j <= i:
+                continue
+            shared = t.intersection(tris[j])
+            if shared.length <= 1e-9:
+                continue
+            line = max(getattr(shared, "geoms", [shared]), key=lambda g: g.length)
+            if not isinstance(line, LineString):
+                continue
+            p0, p1 = np.array(line.coords[0]), np.array(line.coords[-1])
+            for f in PORTAL_FRACTIONS:
+                pos.append(p0 + f * (p1 - p0))
+                tri_nodes.setdefault(i, []).append(len(pos) - 1)
+                tri_nodes.setdefault(j, []).append(len(pos) - 1)
     P = np.array(pos)
     nbrs: list[list[int]] = [[] for _ in pos]
     for nodes in tri_nodes.values():
@@ -129,7 +142,7 @@ def _triangle_path(poly, a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
                 prev[v] = u
                 heapq.heappush(heap, (dv, v))
     if prev[1] < 0:
-        return [a, b]
+        return None
     path = [1]
     while path[-1] != 0:
         path.append(int(prev[path[-1]]))

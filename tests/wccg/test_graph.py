@@ -252,3 +252,23 @@ def test_wccg_command_json_and_png(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["connected"] is True and len(out["corridor"]) >= 2
     assert main(["wccg", str(SCENARIOS / "nominal.yaml"), "--width", "-1"]) == 2
+
+
+def test_the_corridor_through_touching_wall_pieces_keeps_its_clearance():
+    """The office after its doors were pushed open: its walls are boxes that touch, and the free
+    polygon's triangles once met along edges split differently on each side; the triangle path
+    found no way, and the corridor was the straight line from start to goal through a wall. Now
+    the polyline keeps W/2 from every footprint (independent shapely check) and goes through the
+    corridor of the floor (y above 3.7 m)."""
+    from conftest import TEST_SCENES
+    from shapely.geometry import LineString
+    from tests_helpers import footprint
+
+    from pichs_drake.scene.format import load_scene
+
+    s = load_scene(TEST_SCENES / "office_cleared.yaml")
+    q = WCCG(s).query(corridor=True)
+    assert q.connected and q.corridor is not None
+    line = LineString(q.corridor)
+    assert min(footprint(o).distance(line) for o in s.obstacles) >= s.vehicle.radius - 1e-6
+    assert max(p[1] for p in q.corridor) > 3.7
