@@ -25,7 +25,8 @@ from pichs_drake.scene.model import Scene
 SLIDE_EPS_M = 2e-3  # [m] footprints are shrunk this much: sliding along a face it touches is free
 STEP_M = 0.05  # [m] resolution of the escape distance
 SLIDE_RES_M = 0.01  # [m] resolution of a sideways slide
-MIN_ESCAPE_M = 0.1  # [m] a shorter escape is none: the obstacle is out already (it slid on after the last push)
+MIN_ESCAPE_M = 0.2  # [m] a shorter escape is none: the obstacle is out already (it slid on after the last push,
+# or only positions behind it at an angle to its last push graze the passage)
 TRAVEL_TOL_M = 0.02  # [m] an escape counts as reached this much short of its distance (settling, noise)
 
 

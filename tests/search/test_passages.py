@@ -78,7 +78,7 @@ def test_a_box_jammed_in_a_slot_is_pushed_out_of_it_and_the_corridor_opens(tmp_p
 
 
 def test_a_box_in_a_doorway_is_pushed_through_it_into_the_next_room():
-    """The door has 5 cm to spare on each side of the 1.2 m doorway: no sideways push opens it. The plan
+    """The door has 5 cm to spare on each side of the 1 m doorway: no sideways push opens it. The plan
     pushes it through into the next room (x > 3.1 + 0.3: wholly past the wall); in the world too,
     where the vehicle then drives to its goal."""
     s = load_scene(TEST_SCENES / "doorway_box.yaml")
