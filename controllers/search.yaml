@@ -15,3 +15,5 @@ modes_per_obstacle: 3          # [-] (intent, mode) candidates simulated per obs
 grid_m: 0.1                    # [m] presearch grid
 vehicle_speed_mps: 0.5         # [m/s] the vehicle's cruise speed (presearch travel cost)
 corridor_margin_m: 0.02        # [m] the goal: a corridor this much wider than W on each side (the vehicle's room)
+escape_step_m: 2.0             # [m] a push along a passage (out of a slot, down a corridor, through a door) goes at most this far
+escape_reach_m: 6.0            # [m] how far along a passage its way out is looked for

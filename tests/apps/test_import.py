@@ -338,3 +338,34 @@ def test_read_image_reads_16_bit_pgm(tmp_path):
     np.testing.assert_allclose(read_image(tmp_path / "m.pgm"), img.astype(float) / 65535)
     with pytest.raises(InputFileError):
         read_image(tmp_path / "missing.pgm")
+
+
+# --------------------------------------------------------------------------------------------- the office
+
+
+def test_office_yaml_is_what_the_importer_makes_of_the_floor_plan(tmp_path, repo_root):
+    """models/scenarios/office.yaml is `pichs import svg models/floorplans/office.svg` exactly."""
+    out = tmp_path / "office.yaml"
+    assert main(["import", "svg", str(repo_root / "models/floorplans/office.svg"), "-o", str(out)]) == 0
+    assert load_scene(out) == load_scene(repo_root / "models/scenarios/office.yaml")
+
+
+def test_pichs_plan_office_succeeds(tmp_path, repo_root, capsys):
+    """Two offices off a corridor, a box in each doorway, walls in pieces: `pichs plan` plans and
+    executes it (the world's 5 ms step), the vehicle reaches its goal without touching anything,
+    both doors are out of their doorways and the measured end state has the corridor by the
+    independent raster (the start had none)."""
+    import json
+
+    import raster_ref
+
+    f = repo_root / "models/scenarios/office.yaml"
+    out = tmp_path / "office.json"
+    assert main(["plan", str(f), "--quiet", "--json", str(out)]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["status"] == "success" and rep["vehicle_reached_goal"] and not rep["vehicle_touched"]
+    s = load_scene(f)
+    end = s.with_poses(rep["final_poses"])
+    for door in ("door_a", "door_b"):
+        assert math.dist(end.obstacle(door).pose[:2], s.obstacle(door).pose[:2]) > 0.5
+    assert not raster_ref.connected(s, s.vehicle.width) and raster_ref.connected(end, s.vehicle.width)

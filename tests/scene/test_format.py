@@ -198,7 +198,7 @@ def test_bad_arguments_are_one_line_exit_2(capsys):
     assert len(err) == 3 and all(e.startswith("error:") for e in err)
 
 
-@pytest.mark.parametrize("name", ["nominal.yaml", "dense30.yaml", "hardware_5x6.yaml"])
+@pytest.mark.parametrize("name", ["nominal.yaml", "dense30.yaml", "hardware_5x6.yaml", "office.yaml"])
 def test_curated_scenes_round_trip(tmp_path, name):
     s = load_scene(SCENARIOS / name)
     save_scene(s, tmp_path / name)
