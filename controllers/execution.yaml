@@ -12,9 +12,12 @@ gap_tol_m: 0.05                # [m] the gap "did not open" when this much short
 max_replans: 3                 # [-] replans in one run at most
 vehicle_dwell_s: 1.0           # [s] the vehicle's reference waits this long at each corner of its corridor
 drive_timeout_s: 120.0         # [s] the drive has failed this long after its reference ended
-drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
+drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists
+                               #     (at most search.yaml's corridor_margin_m: the goal guarantees no more),
 drive_margin_max_m: 0.25       # [m] ... and as wide as one exists up to this (room at the corners)
-park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor
+park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor (one that stopped within arrive_tol_m of that has parked)
+park_spots: 8                  # [-] parking spots tried per robot, nearest first, until one has a collision-free path
+park_replans: 2                # [-] parkings planned again (from where the robots stopped, to other spots) when one is still in the way
 adapt_stuck_fraction: 0.5      # [-] a pushed obstacle that moved less than this fraction of its predicted displacement ...
 adapt_mass_factor: 1.5         # [-] ... is believed this much heavier in the replans,
 adapt_max_factor: 3.0          # [-] ... up to this multiple of its modelled mass

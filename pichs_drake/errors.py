@@ -79,6 +79,11 @@ class UnreachableError(PichsError):
     exit_code = 3
 
 
+class ParkingError(UnreachableError):
+    """An idle robot cannot get clear of the vehicle's swept corridor (no free spot off it that a
+    collision-free path reaches): the vehicle must not be sent."""
+
+
 class InfeasibleModeError(PichsError):
     """No pushing mode exists for the requested intent (no usable contact)."""
 

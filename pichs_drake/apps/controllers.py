@@ -85,6 +85,7 @@ BOUNDS: dict[str, tuple[float | None, float | None, bool, bool]] = {
                                         "replan_dist_m", "replan_angle_rad", "drive_timeout_s")},
     "execution.adapt_stuck_fraction": _FRACTION,
     **{f"execution.{k}": (1.0, None, False, False) for k in ("adapt_mass_factor", "adapt_max_factor")},
+    "execution.park_spots": (1, None, False, False),
     "execution.mismatch": (0.0, 1.0, False, True),
     "execution.seed": (0, MAX_SEED, False, False),
     **{f"execution.hardware.{k}": _POS for k in settings(HardwareConfig)},
@@ -94,6 +95,10 @@ AT_LEAST = (
     ("transit.follow_max_speed_mps", "transit.speed_mps", "a follower capped below its paths' speed never keeps up"),
     ("transit.follow_max_speed_mps", "search.vehicle_speed_mps", "the follower drives the vehicle too"),
     ("execution.drive_margin_max_m", "execution.drive_margin_m", "the widest corridor the vehicle looks for"),
+    ("search.corridor_margin_m", "execution.drive_margin_m",
+     "the search's goal guarantees a corridor this much wider than W on each side, and the drive asks for no more"),
+    ("execution.park_clearance_m", "execution.arrive_tol_m", "a robot that stopped within arrive_tol_m of its "
+     "parking spot must be clear of the vehicle's corridor"),
     ("execution.adapt_max_factor", "execution.adapt_mass_factor", "the largest belief of a mass"),
 )
 

@@ -19,7 +19,9 @@ along the widest corridor there is to its goal disk. `ExecutionRunner` here buil
 around a back end (the simulated world, `SimulatedWorld`, or the LCM loop of `apps/hardware.py`:
 the same ports) and advances the Simulator until the SupervisorSystem is done; its only action on
 the world is to bring the vehicle to its start when the SupervisorSystem asks for it. Success:
-corridor open and the vehicle reached the goal without touching an obstacle.
+corridor open, the idle robots parked clear of the vehicle's corridor (a robot that cannot get
+clear ends the run before the vehicle moves), and the vehicle reached the goal without touching
+an obstacle or a robot.
 
 Plans come from the planner service (`planner_service.py`, a worker process), never from inside
 the update. How the world's time relates to the planner's is the back end's `waits_for_planner`:
@@ -75,6 +77,7 @@ class ExecResult:
     estop_at_s: float | None = None  # [s] when an e-stop latched (the run's clock), else None
     estop_reason: str = ""
     estop_phase: str = ""  # the supervisor's phase it interrupted
+    vehicle_touched_body: str = ""  # the first obstacle or robot the vehicle touched ("" without a touch)
 
 
 def perturbed(scene: Scene, mismatch: float, seed: int) -> Scene:
@@ -227,8 +230,10 @@ class ExecutionRunner:
         finally:
             if paced:
                 self.sim.set_target_realtime_rate(0.0)
+        tot = self.service.totals()
         self.service.close()
         return ExecResult(p.status, p.reason, self.ctx.get_time(), p.replans, list(p.executed),
                           {o.name: o.pose for o in obs.obstacles}, p.corridor_exists, p.reached, p.touched,
                           p.sims, list(p.snapshots), p.clearing_time_s, list(p.reasons), p.search,
-                          self.service.totals()["planning_wall_s"], p.estop_at_s, p.estop_reason, p.estop_phase)
+                          tot["planning_wall_s"], p.estop_at_s, p.estop_reason, p.estop_phase,
+                          p.touched_body)

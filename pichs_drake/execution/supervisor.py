@@ -24,10 +24,15 @@ Phases (`Progress.phase`):
             push_horizon_s), then settle (settle_s);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
             (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
-  park    - idle robots in the vehicle's swept corridor move aside;
+  park    - idle robots in the vehicle's swept corridor move aside (`plan_parking`); one still in
+            the way when they have stopped is parked again from where it stands, to another spot
+            (at most park_replans times); a robot that cannot get clear ends the run
+            (execution_failed, "parking: ...") and the vehicle is not sent;
   enter   - waits until the vehicle stands at its start (outside the room until then: the runner,
             `runner.ExecutionRunner`, brings it there; on hardware nobody drives a vehicle);
-  drive   - the vehicle follows the widest corridor to its goal disk; a touch is recorded;
+  drive   - the vehicle follows the widest corridor (at least min(drive_margin_m, the search's
+            corridor_margin_m) wider than W on each side: never more than the goal guaranteed) to
+            its goal disk; a touch of an obstacle or a robot ends the drive at once (execution_failed);
   done    - status and reason final.
 An e-stop (input `estop` latched: hardware) in any phase cancels the pending request and holds
 every robot (phase `estopped`, status estopped) for estop_hold_s, then done.
@@ -43,19 +48,21 @@ import numpy as np
 import shapely
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
+from scipy import ndimage
 
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
-from pichs_drake.errors import UnreachableError
+from pichs_drake.errors import ParkingError, UnreachableError
 from pichs_drake.evalsim.rules import (
     EvalSimConfig,
     PushMonitor,
     contact_held,
     reference_delay_s,
 )
+from pichs_drake.execution import reasons as rs
 from pichs_drake.execution.planner_service import PlannerService
 from pichs_drake.modes import contacts as ct
-from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
+from pichs_drake.modes.transit import TransitConfig, TransitPath, TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Robot, Scene
 from pichs_drake.search.plan import PushTask, SearchResult
@@ -81,9 +88,13 @@ class ExecConfig:
     max_replans: int = 3  # [-]
     vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
     drive_timeout_s: float = 120.0  # [s]
-    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists,
+    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists
+    # (at most the search's corridor_margin_m: the goal guarantees no more),
     drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
     park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
+    # (one that stopped within arrive_tol_m of that has parked)
+    park_spots: int = 8  # [-] parking spots tried per robot, nearest first, until one has a collision-free path
+    park_replans: int = 2  # [-] parkings planned again (from where the robots stopped, to other spots) when one is still in the way
     adapt_stuck_fraction: float = 0.5  # [-] a pushed obstacle that moved less than this fraction of its
     # predicted displacement is harder to push than the planner believes: ...
     adapt_mass_factor: float = 1.5  # [-] ... replans assume it this much heavier,
@@ -144,29 +155,91 @@ def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, aft
     return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass"
 
 
-def park_goals(obs: Scene, corridor: list[tuple[float, float]], clearance_m: float,
-               planner: TransitPlanner) -> dict[str, np.ndarray]:
-    """Where idle robots standing in the vehicle's swept corridor go: the nearest free 10 cm grid
-    cell at least (vehicle radius + robot radius + clearance_m) from the corridor's centre line,
-    clear of the other robots (where they stand and where they park)."""
+def drive_corridor(obs: Scene, cfg: ExecConfig, goal_margin_m: float):
+    """(margin [m], corridor query) the vehicle follows in `obs`: the widest corridor W + 2 margin
+    with lo <= margin <= drive_margin_max_m, lo = min(drive_margin_m, goal_margin_m) (the search's
+    goal guarantees a corridor goal_margin_m wider on each side, so the drive never asks for more);
+    when none is that wide, (0, the W-wide corridor query) (connected or not: a clearing that ended
+    closed is recorded, not driven)."""
+    margin, roomy = widest_corridor(obs, min(cfg.drive_margin_m, goal_margin_m), cfg.drive_margin_max_m)
+    if roomy is not None:
+        return margin, roomy
+    return 0.0, WCCG(obs).query(corridor=True)
+
+
+def in_the_way(obs: Scene, corridor: list[tuple[float, float]], margin_m: float) -> dict[str, float]:
+    """The robots of `obs` closer than (vehicle radius + their radius + margin_m) to the corridor's
+    centre line: {name: that distance [m]}, in the scene's robot order."""
     line = shapely.LineString(corridor)
     R = obs.vehicle.radius
+    out = {}
+    for r in obs.robots:
+        d = line.distance(shapely.Point(r.pose[:2]))
+        if d < R + r.radius + margin_m:
+            out[r.name] = d
+    return out
+
+
+def vehicle_touch(obs: Scene, c_W) -> str | None:
+    """The first obstacle or robot of `obs` that the vehicle's disk, centred at c_W, touches (its
+    footprint, a robot's disk of its radius), or None."""
+    R = obs.vehicle.radius
+    disk = shapely.Point(c_W).buffer(R, quad_segs=32)
+    for o in obs.obstacles:
+        if disk.distance(geo.footprint(o)) <= 0.0:
+            return o.name
+    for r in obs.robots:
+        if math.dist(c_W, r.pose[:2]) <= R + r.radius:
+            return r.name
+    return None
+
+
+def plan_parking(obs: Scene, corridor: list[tuple[float, float]], movers, clearance_m: float,
+                 transit: TransitConfig, spots: int = 8,
+                 avoid: tuple = ()) -> dict[str, TransitPath]:
+    """Paths that take the robots `movers` (names, in order) off the vehicle's swept corridor: each
+    to a free 10 cm grid cell at least (vehicle radius + robot radius + clearance_m) from its
+    centre line, clear of the other robots (where they stand, and where those before it park).
+    A robot tries the `spots` nearest cells, those in its own free-space component first (a free
+    pocket behind a fixed obstacle is near, but no path reaches it), until one has a collision-free
+    path; cells within 10 cm of an `avoid` entry (name, x, y) of that robot (a spot it did not
+    reach before) are not tried. Raises ParkingError naming the robot that cannot get clear."""
+    planner = TransitPlanner(obs, transit)
+    line = shapely.LineString(corridor)
+    R, m = obs.vehicle.radius, transit.margin_m
     X, Y = obs.workspace.size
     gx, gy = np.meshgrid(np.arange(0.1, X, 0.1), np.arange(0.1, Y, 0.1))
     cells = np.column_stack([gx.ravel(), gy.ravel()])
     off_line = shapely.distance(shapely.points(cells), line)
-    goals = {}
-    for r in obs.robots:
+    goals: dict[str, np.ndarray] = {}
+    paths: dict[str, TransitPath] = {}
+    for name in movers:
+        r = obs.robot(name)
         need = R + r.radius + clearance_m
-        if line.distance(shapely.Point(r.pose[:2])) >= need:
-            continue
-        others = [(np.array(q.pose[:2]), q.radius + planner.cfg.margin_m) for q in obs.robots if q.name != r.name]
-        others += [(g, r.radius + planner.cfg.margin_m) for g in goals.values()]  # (the others stand still or park)
-        ok = planner.clear(cells, r.radius + planner.cfg.margin_m, others) & (off_line >= need)
-        if ok.any():
-            cand = cells[ok]
-            goals[r.name] = cand[np.argmin(np.hypot(*(cand - np.array(r.pose[:2])).T))]
-    return goals
+        where = {q.name: np.asarray(goals.get(q.name, q.pose[:2]), float) for q in obs.robots if q.name != name}
+        free = planner.clear(cells, r.radius + m, [(c, obs.robot(k).radius + m) for k, c in where.items()])
+        labels, _ = ndimage.label(free.reshape(gx.shape))  # 4-connected free cells
+        labels = labels.ravel()
+        near = np.argsort(np.hypot(*(cells - np.array(r.pose[:2])).T))
+        own = next((labels[k] for k in near[:50] if labels[k]), 0)  # the component the robot stands in
+        ok = free & (off_line >= need)
+        for _, ax, ay in (a for a in avoid if a[0] == name):
+            ok &= np.hypot(cells[:, 0] - ax, cells[:, 1] - ay) > 0.1
+        cand = [k for k in near if ok[k]]
+        cand = sorted(cand, key=lambda k: labels[k] != own)[:spots]  # stable: nearest first within each group
+        others = [(c, obs.robot(k).radius) for k, c in where.items()]
+        for k in cand:
+            try:
+                paths[name] = planner.plan(name, cells[k], others)
+            except UnreachableError:
+                continue
+            goals[name] = cells[k]
+            break
+        else:
+            why = (f"no free spot {need:.2f} m from its centre line" if not cand else
+                   f"no collision-free path to any of the {len(cand)} nearest spots {need:.2f} m from its centre line")
+            raise ParkingError(f"{name} cannot get clear of the vehicle's corridor ({why})")
+    return paths
 
 
 PHASES = {"idle": "idle", "next": "executing", "transit": "executing", "push": "executing", "settle": "executing",
@@ -221,10 +294,14 @@ class Progress:
     status: str = ""  # success | execution_failed, once the clearing has ended
     reason: str = ""
     corridor: list | None = None  # the vehicle's
+    corridor_margin_m: float = 0.0  # [m] the vehicle's corridor is W + 2 this wide (0: only W, or none)
     corridor_exists: bool = False
     clearing_time_s: float = 0.0
+    park_plans: int = 0  # parkings planned
+    park_tried: tuple = ()  # (robot, x, y) of every parking spot sent
     reached: bool = False
     touched: bool = False
+    touched_body: str = ""  # the first obstacle or robot the vehicle touched
     estop_at_s: float | None = None  # [s] when the e-stop latched (the tick that saw it)
     estop_reason: str = ""  # the e-stop message's reason
     estop_phase: str = ""  # the phase it interrupted
@@ -347,7 +424,9 @@ class SupervisorSystem(LeafSystem):
             if not p.planned:
                 return self._request(p, obs, "plan")
             if p.replans >= cfg.max_replans:
-                return self._end(p, t, obs, "execution_failed", "the corridor is still closed", drive=False)
+                last = f" (last: {p.reasons[-1]})" if p.reasons else ""
+                return self._end(p, t, obs, "execution_failed",
+                                 f"{rs.CORRIDOR_CLOSED} after {p.replans} replans{last}", drive=False)
             p.replans += 1
             return self._request(p, obs, "replan")
         task = p.queue.pop(0)
@@ -358,7 +437,7 @@ class SupervisorSystem(LeafSystem):
         try:
             paths = plan_team_transit(obs, pre, self.push_cfg.transit)
         except UnreachableError as e:
-            p.task_ok, p.task_reason, p.phase = False, f"transit: {e}", "judge"
+            p.task_ok, p.task_reason, p.phase = False, f"{rs.TRANSIT}{e}", "judge"
             return
         p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
@@ -382,7 +461,8 @@ class SupervisorSystem(LeafSystem):
         else:
             p.sims += res.sim_calls
             if res.status not in OK_PLANS:
-                return self._end(p, t, obs, "execution_failed", f"replan: {res.status} ({res.reason})", drive=False)
+                return self._end(p, t, obs, "execution_failed", f"{rs.REPLAN_FAILED}{res.status} ({res.reason})",
+                                 drive=False)
         p.queue, p.phase = list(res.plan), "next"
 
     def _estop(self, p: Progress, t: float, poses: dict, e: EStop) -> None:
@@ -425,7 +505,7 @@ class SupervisorSystem(LeafSystem):
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
             p.paths = {}
-            p.task_ok, p.task_reason, p.phase = False, "transit: the robots did not arrive", "judge"
+            p.task_ok, p.task_reason, p.phase = False, f"{rs.TRANSIT}the robots did not arrive", "judge"
 
     def _push(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if t < p.until_s - 1e-6:
@@ -448,7 +528,7 @@ class SupervisorSystem(LeafSystem):
         task = p.task
         p.executed.append(task)
         p.snapshots.append(obs)
-        transit_failed = not p.task_ok and p.task_reason.startswith("transit")
+        transit_failed = not p.task_ok and p.task_reason.startswith(rs.TRANSIT)
         learned = None
         if not transit_failed:  # a push that never started says nothing about the obstacle's mass
             p.belief, learned = adapt_belief(self.scene, p.belief, task, p.before, obs, self.cfg)
@@ -491,32 +571,58 @@ class SupervisorSystem(LeafSystem):
         if not (drive and self.drive and p.corridor_exists and p.corridor):
             p.phase = "done"
             return
-        planner = TransitPlanner(obs, self.push_cfg.transit)
-        goals = park_goals(obs, p.corridor, self.cfg.park_clearance_m, planner)
-        p.phase = "enter"
-        if goals:
-            try:
-                paths = plan_team_transit(obs, goals, self.push_cfg.transit)
-            except UnreachableError:
-                return  # the vehicle may still pass; a touch would show in the drive
-            p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
-            p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
-            p.phase = "park"
+        if p.corridor_margin_m < self._drive_low_m() - 1e-9:  # (the goal held: there is one; never driven without)
+            p.status, p.phase = "execution_failed", "done"
+            p.reason = f"no corridor {self._drive_low_m():.2f} m wider than W on each side to drive"
+            return
+        self._send_parking(p, t, obs, in_the_way(obs, p.corridor, self.cfg.park_clearance_m))
+
+    def _drive_low_m(self) -> float:
+        """The least margin of the vehicle's corridor on each side [m]: drive_margin_m, but never more
+        than the search's goal guaranteed (corridor_margin_m)."""
+        return min(self.cfg.drive_margin_m, self._planner.cfg.corridor_margin_m)
 
     def _record_corridor(self, p: Progress, t: float, obs: Scene) -> None:
-        """The clearing ends at t: the vehicle's corridor in `obs` (the widest there is up to
-        drive_margin_max_m, to drive with room to spare), or none."""
+        """The clearing ends at t: the vehicle's corridor in `obs` (`drive_corridor`: the widest
+        there is up to drive_margin_max_m, to drive with room to spare), or none."""
         p.clearing_time_s = t
-        corridor = WCCG(obs).query(corridor=True)
-        if corridor.connected:
-            _, roomy = widest_corridor(obs, self.cfg.drive_margin_m, self.cfg.drive_margin_max_m)
-            if roomy is not None:
-                corridor = roomy
+        p.corridor_margin_m, corridor = drive_corridor(obs, self.cfg, self._planner.cfg.corridor_margin_m)
         p.corridor_exists, p.corridor = bool(corridor.connected), corridor.corridor
 
+    def _send_parking(self, p: Progress, t: float, obs: Scene, movers: dict) -> None:
+        """Send the robots `movers` (names) to parking spots (`plan_parking`, avoiding the spots
+        sent before): phase park, or enter when nobody is in the way; when one cannot get clear the
+        run fails with the reason and the vehicle stays where it is."""
+        if not movers:
+            p.phase = "enter"
+            return
+        try:
+            paths = plan_parking(obs, p.corridor, list(movers), self.cfg.park_clearance_m, self.push_cfg.transit,
+                                 self.cfg.park_spots, p.park_tried)
+        except ParkingError as e:
+            p.status, p.reason, p.phase = "execution_failed", f"{rs.PARKING}{e}", "done"
+            return
+        p.park_plans += 1
+        p.park_tried = p.park_tried + tuple((k, float(v.points[-1][0]), float(v.points[-1][1]))
+                                            for k, v in paths.items())
+        p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
+        p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
+        p.phase = "park"
+
     def _park(self, p: Progress, t: float, poses: dict, q_rob) -> None:
-        if paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m) or t >= p.until_s:
-            p.paths, p.phase = {}, "enter"
+        if not (paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m) or t >= p.until_s):
+            return
+        p.paths = {}
+        obs = self._observed(p, poses)
+        still = in_the_way(obs, p.corridor, self.cfg.park_clearance_m - self.cfg.arrive_tol_m)
+        if still and p.park_plans > self.cfg.park_replans:
+            name, d = next(iter(still.items()))
+            need = obs.vehicle.radius + obs.robot(name).radius + self.cfg.park_clearance_m
+            p.status, p.phase = "execution_failed", "done"
+            p.reason = (f"{rs.PARKING}{name} did not get clear of the vehicle's corridor ({d:.2f} m from its centre "
+                        f"line, {need:.2f} m needed) after {p.park_plans} parking plans")
+            return
+        self._send_parking(p, t, obs, still)  # from where they stopped, to spots not sent before
 
     def _enter(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         v = self.scene.vehicle
@@ -530,14 +636,16 @@ class SupervisorSystem(LeafSystem):
     def _drive(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         v = self.scene.vehicle
         c = poses[VEHICLE][:2]
-        disk = shapely.Point(c).buffer(v.radius, quad_segs=32)
-        obs = self._observed(p, poses)
-        if any(disk.distance(geo.footprint(o)) <= 0.0 for o in obs.obstacles):
-            p.touched = True
+        body = vehicle_touch(self._observed(p, poses), c)
+        if body is not None:  # the drive ends at the first touch: the vehicle stops where it is
+            p.touched, p.touched_body, p.paths, p.phase = True, body, {}, "done"
+            what = "a robot" if body in self._index else "an obstacle"
+            p.status, p.reason = "execution_failed", f"{rs.VEHICLE_TOUCHED}{what} ({body})"
+            return
         path = p.paths[self._index[VEHICLE]]
         p.reached = math.dist(c, v.goal) <= v.goal_radius and t >= path.end_time_s
         if p.reached or t >= p.until_s:
             p.paths, p.phase = {}, "done"
-            if not p.reached or p.touched:
-                p.status, p.reason = "execution_failed", ("the vehicle touched an obstacle" if p.touched
-                                                          else "the vehicle did not reach its goal")
+            if not p.reached:
+                p.status, p.reason = "execution_failed", rs.VEHICLE_NOT_ARRIVED
+

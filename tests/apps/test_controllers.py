@@ -111,6 +111,10 @@ BAD = [
     ("search.yaml", "  horizon_s: 8.0", "  horizon_s: 0", r"search.yaml: evalsim.horizon_s: must be .* \(0, inf\)"),
     ("search.yaml", "  guard_m: 0.05", "  guard_mm: 0.05", r"search.yaml: evalsim.guard_mm: unknown setting"),
     ("transit.yaml", "speed_mps: 0.5", "speed_mps: 0.9", r"transit.yaml: follow_max_speed_mps: must be at least"),
+    ("execution.yaml", "drive_margin_m: 0.02 ", "drive_margin_m: 0.05 ",
+     r"search.yaml: corridor_margin_m: must be at least execution.drive_margin_m \(0.05\): the search's goal"),
+    ("execution.yaml", "park_clearance_m: 0.05 ", "park_clearance_m: 0.01 ",
+     r"execution.yaml: park_clearance_m: must be at least execution.arrive_tol_m"),
     ("execution.yaml", "tick_s: 0.05", "", r"execution.yaml: tick_s: missing"),
     ("execution.yaml", "  stale_s: 0.25", "  stale_s: -1", r"execution.yaml: hardware.stale_s: must be"),
 ]

@@ -56,12 +56,12 @@ def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
     """r0 stands on the vehicle's line; the nearest cells off the swept corridor, on both sides,
     are where r1 and r2 stand (nominal-012 parked r0 onto r1: the team's transit failed and r0
     stayed in the vehicle's way). Its goal must be off the corridor by R + r + clearance and clear
-    of the others' disks."""
+    of the others' disks; only r0 is in the way, and only r0 moves."""
     import numpy as np
     import shapely
 
-    from pichs_drake.execution.supervisor import park_goals
-    from pichs_drake.modes.transit import TransitConfig, TransitPlanner
+    from pichs_drake.execution.supervisor import in_the_way, plan_parking
+    from pichs_drake.modes.transit import TransitConfig
     from pichs_drake.scene.model import Robot
 
     s = load_scene(SCENES / "already_clear.yaml")
@@ -73,9 +73,11 @@ def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
     from dataclasses import replace
     s = replace(s, robots=(Robot("r0", 0.18, (x_mid, y, 0.0)), Robot("r1", 0.18, blockers[0]),
                            Robot("r2", 0.18, blockers[1])))
-    goals = park_goals(s, line, 0.05, TransitPlanner(s, TransitConfig()))
-    assert set(goals) == {"r0"}
-    g = goals["r0"]
+    movers = in_the_way(s, line, 0.05)
+    assert list(movers) == ["r0"]
+    paths = plan_parking(s, line, movers, 0.05, TransitConfig())
+    assert set(paths) == {"r0"}
+    g = paths["r0"].points[-1]
     assert shapely.LineString(line).distance(shapely.Point(g)) >= need - 1e-9
     assert min(np.hypot(*(g - np.array(b[:2]))) for b in blockers) >= 2 * 0.18
 

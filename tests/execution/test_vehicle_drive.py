@@ -1,0 +1,165 @@
+"""The vehicle's drive does not touch: a robot touched is a failure like an obstacle touched, idle
+robots that cannot get clear of the corridor stop the run before the vehicle moves, parking spots
+that no path reaches are passed over, and the drive's corridor keeps the margin the goal guaranteed."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from conftest import TEST_SCENES
+
+from pichs_drake.execution.runner import ExecConfig, ExecutionRunner, SimulatedWorld
+from pichs_drake.scene.format import load_scene, parse_scene
+from pichs_drake.search.pichs import Pichs, SearchConfig
+
+R0 = "r0"
+
+
+class Watched:
+    """The runner's Simulator, recording the vehicle's and the robots' poses after each step."""
+
+    def __init__(self, ex):
+        self._ex, self._sim, self.poses = ex, ex.sim, []
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+    def AdvanceTo(self, t):  # noqa: N802
+        self._sim.AdvanceTo(t)
+        self.poses.append(self._ex.station.scene_at(self._ex.ctx).poses())
+
+
+def _closest_approach_m(ex, poses_seq) -> float:
+    """The least distance between the vehicle's disk and a robot's disk over the recorded poses [m]."""
+    R = ex.scene.vehicle.radius
+    return min(math.dist(q["vehicle"][:2], q[r.name][:2]) - R - r.radius for q in poses_seq for r in ex.scene.robots)
+
+
+def test_a_vehicle_that_touches_a_robot_is_not_a_success():
+    """The corridor is clear and nobody is in the way; mid-drive r0 is put on the corridor 0.8 m
+    ahead of the vehicle (it holds still there). The vehicle's disk touches it: the drive ends at
+    once with execution_failed, the robot named; the vehicle stops (it does not shove the robot
+    on to its goal, which a check of obstacle footprints alone would have let it do)."""
+    s = load_scene(TEST_SCENES / "already_clear.yaml")
+    planner = Pichs(s)
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, [])
+    while sup.progress(ex.ctx).phase != "drive" and ex.ctx.get_time() < 60.0:
+        if sup.progress(ex.ctx).phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
+    ex.sim.AdvanceTo(ex.ctx.get_time() + 2.0)
+    p = sup.progress(ex.ctx)
+    assert p.phase == "drive" and p.status == "success"
+    line = shapely.LineString(p.corridor)
+    v = ex.station.scene_at(ex.ctx).poses()["vehicle"]
+    ahead = line.interpolate(line.project(shapely.Point(v[:2])) + 0.8)
+    ex.station.set_poses(ex.ctx, {R0: (ahead.x, ahead.y, 0.0)})
+    assert ex.advance_until(lambda: sup.progress(ex.ctx).phase == "done", 60.0)
+    p = sup.progress(ex.ctx)
+    assert (p.status, p.reason) == ("execution_failed", "the vehicle touched a robot (r0)")
+    assert p.touched and p.touched_body == R0 and not p.reached
+    now = ex.station.scene_at(ex.ctx).poses()
+    assert math.dist(now["vehicle"][:2], s.vehicle.goal) > 1.0  # it stopped where it touched
+    ex.advance_until(lambda: False, 2.0)
+    later = ex.station.scene_at(ex.ctx).poses()
+    assert math.dist(later["vehicle"][:2], now["vehicle"][:2]) < 0.1 and math.dist(later[R0][:2], now[R0][:2]) < 0.1
+
+
+def test_robots_that_cannot_park_are_not_driven_into():
+    """narrow_hall: r0 stands 0.3 m from the vehicle's line and nowhere in the 1.2 m hall is 0.5 m
+    from it (nor beyond the line's ends). The run ends execution_failed with a parking reason naming r0, and over the whole
+    run the vehicle's disk never came within reach of the robot's (it never entered the room)."""
+    s = load_scene(TEST_SCENES / "narrow_hall.yaml")
+    planner = Pichs(s)
+    res = planner.plan()
+    assert res.status == "already_clear"
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    ex.sim = watched = Watched(ex)
+    out = ex.run(res)
+    assert out.status == "execution_failed" and out.reason.startswith("parking: r0 cannot get clear"), out.reason
+    assert out.corridor_exists and not out.vehicle_reached_goal and not out.vehicle_touched
+    assert watched.poses and _closest_approach_m(ex, watched.poses) > 0.5
+    assert max(q["vehicle"][0] for q in watched.poses) < 0.0  # outside the room all along
+
+
+def test_a_robot_that_stays_put_is_parked_again_elsewhere_then_the_run_fails():
+    """r0 on the vehicle's line, jammed in the world (a drive of 1 mN: it cannot move): its
+    parking times out, it is parked again from where it stands to another spot (park_replans
+    times), then the run ends execution_failed, 'did not get clear', the vehicle never sent."""
+    s = load_scene(TEST_SCENES / "already_clear.yaml")
+    s = replace(s, robots=(replace(s.robots[0], pose=(4.0, 2.05, 0.0)),))
+    cfg = ExecConfig(transit_timeout_s=2.0)
+
+    class Jammed(SimulatedWorld):
+        def __init__(self, scene, cfg):
+            weak = replace(scene, robots=tuple(replace(r, max_force=1e-3) for r in scene.robots))
+            super().__init__(weak, cfg)
+
+    planner = Pichs(s)
+    ex = ExecutionRunner(s, planner, cfg, backend=Jammed(s, cfg))
+    ex.sim = watched = Watched(ex)
+    out = ex.run(planner.plan())
+    p = ex.supervisor.progress(ex.ctx)
+    assert out.status == "execution_failed", out.reason
+    assert out.reason.startswith("parking: r0 did not get clear of the vehicle's corridor") and \
+        out.reason.endswith(f"after {cfg.park_replans + 1} parking plans"), out.reason
+    spots = [(x, y) for _, x, y in p.park_tried]
+    assert len(spots) == cfg.park_replans + 1 and min(math.dist(a, b) for a in spots for b in spots if a != b) > 0.1
+    assert max(q["vehicle"][0] for q in watched.poses) < 0.0 and _closest_approach_m(ex, watched.poses) > 0.5
+
+
+def test_a_parking_spot_that_no_path_reaches_is_passed_over():
+    """The free cells nearest to r0 off the corridor lie in a pocket closed by fixed walls (and the
+    room's wall): no path reaches them. plan_parking sends r0 to a reachable spot instead (outside
+    the pocket), off the line by R + r + clearance, though it tries only three spots."""
+    from pichs_drake.execution.supervisor import in_the_way, plan_parking
+    from pichs_drake.modes.transit import TransitConfig
+
+    s = parse_scene({
+        "name": "pocket", "workspace": {"size": [6.0, 3.0]},
+        "vehicle": {"width": 0.8, "start": [0.8, 1.5], "goal": [5.2, 1.5]},
+        "robots": [{"name": R0, "radius": 0.18, "pose": [3.0, 1.75, 0.0]}],
+        "obstacles": [
+            {"name": "left", "shape": "box", "size": [0.2, 1.05], "pose": [2.5, 2.475, 0.0], "movable": False},
+            {"name": "right", "shape": "box", "size": [0.2, 1.05], "pose": [3.5, 2.475, 0.0], "movable": False},
+            {"name": "sill", "shape": "box", "size": [0.8, 0.2], "pose": [3.0, 2.05, 0.0], "movable": False}]})
+    line = [tuple(s.vehicle.start), tuple(s.vehicle.goal)]
+    need = s.vehicle.radius + 0.18 + 0.05
+    movers = in_the_way(s, line, 0.05)
+    assert list(movers) == [R0]
+    # the nearest free spot off the corridor is in the pocket (x 2.6-3.4, y 2.15-3.0)
+    from pichs_drake.modes.transit import TransitPlanner
+
+    pl = TransitPlanner(s, TransitConfig())
+    gx, gy = np.meshgrid(np.arange(0.1, 6.0, 0.1), np.arange(0.1, 3.0, 0.1))
+    cells = np.column_stack([gx.ravel(), gy.ravel()])
+    ok = pl.clear(cells, 0.18 + 0.02) & (np.abs(cells[:, 1] - 1.5) >= need)
+    nearest = cells[ok][np.argmin(np.hypot(*(cells[ok] - (3.0, 1.75)).T))]
+    assert 2.6 < nearest[0] < 3.4 and nearest[1] > 2.15
+    paths = plan_parking(s, line, movers, 0.05, TransitConfig(), spots=3)
+    g = paths[R0].points[-1]
+    assert not (2.6 < g[0] < 3.4 and g[1] > 2.15)  # not in the pocket: the three nearest spots are
+    assert shapely.LineString(line).distance(shapely.Point(g)) >= need - 1e-9
+
+
+def test_the_drive_asks_for_no_more_margin_than_the_goal_guaranteed():
+    """A doorway 1.0 m wide for a 0.9 m vehicle: margin 0.05 m. The search's goal (margin 0.02)
+    holds. With drive_margin_m 0.08 (more than the goal guaranteed) the drive still follows a
+    corridor with at least the goal's margin, never the W-wide one that hugs the door posts."""
+    from pichs_drake.execution.supervisor import drive_corridor
+
+    s = parse_scene({
+        "name": "door", "workspace": {"size": [6.0, 3.0]},
+        "vehicle": {"width": 0.9, "start": [0.8, 1.5], "goal": [5.2, 1.5]},
+        "robots": [{"name": R0, "radius": 0.18, "pose": [0.4, 0.4, 0.0]}],
+        "obstacles": [
+            {"name": "lo", "shape": "box", "size": [0.2, 1.0], "pose": [3.0, 0.5, 0.0], "movable": False},
+            {"name": "hi", "shape": "box", "size": [0.2, 1.0], "pose": [3.0, 2.5, 0.0], "movable": False}]})
+    goal_margin = SearchConfig().corridor_margin_m
+    assert Pichs(s).goal_wccg(s).query(corridor=False).connected
+    margin, q = drive_corridor(s, ExecConfig(drive_margin_m=0.08), goal_margin)
+    assert goal_margin <= margin <= 0.05 + 1e-9 and q.connected
+    posts = shapely.union_all([shapely.box(2.9, 0.0, 3.1, 1.0), shapely.box(2.9, 2.0, 3.1, 3.0)])
+    assert shapely.LineString(q.corridor).distance(posts) >= s.vehicle.radius + goal_margin - 1e-6
