@@ -146,7 +146,7 @@ def _summary(scene, rep: dict) -> str:
     if rep.get("execution_time_s"):
         s += f"; vehicle {'reached its goal' if rep['vehicle_reached_goal'] else 'did not reach its goal'}"
         if rep.get("vehicle_touched"):
-            s += " (touched an obstacle)"
+            s += f" (touched {rep.get('vehicle_touched_body') or 'an obstacle'})"
     return s
 
 

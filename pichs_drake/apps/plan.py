@@ -3,10 +3,11 @@
 The JSON report (`plan_report`) has the fields the command line promises (status,
 planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
 final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
-vehicle_touched, corridor_exists; after an execution clearing_time_s, replan_reasons, executed,
-execution_reason)."""
+vehicle_touched, corridor_exists, replan_time_s; after an execution clearing_time_s,
+replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s)."""
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -67,7 +68,8 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
            "expansions": res.expansions, "visited": res.visited, "replans": 0,
            "mode_solves": res.mode_solves, "table_hits": res.table_hits,
            "plan": [t.to_json() for t in res.plan], "final_poses": _poses(res.state.obstacles),
-           "vehicle_reached_goal": False, "vehicle_touched": False, "corridor_exists": res.status == "already_clear"}
+           "vehicle_reached_goal": False, "vehicle_touched": False, "corridor_exists": res.status == "already_clear",
+           "replan_time_s": 0.0}
     if ex is not None:
         rep.update({
             "status": res.status if (ex.status == "success" and res.status == "already_clear") else ex.status,
@@ -77,7 +79,8 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
             "executed": [t.to_json() for t in ex.executed], "execution_reason": ex.reason,
             "final_poses": {k: list(map(float, v)) for k, v in ex.final_poses.items()},
             "vehicle_reached_goal": ex.vehicle_reached_goal, "vehicle_touched": ex.vehicle_touched,
-            "corridor_exists": ex.corridor_exists})
+            "vehicle_touched_body": ex.vehicle_touched_body, "corridor_exists": ex.corridor_exists,
+            "replan_time_s": round(ex.replan_time_s, 3)})
     if final_poses is not None:
         rep["final_poses"] = {k: list(map(float, v)) for k, v in final_poses.items()}
     if controllers is not None:
@@ -86,9 +89,16 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
 
 
 def run_plan(scene: Scene, opt: RunOptions, progress=None, written: list | None = None) -> dict:
-    """The whole pipeline on one scene; returns the report (a JSON-ready dict). Each file it
-    writes (figures, recording) is appended to `written`, if given."""
-    written = [] if written is None else written
+    """The whole pipeline on one scene; returns the report (a JSON-ready dict, with `wall_time_s`
+    [s]: the whole run's wall time, planning, execution, replans and the files written). Each file
+    it writes (figures, recording) is appended to `written`, if given."""
+    t0 = time.perf_counter()
+    rep = _run_plan(scene, opt, progress, [] if written is None else written)
+    rep["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    return rep
+
+
+def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
     if opt.method not in PLANNERS:
         raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
     cs = opt.controllers

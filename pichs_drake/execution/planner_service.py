@@ -116,17 +116,22 @@ class PlannerService:
 
     def totals(self) -> dict:
         """Over every request so far (the running one as far as it has got): expansions, sim_calls,
-        planning_wall_s [s] (submission to result or cancel), and whether one is pending."""
+        planning_wall_s [s] (submission to result or cancel), replan_wall_s [s] (the same over the
+        replans alone: the wall time the loop waited for, or ran on without, a replan), and
+        whether one is pending."""
         self._receive()
-        now, exp, sims, wall = time.perf_counter(), 0, 0, 0.0
+        now, exp, sims, wall, replan = time.perf_counter(), 0, 0, 0.0, 0.0
         for r in self._requests.values():
             if r.result is not None:
                 exp, sims = exp + r.result.expansions, sims + r.result.sim_calls
             else:
                 exp, sims = exp + int(r.progress.get("expansions", 0)), sims + int(r.progress.get("sim_calls", 0))
-            wall += r.wall_s if r.wall_s is not None else now - r.submitted_s
+            w = r.wall_s if r.wall_s is not None else now - r.submitted_s
+            wall += w
+            replan += w if r.kind == "replan" else 0.0
         pending = any(not r.done and not r.cancelled for r in self._requests.values())
-        return {"expansions": exp, "sim_calls": sims, "planning_wall_s": wall, "pending": pending}
+        return {"expansions": exp, "sim_calls": sims, "planning_wall_s": wall, "replan_wall_s": replan,
+                "pending": pending}
 
     def close(self, wait: bool = True) -> None:
         """Cancel what is pending and end the worker: it finishes its rollout batch first, and

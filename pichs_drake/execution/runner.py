@@ -74,6 +74,7 @@ class ExecResult:
     replan_reasons: list[str] = field(default_factory=list)  # why each replan happened
     search: SearchResult | None = None  # the first plan, when the supervisor asked for it (`run(None)`)
     planning_wall_s: float = 0.0  # [s] wall time of the planner service's requests (replans; the first plan with run(None))
+    replan_time_s: float = 0.0  # [s] wall time of the replans alone (submission to result: waited for, or run on without)
     estop_at_s: float | None = None  # [s] when an e-stop latched (the run's clock), else None
     estop_reason: str = ""
     estop_phase: str = ""  # the supervisor's phase it interrupted
@@ -235,5 +236,5 @@ class ExecutionRunner:
         return ExecResult(p.status, p.reason, self.ctx.get_time(), p.replans, list(p.executed),
                           {o.name: o.pose for o in obs.obstacles}, p.corridor_exists, p.reached, p.touched,
                           p.sims, list(p.snapshots), p.clearing_time_s, list(p.reasons), p.search,
-                          tot["planning_wall_s"], p.estop_at_s, p.estop_reason, p.estop_phase,
+                          tot["planning_wall_s"], tot["replan_wall_s"], p.estop_at_s, p.estop_reason, p.estop_phase,
                           p.touched_body)

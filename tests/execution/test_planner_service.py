@@ -3,6 +3,7 @@ request id; a cancelled search stops between rollouts."""
 import multiprocessing as mp
 import time
 
+import pytest
 from conftest import TEST_SCENES
 
 from pichs_drake.execution.planner_service import PlannerService
@@ -60,3 +61,28 @@ def test_a_cancelled_request_stops_and_the_next_one_is_served():
     waiting = PlannerService(Pichs(s), wait=True)
     assert waiting.result(waiting.submit(s, s)).status == "success"
     waiting.close()
+
+
+
+def test_replan_wall_time_counts_the_replans_alone_while_the_loop_runs_on():
+    """With a world that does not wait (hardware): a first plan, then a replan, each at least 0.5 s
+    of search, picked up by a polling loop. replan_wall_s counts the replan alone, from its
+    submission to its pick-up (while it is pending, as far as it has got); planning_wall_s both."""
+    from conftest import slow_planner
+
+    s = load_scene(TEST_SCENES / "one_box.yaml")
+    svc = PlannerService(slow_planner(s, 0.5), wait=False)
+    rid = svc.submit(s, s, "plan")
+    while svc.result(rid) is None:
+        time.sleep(0.01)
+    first = svc.totals()
+    assert first["replan_wall_s"] == 0.0 and first["planning_wall_s"] >= 0.5
+    rid = svc.submit(s, s, "replan")
+    time.sleep(0.2)
+    assert 0.15 <= svc.totals()["replan_wall_s"] < 0.5
+    while svc.result(rid) is None:
+        time.sleep(0.01)
+    tot = svc.totals()
+    assert tot["replan_wall_s"] >= 0.5 and tot["planning_wall_s"] == pytest.approx(
+        first["planning_wall_s"] + tot["replan_wall_s"])
+    svc.close()
