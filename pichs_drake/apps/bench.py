@@ -3,7 +3,8 @@
 Each job plans (time limit per job) and executes in the same world (`apps.plan.run_plan`), so the
 success definition, the W-clearance criterion, the contact model and the execution world are the
 same for all. Jobs run on any `concurrent.futures`-style executor: a local process pool by default,
-a Dask cluster with `--executor dask --scheduler ADDRESS`.
+a Dask cluster with `--executor dask --scheduler ADDRESS`. Every run that is not a success gets
+a named cause (`failure_class`: the `failure` column, counted per class in table.md).
 """
 from __future__ import annotations
 
@@ -11,18 +12,29 @@ import csv
 import io
 import json
 import math
+import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pichs_drake.apps.generate import generate
 from pichs_drake.errors import InputError
+from pichs_drake.execution import reasons as rs
 from pichs_drake.files import atomic_write
 
 SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardware")
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
            "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
-           "clearing_time_s", "controllers", "controllers_hash")
+           "clearing_time_s", "controllers", "controllers_hash", "replan_time_s", "wall_time_s", "failure",
+           "failure_reason")
+# The causes of a run that is not a success (the `failure` column; "" for a success):
+#   planning_budget  the search ran out of time or simulation calls (budget_exhausted)
+#   no_candidate     no validated push opens the way: infeasible, the search space exhausted
+#   corridor_closed  execution: the corridor closed and the replans did not reopen it
+#   vehicle_touched  the vehicle's disk touched an obstacle or a robot
+#   robot_stuck      a transit (the replans' last cause) or a parking that failed
+#   other            anything else (an e-stop, a crash, the vehicle short of its goal): see failure_reason
+FAILURES = ("planning_budget", "no_candidate", "corridor_closed", "vehicle_touched", "robot_stuck", "other")
 # method -> RunOptions overrides
 METHODS = {
     "pichs": {},
@@ -92,11 +104,36 @@ def parse_methods(text: str) -> list[str]:
     return names
 
 
+def failure_class(status: str, reason: str) -> str:
+    """The named cause of a run from its status and reason (`FAILURES`; "" for success and
+    already_clear). The search's statuses name their class; an execution_failed run is classed by
+    the beginning of the supervisor's reason (`execution.reasons`), a closed corridor as
+    robot_stuck when the replans' last cause was a transit that failed."""
+    if status in ("success", "already_clear"):
+        return ""
+    if status == "budget_exhausted":
+        return "planning_budget"
+    if status == "infeasible":
+        return "no_candidate"
+    if status == "execution_failed":
+        if reason.startswith(rs.VEHICLE_TOUCHED):
+            return "vehicle_touched"
+        if reason.startswith(rs.PARKING):
+            return "robot_stuck"
+        if reason.startswith(rs.CORRIDOR_CLOSED):
+            last = reason.partition("(last: ")[2]
+            return "robot_stuck" if last.partition(": ")[2].startswith(rs.TRANSIT) else "corridor_closed"
+        if reason.startswith(rs.REPLAN_FAILED):
+            return "corridor_closed"
+    return "other"
+
+
 def run_job(job: Job) -> dict:
     """Plan and execute one job; a row of results.csv (never raises for a failed run)."""
     from pichs_drake.apps.controllers import ControllerSet
     from pichs_drake.apps.plan import RunOptions, run_plan
 
+    t0 = time.perf_counter()
     scene = job.scene()
     cs = job.controllers or ControllerSet.load()
     row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
@@ -109,9 +146,12 @@ def run_job(job: Job) -> dict:
     except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep
         rep = {"status": f"error: {type(e).__name__}: {e}"[:200], "planning_time_s": math.nan,
                "execution_time_s": math.nan, "sim_calls": 0, "pushes": 0, "expansions": 0, "visited": 0,
-               "replans": 0, "vehicle_reached_goal": False}
+               "replans": 0, "vehicle_reached_goal": False, "replan_time_s": math.nan,
+               "wall_time_s": round(time.perf_counter() - t0, 3)}
     row.update({k: rep.get(k) for k in COLUMNS if k in rep and k not in row})  # the job's own fields stay
     row["success"] = rep["status"] in ("success", "already_clear")
+    row["failure"] = failure_class(rep["status"], rep.get("execution_reason") or rep.get("reason") or "")
+    row["failure_reason"] = (rep.get("execution_reason") or rep.get("reason") or rep["status"]) if row["failure"] else ""
     return row
 
 

@@ -1,12 +1,17 @@
 """Tables and plots of a `pichs bench` sweep: Table I of the paper (success with a 95 % Wilson
 interval, median planning and execution time, sim calls, pushes) with the paper's row beside
-ours, success against obstacle count, and planning-time distributions per method."""
+ours, the failures by cause, success against obstacle count, and planning-time distributions per
+method."""
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
 import numpy as np
+
+from pichs_drake.apps.bench import FAILURES, failure_class
+
+OTHER_LISTED = 20  # the reasons of at most this many runs classed `other` are listed under the table
 
 # Table I of the paper (nominal suite), and the longer version's figures where they exist
 PAPER = {
@@ -55,6 +60,34 @@ def table_md(rows: list[dict], title: str, with_paper: bool = True) -> str:
             p = PAPER[m]
             out.append(f"| *{m}, paper* | *{100 * p['success']:.1f} %* | *{p['planning_time_s']:g}* | "
                        f"*{p['execution_time_s']:g}* | *{p['sim_calls']:g}* | *{p['pushes']:g}* | *40* |")
+    return "\n".join(out) + "\n\n" + failures_md(rows)
+
+
+def row_failure(r: dict) -> str:
+    """A row's failure class: its `failure` column, or for a row without one (a journal of an
+    earlier version) the class its status alone gives; "" for a success."""
+    if r.get("success") in (True, "True"):
+        return ""
+    return r.get("failure") or failure_class(str(r.get("status", "")), "") or "other"
+
+
+def failures_md(rows: list[dict]) -> str:
+    """Every run that is not a success counted by its cause (`bench.FAILURES`), one row per
+    method, then the reasons of the runs classed `other` (at most OTHER_LISTED)."""
+    out = ["#### failures by cause", "", "| method | " + " | ".join(FAILURES) + " | failed |",
+           "|---|" + "---|" * (len(FAILURES) + 1)]
+    others = []
+    for m in dict.fromkeys(r["method"] for r in rows):
+        rs = [r for r in rows if r["method"] == m]
+        classes = [row_failure(r) for r in rs]
+        counts = [classes.count(c) for c in FAILURES]
+        out.append(f"| {m} | " + " | ".join(map(str, counts)) + f" | {sum(counts)} of {len(rs)} |")
+        others += [f"- {m}, {r.get('scene', '?')}: {r.get('failure_reason') or r.get('status', '')}"
+                   for r, c in zip(rs, classes) if c == "other"]
+    if others:
+        out += ["", "other:"] + others[:OTHER_LISTED]
+        if len(others) > OTHER_LISTED:
+            out.append(f"- ... and {len(others) - OTHER_LISTED} more (results.csv, column failure_reason)")
     return "\n".join(out) + "\n"
 
 

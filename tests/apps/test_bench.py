@@ -1,4 +1,4 @@
-"""`pichs bench`: jobs, tables and a sweep on a Dask LocalCluster (loopback) equal to a local one."""
+"""`pichs bench`: jobs, tables (with the failures by cause, `failure_class`) and a sweep on a Dask LocalCluster (loopback) equal to a local one."""
 import csv
 import json
 
@@ -96,4 +96,79 @@ def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
             assert r["vehicle_reached_goal"] == "True" and float(r["execution_time_s"]) > 0, r
         if r["method"] == "rec-namo":
             assert r["sim_calls"] == "0"
-    assert (tmp_path / "table.md").read_text().count("| pichs") >= 1
+        assert (r["failure"] == "") == (r["success"] == "True") and r["failure"] in ("", *bench.FAILURES), r
+        assert (r["failure_reason"] != "") == (r["failure"] != ""), r
+        assert float(r["wall_time_s"]) >= float(r["planning_time_s"]) and float(r["replan_time_s"]) >= 0.0, r
+    table = (tmp_path / "table.md").read_text()
+    assert table.count("| pichs") >= 1 and "#### failures by cause" in table
+
+
+CLASSES = [  # (status, reason as the search or the supervisor gives it, class)
+    ("success", "corridor open", ""),
+    ("already_clear", "the corridor exists", ""),
+    ("budget_exhausted", "time limit", "planning_budget"),
+    ("budget_exhausted", "simulation budget", "planning_budget"),
+    ("infeasible", "no validated push opens the way (search space exhausted)", "no_candidate"),
+    ("infeasible", "fixed obstacles or walls block every corridor", "no_candidate"),
+    ("execution_failed", "the corridor is still closed after 3 replans (last: after door: door is 1.13 m from its "
+                         "predicted pose)", "corridor_closed"),
+    ("execution_failed", "the corridor is still closed after 1 replans (last: after o2: transit: r0: no "
+                         "collision-free path to (1.000, 2.000))", "robot_stuck"),
+    ("execution_failed", "replan: budget_exhausted (time limit)", "corridor_closed"),
+    ("execution_failed", "the vehicle touched a robot (r0)", "vehicle_touched"),
+    ("execution_failed", "the vehicle touched an obstacle (o3)", "vehicle_touched"),
+    ("execution_failed", "parking: r0 cannot get clear of the vehicle's corridor (no free spot)", "robot_stuck"),
+    ("execution_failed", "the vehicle did not reach its goal", "other"),
+    ("estopped", "e-stop: operator", "other"),
+    ("error: RuntimeError: boom", "", "other"),
+]
+
+
+@pytest.mark.parametrize("status,reason,cls", CLASSES, ids=[f"{c[0][:16]}-{c[2] or 'ok'}" for c in CLASSES])
+def test_failure_class_of_a_status_and_reason(status, reason, cls):
+    assert bench.failure_class(status, reason) == cls
+    assert cls == "" or cls in bench.FAILURES
+
+
+def test_failure_class_of_a_budget_exhausted_run():
+    """A nominal job with a 0.05 s time limit runs out of it: planning_budget, the search's reason
+    with it; no replan, and the run's wall time recorded."""
+    row = bench.run_job(bench.Job("nominal", 0, "pichs", 0.05))
+    assert row["status"] == "budget_exhausted" and not row["success"]
+    assert (row["failure"], row["failure_reason"]) == ("planning_budget", "time limit")
+    assert row["replan_time_s"] == 0.0 and row["wall_time_s"] > 0.0
+
+
+def test_failure_class_of_execution_failed_runs():
+    """Two runs that fail in the execution, classed from the reasons the supervisor gave: one_box in
+    a world 90 % off (the door hardly moves; three replans do not open the corridor):
+    corridor_closed; narrow_hall (r0 cannot get out of the vehicle's way): robot_stuck."""
+    from conftest import TEST_SCENES
+
+    from pichs_drake.apps.plan import RunOptions, run_plan
+    from pichs_drake.scene.format import load_scene
+
+    rep = run_plan(load_scene(TEST_SCENES / "one_box.yaml"), RunOptions(mismatch=0.9, seed=5))
+    assert rep["status"] == "execution_failed" and rep["replans"] == 3 and rep["replan_time_s"] > 0.0
+    assert bench.failure_class(rep["status"], rep["execution_reason"]) == "corridor_closed", rep["execution_reason"]
+    rep = run_plan(load_scene(TEST_SCENES / "narrow_hall.yaml"), RunOptions())
+    assert rep["status"] == "execution_failed" and not rep["vehicle_touched"]
+    assert bench.failure_class(rep["status"], rep["execution_reason"]) == "robot_stuck", rep["execution_reason"]
+
+
+def test_table_counts_the_failures_by_class():
+    """table.md's failure table: one count per class and method, the `other` runs' reasons listed;
+    a row of an older journal (no failure column) is classed by its status."""
+    def row(m, scene, status, failure, reason=""):
+        return {"method": m, "scene": scene, "success": failure == "", "status": status, "failure": failure,
+                "failure_reason": reason, "planning_time_s": 1.0, "execution_time_s": 1.0, "sim_calls": 1, "pushes": 1}
+
+    rows = [row("pichs", "a", "success", ""), row("pichs", "b", "budget_exhausted", "planning_budget", "time limit"),
+            row("pichs", "c", "execution_failed", "vehicle_touched", "the vehicle touched a robot (r0)"),
+            row("pichs", "d", "estopped", "other", "e-stop: operator"), row("rec-namo", "a", "infeasible", "")]
+    del rows[-1]["failure"]
+    rows[-1]["success"] = False
+    t = table_md(rows, "x")
+    assert "| method | planning_budget | no_candidate | corridor_closed | vehicle_touched | robot_stuck | other | failed |" in t
+    assert "| pichs | 1 | 0 | 0 | 1 | 0 | 1 | 3 of 4 |" in t and "| rec-namo | 0 | 1 | 0 | 0 | 0 | 0 | 1 of 1 |" in t
+    assert "- pichs, d: e-stop: operator" in t and "vehicle touched a robot" not in t
