@@ -29,6 +29,17 @@ class Watched:
         self.poses.append(self._ex.station.scene_at(self._ex.ctx).poses())
 
 
+def _hall(width_m: float, r0_xy, **walls):
+    """A 6 x 3 m room, the vehicle (width_m) from (0.8, 1.5) to (5.2, 1.5), r0 (0.18 m) at r0_xy, and
+    fixed boxes name=(size, centre)."""
+    return parse_scene({
+        "name": "hall", "workspace": {"size": [6.0, 3.0]},
+        "vehicle": {"width": width_m, "start": [0.8, 1.5], "goal": [5.2, 1.5]},
+        "robots": [{"name": R0, "radius": 0.18, "pose": [*r0_xy, 0.0]}],
+        "obstacles": [{"name": k, "shape": "box", "size": size, "pose": [*xy, 0.0], "movable": False}
+                      for k, (size, xy) in walls.items()]})
+
+
 def _closest_approach_m(ex, poses_seq) -> float:
     """The least distance between the vehicle's disk and a robot's disk over the recorded poses [m]."""
     R = ex.scene.vehicle.radius
@@ -117,14 +128,8 @@ def test_a_parking_spot_that_no_path_reaches_is_passed_over():
     from pichs_drake.execution.supervisor import in_the_way, plan_parking
     from pichs_drake.modes.transit import TransitConfig
 
-    s = parse_scene({
-        "name": "pocket", "workspace": {"size": [6.0, 3.0]},
-        "vehicle": {"width": 0.8, "start": [0.8, 1.5], "goal": [5.2, 1.5]},
-        "robots": [{"name": R0, "radius": 0.18, "pose": [3.0, 1.75, 0.0]}],
-        "obstacles": [
-            {"name": "left", "shape": "box", "size": [0.2, 1.05], "pose": [2.5, 2.475, 0.0], "movable": False},
-            {"name": "right", "shape": "box", "size": [0.2, 1.05], "pose": [3.5, 2.475, 0.0], "movable": False},
-            {"name": "sill", "shape": "box", "size": [0.8, 0.2], "pose": [3.0, 2.05, 0.0], "movable": False}]})
+    s = _hall(0.8, (3.0, 1.75), left=([0.2, 1.05], [2.5, 2.475]), right=([0.2, 1.05], [3.5, 2.475]),
+              sill=([0.8, 0.2], [3.0, 2.05]))
     line = [tuple(s.vehicle.start), tuple(s.vehicle.goal)]
     need = s.vehicle.radius + 0.18 + 0.05
     movers = in_the_way(s, line, 0.05)
@@ -150,13 +155,7 @@ def test_the_drive_asks_for_no_more_margin_than_the_goal_guaranteed():
     corridor with at least the goal's margin, never the W-wide one that hugs the door posts."""
     from pichs_drake.execution.supervisor import drive_corridor
 
-    s = parse_scene({
-        "name": "door", "workspace": {"size": [6.0, 3.0]},
-        "vehicle": {"width": 0.9, "start": [0.8, 1.5], "goal": [5.2, 1.5]},
-        "robots": [{"name": R0, "radius": 0.18, "pose": [0.4, 0.4, 0.0]}],
-        "obstacles": [
-            {"name": "lo", "shape": "box", "size": [0.2, 1.0], "pose": [3.0, 0.5, 0.0], "movable": False},
-            {"name": "hi", "shape": "box", "size": [0.2, 1.0], "pose": [3.0, 2.5, 0.0], "movable": False}]})
+    s = _hall(0.9, (0.4, 0.4), lo=([0.2, 1.0], [3.0, 0.5]), hi=([0.2, 1.0], [3.0, 2.5]))
     goal_margin = SearchConfig().corridor_margin_m
     assert Pichs(s).goal_wccg(s).query(corridor=False).connected
     margin, q = drive_corridor(s, ExecConfig(drive_margin_m=0.08), goal_margin)
