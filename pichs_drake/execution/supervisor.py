@@ -575,7 +575,12 @@ class SupervisorSystem(LeafSystem):
             p.status, p.phase = "execution_failed", "done"
             p.reason = f"no corridor {self._drive_low_m():.2f} m wider than W on each side to drive"
             return
-        self._send_parking(p, t, obs, in_the_way(obs, p.corridor, self.cfg.park_clearance_m))
+        self._send_parking(p, t, obs, self._in_the_way(p, obs))
+
+    def _in_the_way(self, p: Progress, obs: Scene) -> dict[str, float]:
+        """The robots to park (`in_the_way`): nearer the corridor's centre line than R + r +
+        park_clearance_m, less arrive_tol_m (a robot that stopped that near its spot has parked)."""
+        return in_the_way(obs, p.corridor, self.cfg.park_clearance_m - self.cfg.arrive_tol_m)
 
     def _drive_low_m(self) -> float:
         """The least margin of the vehicle's corridor on each side [m]: drive_margin_m, but never more
@@ -614,7 +619,7 @@ class SupervisorSystem(LeafSystem):
             return
         p.paths = {}
         obs = self._observed(p, poses)
-        still = in_the_way(obs, p.corridor, self.cfg.park_clearance_m - self.cfg.arrive_tol_m)
+        still = self._in_the_way(p, obs)
         if still and p.park_plans > self.cfg.park_replans:
             name, d = next(iter(still.items()))
             need = obs.vehicle.radius + obs.robot(name).radius + self.cfg.park_clearance_m
