@@ -6,3 +6,5 @@ speed_mps: 0.5               # [m/s] transit speed (authors' configuration)
 check_step_m: 0.01           # [m] spacing of exact checks along shortcuts
 follow_gain_per_s: 3.0       # [1/s] the follower's proportional correction toward its path
 follow_max_speed_mps: 0.6    # [m/s] the follower's command cap (at least speed_mps and the vehicle's speed: room to catch up)
+concurrent_clearance_m: 0.05  # [m] robots moving at the same time keep their radii + margin_m + this apart (tracking error)
+schedule_step_s: 0.25        # [s] a robot's start in its team's schedule is looked for on this grid of delays

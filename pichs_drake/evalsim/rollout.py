@@ -4,8 +4,8 @@
 `rollout(...)` restores a clean context, so the same inputs give the same outputs. A rollout:
 
 1. transit: every pushing robot needs a collision-free path to its pre-contact pose, avoiding the
-   other robots (plan_team_transit: one after another); none -> failure before any simulation.
-   The paths' times count in dT. The rollout then starts the
+   other robots (plan_team_transit: robots whose ways do not cross move at the same time); none ->
+   failure before any simulation. The team's transit time (to its last arrival) counts in dT. The rollout then starts the
    robots at their pre-contact poses: transit is planned clear of every obstacle, so it cannot change
    the obstacles' physics (the execution drives it in the simulation);
 2. push: the controller pushes the obstacle along the intent until the target gap reaches W plus the
@@ -44,7 +44,7 @@ from pichs_drake.evalsim.rules import (
 )
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.solve import Mode
-from pichs_drake.modes.transit import TransitPlanner, plan_team_transit
+from pichs_drake.modes.transit import TransitPlanner, plan_team_transit, team_time_s
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene import kernels as kn
@@ -212,7 +212,7 @@ class EvalSim:
         cfg = self.cfg
         o = sc.obstacle(obstacle)
         before = geo.gap_width(sc, gap)
-        transit_s = sum(p.time_s for p in paths.values())  # the robots move one after another
+        transit_s = team_time_s(paths)  # to the team's last arrival
         start = sc.with_poses({k: (float(v[0]), float(v[1]), 0.0) for k, v in pre.items()})
         live = _Live(self, start, o, contacts, np.asarray(twist_W, float), rig, on_context)
 

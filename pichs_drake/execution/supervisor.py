@@ -19,7 +19,8 @@ Phases (`Progress.phase`):
             queue, or ask for a plan (the first one), or a replan from the observed state when it is
             empty (at most max_replans times);
   planning - waits for the planner's result, robots held; a plan picked up starts at the next tick;
-  transit - the robots follow paths planned from the observed poses, one after another;
+  transit - the robots follow paths planned from the observed poses, on their team schedule (robots whose
+            ways do not cross move at the same time);
   push    - the same controller and stop rules as EvalSim (evalsim.rules.PushMonitor every chunk_s, up to
             push_horizon_s), then settle (settle_s);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
@@ -439,7 +440,7 @@ class SupervisorSystem(LeafSystem):
         except UnreachableError as e:
             p.task_ok, p.task_reason, p.phase = False, f"{rs.TRANSIT}{e}", "judge"
             return
-        p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
+        p.paths = self._timed(paths, self.push_cfg.transit.speed_mps, t)
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
         p.phase = "transit"
 
@@ -481,12 +482,16 @@ class SupervisorSystem(LeafSystem):
         if t >= p.until_s - 1e-6:
             p.phase = "done"
 
-    def _timed(self, paths: dict[str, np.ndarray], speed_mps: float, t: float) -> dict:
-        """Robots' waypoint paths timed one after another from t."""
+    def _timed(self, paths: dict, speed_mps: float, t: float) -> dict:
+        """Robots' paths timed from t: by their team schedule (TransitPath.start_s), or one after
+        another (waypoint arrays, or paths without a schedule)."""
         out = {}
-        for name, pts in paths.items():
-            out[self._index[name]] = tp = timed_path(pts, speed_mps, t)
-            t = tp.end_time_s
+        t_next = t
+        for name, path in paths.items():
+            pts = path.points if isinstance(path, TransitPath) else path
+            start = getattr(path, "start_s", None)
+            out[self._index[name]] = tp = timed_path(pts, speed_mps, t_next if start is None else t + start)
+            t_next = max(t_next, tp.end_time_s)
         return out
 
     def _transit(self, p: Progress, t: float, poses: dict, q_rob) -> None:

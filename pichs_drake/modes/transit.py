@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -33,16 +33,37 @@ class TransitConfig:
     follow_gain_per_s: float = 3.0  # [1/s] the transit follower's correction toward its path (robots, the vehicle)
     follow_max_speed_mps: float = 0.6  # [m/s] the follower's command cap: above speed_mps and the vehicle's speed,
     # so a robot or the vehicle that lags its path catches up
+    concurrent_clearance_m: float = 0.05  # [m] robots moving at the same time keep their radii plus margin_m plus
+    # this apart along their timed paths (room for the followers' tracking error)
+    schedule_step_s: float = 0.25  # [s] a robot's start is looked for on this grid of delays
 
 
 @dataclass(frozen=True)
 class TransitPath:
-    """A planned transit for one robot: its waypoints (k, 2) [m], path length [m] and travel time [s]."""
+    """A planned transit for one robot: its waypoints (k, 2) [m], path length [m], travel time [s]
+    and, in a team's schedule, its start after the team's transit begins."""
 
     robot: str
     points: np.ndarray  # (k, 2) waypoints, start to goal [m]
     length_m: float
     time_s: float
+    start_s: float | None = None  # [s] when it starts in its team's schedule (None: after the one before it)
+
+    def at(self, t_s: np.ndarray) -> np.ndarray:
+        """Positions (m, 2) at times t_s after the team's start, moving at constant speed from
+        start_s (at its first waypoint before, at its last after)."""
+        P = self.points
+        s = np.clip((np.asarray(t_s, float) - (self.start_s or 0.0)) / max(self.time_s, 1e-12), 0.0, 1.0) * self.length_m
+        seg = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(P, axis=0).T))])
+        return np.column_stack([np.interp(s, seg, P[:, 0]), np.interp(s, seg, P[:, 1])])
+
+
+def team_time_s(paths: dict[str, TransitPath]) -> float:
+    """How long a team's transit takes: to the last arrival of its schedule, or the sum of the
+    paths' times when they move one after another."""
+    if paths and all(p.start_s is not None for p in paths.values()):
+        return max(p.start_s + p.time_s for p in paths.values())
+    return sum(p.time_s for p in paths.values())
 
 
 class TransitPlanner:
@@ -184,20 +205,61 @@ class TransitPlanner:
 
 def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: TransitConfig | None = None,
                       planner: TransitPlanner | None = None) -> dict[str, TransitPath]:
-    """Paths for several robots, one after another: each avoids the final poses of those already
-    moved and the current poses of the others (a prioritised scheme: the robots move in sequence,
-    so the team's transit time is the sum of the paths' times). The robots go in the order of
-    `goals`; when one cannot pass (a robot already at its goal in a narrow doorway blocks the next),
-    in the other orders of `team_orders`. The result's order is the order they move in. Raises
-    UnreachableError (the first order's) when no order works."""
+    """Paths for several robots and when each starts. The paths are prioritised: each avoids the
+    final poses of those planned before it and the current poses of the others, so moving them one
+    after another is always collision-free. The robots go in the order of `goals`; when one cannot
+    pass (a robot already at its goal in a narrow doorway blocks the next), in the other orders of
+    `team_orders`. Then each starts as early as its timed path stays clear of the robots scheduled
+    before it (`schedule_team`): robots whose ways do not cross move at the same time. The
+    result's order is the planning order. Raises UnreachableError (the first order's) when no
+    order works."""
     planner = planner or TransitPlanner(scene, cfg)
     first: UnreachableError | None = None
     for order in team_orders(list(goals)):
         try:
-            return _team_in_order(scene, goals, order, planner)
+            paths = _team_in_order(scene, goals, order, planner)
         except UnreachableError as e:
             first = first or e
+            continue
+        return schedule_team(scene, paths, planner.cfg)
     raise first  # type: ignore[misc]
+
+
+def schedule_team(scene: Scene, paths: dict[str, TransitPath], cfg: TransitConfig) -> dict[str, TransitPath]:
+    """The paths (in planning order) with start times: each robot starts at the earliest delay on a
+    `schedule_step_s` grid at which its timed path stays clear of every robot scheduled before it,
+    and at the latest when all of those have arrived (always clear: its path avoids their final
+    poses). Clear: r_i + r_j + margin_m apart whenever one of the two moves, and
+    concurrent_clearance_m more while both move (positions sampled every 2 cm of travel, with
+    that much slack)."""
+    out: dict[str, TransitPath] = {}
+    radius = {r.name: r.radius for r in scene.robots}
+    dt = 0.02 / max(cfg.speed_mps, 1e-6)  # [s] 2 cm of travel between samples
+    for name, p in paths.items():
+        last = max((q.start_s + q.time_s for q in out.values()), default=0.0)
+        start = last
+        for k in range(int(math.floor(last / cfg.schedule_step_s)) + 1):
+            tau = k * cfg.schedule_step_s
+            if tau >= last:
+                break
+            cand = replace(p, start_s=tau)
+            if all(_apart(cand, q, radius[name] + radius[q.robot] + cfg.margin_m, cfg.concurrent_clearance_m, dt)
+                   for q in out.values()):
+                start = tau
+                break
+        out[name] = replace(p, start_s=start)
+    return out
+
+
+def _apart(a: TransitPath, b: TransitPath, d_m: float, extra_m: float, dt_s: float) -> bool:
+    """Whether two timed paths keep d_m apart at every sample where one of them moves, and
+    d_m + extra_m where both do (plus the sampling slack: each may be 1 cm off between samples)."""
+    t = np.arange(min(a.start_s, b.start_s), max(a.start_s + a.time_s, b.start_s + b.time_s) + dt_s, dt_s)
+    moving_a = (t >= a.start_s) & (t <= a.start_s + a.time_s)
+    moving_b = (t >= b.start_s) & (t <= b.start_s + b.time_s)
+    need = d_m + 0.02 + np.where(moving_a & moving_b, extra_m, 0.0)
+    gap = np.hypot(*(a.at(t) - b.at(t)).T)
+    return bool((gap >= need)[moving_a | moving_b].all())
 
 
 def team_orders(names: list[str]) -> list[list[str]]:

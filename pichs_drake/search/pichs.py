@@ -54,12 +54,16 @@ from pichs_drake.search.push_out import push_out
 from pichs_drake.wccg.graph import WCCG, FrontierGap
 
 
+SKIPPED = "skipped: it failed before from the same local situation"  # a failure memo hit (not simulated)
+
+
 @dataclass
 class SearchConfig:
     """controllers/search.yaml"""
 
     time_limit_s: float = 100.0  # [s] planning budget (wall time)
-    max_sim_calls: int = 200  # [-] simulation budget (EvalSim rollouts)
+    max_sim_calls: int = 5000  # [-] simulation budget (EvalSim rollouts): far above what the time limit
+    # allows (0.1-0.3 s a rollout), so the time limit is the budget, as in the paper
     gaps_per_node: int = 8  # [-] ranked frontier gaps a node may expand (best first, one per pop)
     alpha_s_per_J: float = 0.02  # [s/J] weight of effort in the cost: chi' = chi + dT + alpha dJ
     heuristic_weight: float = 4.0  # [-] f = chi + weight * min_g Cost(g) (1: the paper's; more dives deeper sooner)
@@ -67,7 +71,7 @@ class SearchConfig:
     mode_table: bool = True  # [-] reuse modes through a ModeTable
     pose_res_m: float = 0.05  # [m] states closer than this (and pose_res_rad) are the same state
     pose_res_rad: float = 0.1  # [rad]
-    max_depth: int = 10  # [-] pushes in one plan at most
+    max_depth: int = 24  # [-] pushes in one plan at most (clutter of 30-45 obstacles takes 10-15)
     rollouts_per_round: int = 2  # [-] candidates rolled out side by side in each round of an expansion (read in
     # order: the plan depends on this, not on the machine)
     workers: int = 0  # [-] processes that run a round's rollouts (this one and workers - 1 forked ones); 0: one per core
@@ -75,6 +79,9 @@ class SearchConfig:
     grid_m: float = 0.1  # [m] presearch grid
     vehicle_speed_mps: float = 0.4  # [m/s] the vehicle's cruise speed: its drive in the execution, and the
     # presearch's travel cost
+    failure_memo_m: float = 1.0  # [m] a push that failed (simulated) is not simulated again from a node where the
+    # pushed obstacle, every movable obstacle and idle robot within this of it, the mode and the intent are
+    # the same (poses to 0.1 mm): the same local situation (0: always simulate)
     corridor_margin_m: float = 0.02  # [m] the goal: a corridor this much wider than W on each side
     # (room to spare for the vehicle's drive; one exactly W wide is touched by a disk of diameter W;
     # less where the vehicle's start or goal disk has less room than that: `goal_width`)
@@ -208,6 +215,7 @@ class Pichs:
         root = state or self.scene
         sims = expansions = 0
         self._mode_solves = 0
+        self._failed: dict = {}  # _local_key -> trace index of the simulated failure
         hits0 = self.table.hits if self.table is not None else 0
 
         def done(status, node_plan, st, reason="", ranked=()):
@@ -296,8 +304,18 @@ class Pichs:
         used = 0
         while True:
             per_round = self.cfg.rollouts_per_round
+            for ln in lanes:  # a lane's next candidates that failed before from the same local situation: skipped
+                while not ln.done and (before := self._failed.get(self._local_key(node.state, ln.name, ln.cands[ln.k]),
+                                                                  None)) is not None:
+                    it, _, robots, other, _ = ln.cands[ln.k]
+                    trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                                  "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                                  "success": False, "reason": f"{SKIPPED} (trace {before})",
+                                  "simulated": False, "child": None, "spare": False})
+                    ln.k += 1
             jobs = [(ln, ln.cands[ln.k + j]) for j in range(per_round) for ln in lanes
-                    if not ln.done and ln.k + j < len(ln.cands)][:per_round]
+                    if not ln.done and ln.k + j < len(ln.cands)]
+            jobs = jobs[:per_round]
             if not jobs:
                 return used, False
             if over_budget(used):
@@ -305,16 +323,41 @@ class Pichs:
             results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples, c[4], route)
                                 for ln, c in jobs])
             used += sum(r.simulated for r in results)
-            for (ln, (it, _, robots, other, _)), r in zip(jobs, results):
+            for (ln, c), r in zip(jobs, results):
+                it, _, robots, other, _ = c
                 spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
                 trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
                               "obstacle": ln.name, "intent": it.label, "robots": list(robots),
                               "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
                               "spare": spare})
+                key = self._local_key(node.state, ln.name, c) if r.simulated and not r.success else None
+                if key is not None:
+                    self._failed.setdefault(key, len(trace) - 1)
                 if not spare:
                     ln.k += 1
                     if r.success:
                         ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
+
+    def _local_key(self, state: Scene, name: str, cand) -> tuple | None:
+        """What a rollout of candidate `cand` for obstacle `name` depends on near it (the failure
+        memo's key; None when the memo is off): the candidate (intent, mode, robots, goal), and the
+        poses (to 0.1 mm, 0.1 mrad) of the obstacle, of every movable obstacle within
+        failure_memo_m of it and of every robot there that does not push."""
+        R = self.cfg.failure_memo_m
+        if R <= 0:
+            return None
+        it, mode, robots, other, escape = cand
+        sa, cen, bound, index = gb.scene_arrays(state)
+        i = index[name]
+        d = np.hypot(*(cen - cen[i]).T) - bound - bound[i]  # bounding circles: a superset of those within R
+        near = tuple(sorted((q.name, *np.round(q.pose, 4).tolist()) for q, di in zip(state.obstacles, d)
+                            if q.movable and di <= R))
+        idle = tuple(sorted((r.name, *np.round(r.pose[:2], 4).tolist()) for r in state.robots
+                            if r.name not in robots and math.hypot(r.pose[0] - cen[i, 0], r.pose[1] - cen[i, 1])
+                            <= R + bound[i] + r.radius))
+        return (name, other, it.label, tuple(np.round(it.twist_W, 6).tolist()), tuple(robots),
+                tuple(np.round(np.asarray(mode.points_B, float), 5).ravel().tolist()),
+                None if escape is None else repr(escape), near, idle)
 
     def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
                     samples: np.ndarray | None, escape: Escape | None = None, route=None) -> EvalResult:

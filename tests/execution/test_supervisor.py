@@ -176,3 +176,33 @@ def test_the_loop_runs_on_while_the_planner_works_when_the_world_does_not_wait()
     assert moved < 1e-3
     assert res.status == "success" and res.search is not None and res.search.status == "success"
     assert res.planning_wall_s >= 2.0 and res.execution_time_s > planning[-1][0]
+
+
+def test_robots_transiting_at_the_same_time_keep_their_radii_plus_the_margin_apart():
+    """Two robots come from opposite corners to push one box: they transit at the same time (both
+    moving for more than a second), and over the simulated trajectories (every 20 ms of the 5 ms
+    world) they are never closer than their radii plus the transit margin."""
+    from pichs_drake.modes.transit import TransitConfig
+
+    s = load_scene(TEST_SCENES / "slot_two_robots.yaml")
+    planner = Pichs(s)
+    res = planner.plan()
+    assert res.status == "success" and set(res.plan[0].robots) == {"r0", "r1"}
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, res.plan)
+    worst, both_s, prev = math.inf, 0.0, None
+    while sup.progress(ex.ctx).phase != "done" and ex.ctx.get_time() < 200.0:
+        phase = sup.progress(ex.ctx).phase
+        if phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.02, 9))
+        q = ex.station.scene_at(ex.ctx).poses()
+        if phase == "transit" and prev is not None:
+            if all(math.dist(q[r][:2], prev[r][:2]) > 0.002 for r in ("r0", "r1")):
+                both_s += 0.02
+            worst = min(worst, math.dist(q["r0"][:2], q["r1"][:2]) - s.robot("r0").radius - s.robot("r1").radius)
+        prev = q
+    assert sup.progress(ex.ctx).status == "success"
+    assert both_s > 1.0
+    assert worst >= TransitConfig().margin_m

@@ -145,3 +145,67 @@ def test_only_contacts_the_team_can_travel_to_are_offered():
     # two robots abreast need their disks and the transit margin apart
     c = np.array([[0.0, 0.0], [0.37, 0.0], [0.0, 0.39]])
     assert ct.overlapping_pairs(c, 0.18) == [(0, 1)]
+
+
+def _closest_while_moving(scene, paths, dt=0.001):
+    """Least distance between two robots' disks (minus radii) at any instant where one of them
+    moves along its timed path, sampled every millisecond (an independent check of the schedule)."""
+    from itertools import combinations
+
+    worst = np.inf
+    for a, b in combinations(paths.values(), 2):
+        t = np.arange(0.0, max(a.start_s + a.time_s, b.start_s + b.time_s) + dt, dt)
+        moving = ((t >= a.start_s) & (t <= a.start_s + a.time_s)) | ((t >= b.start_s) & (t <= b.start_s + b.time_s))
+        d = np.hypot(*(a.at(t) - b.at(t)).T) - scene.robot(a.robot).radius - scene.robot(b.robot).radius
+        worst = min(worst, float(d[moving].min()))
+    return worst
+
+
+def test_robots_whose_ways_do_not_cross_move_at_the_same_time():
+    """Two robots, each going straight to its own side of the room: both start at once and the
+    team's transit takes the longer path's time, not the sum."""
+    from pichs_drake.modes.transit import team_time_s
+
+    robots = [{"name": "r0", "radius": 0.18, "pose": [0.5, 0.5, 0.0]},
+              {"name": "r1", "radius": 0.18, "pose": [0.5, 3.5, 0.0]}]
+    s = scene_with([], robots)
+    paths = plan_team_transit(s, {"r0": (5.0, 0.5), "r1": (5.0, 3.5)})
+    assert paths["r0"].start_s == 0.0 and paths["r1"].start_s == 0.0
+    assert team_time_s(paths) == pytest.approx(max(p.time_s for p in paths.values()))
+    assert team_time_s(paths) < 0.6 * sum(p.time_s for p in paths.values())
+
+
+def test_robots_whose_ways_cross_wait_their_turn_and_stay_apart():
+    """Two robots swap sides of the room (their straight ways cross in the middle): the second
+    starts later, and at every millisecond of either's motion they are at least their radii plus
+    the transit margin apart; so also for random teams of 2-4 robots in a room with boxes."""
+    robots = [{"name": "r0", "radius": 0.18, "pose": [0.5, 0.5, 0.0]},
+              {"name": "r1", "radius": 0.18, "pose": [5.0, 3.5, 0.0]}]
+    s = scene_with([], robots)
+    cfg = TransitConfig()
+    paths = plan_team_transit(s, {"r0": (5.0, 3.0), "r1": (0.5, 1.0)}, cfg)
+    assert max(p.start_s for p in paths.values()) > 0.0
+    assert _closest_while_moving(s, paths) >= cfg.margin_m
+    rng = np.random.default_rng(7)
+    checked = 0
+    concurrent = 0
+    for trial in range(40):
+        n = int(rng.integers(2, 5))
+        obstacles = [{"name": f"b{i}", "shape": "box", "size": [0.5, 0.5],
+                      "pose": [float(rng.uniform(1.5, 4.5)), float(rng.uniform(1.0, 3.0)), 0.0]} for i in range(2)]
+        starts = [(0.4 + 1.3 * i, 0.4) for i in range(n)]
+        robots = [{"name": f"r{i}", "radius": 0.18, "pose": [x, y, 0.0]} for i, (x, y) in enumerate(starts)]
+        try:
+            s = scene_with(obstacles, robots)
+        except Exception:  # an obstacle on a robot: not a valid scene
+            continue
+        goals = {f"r{i}": (float(rng.uniform(0.4, 5.6)), float(rng.uniform(3.0, 3.6))) for i in range(n)}
+        try:
+            paths = plan_team_transit(s, goals, cfg)
+        except UnreachableError:
+            continue
+        checked += 1
+        spans = [(p.start_s, p.start_s + p.time_s) for p in paths.values()]
+        concurrent += any(min(a[1], b[1]) - max(a[0], b[0]) > 0.1 for i, a in enumerate(spans) for b in spans[i + 1:])
+        assert _closest_while_moving(s, paths) >= cfg.margin_m - 1e-9, trial
+    assert checked >= 15 and concurrent >= 5

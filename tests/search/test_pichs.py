@@ -324,3 +324,35 @@ def WCCG_connected(scene) -> bool:
     from pichs_drake.wccg.graph import WCCG
 
     return WCCG(scene).query(corridor=False).connected
+
+
+def test_the_failure_memo_keys_what_a_push_meets_and_nothing_else():
+    """A failed push is not simulated again from a state where the pushed obstacle, the movable
+    obstacles and the idle robots within failure_memo_m of it are where they were: its key ignores
+    an obstacle 3 m away being moved, changes when a neighbour moves by 1 mm or an idle robot comes
+    near, and the memo can be switched off."""
+    from pichs_drake.scene import geometry as geo
+    from pichs_drake.wccg.graph import WCCG
+
+    s = load_scene(TEST_SCENES.parent.parent / "models" / "scenarios" / "nominal.yaml")
+    planner = Pichs(s)
+    g = next(g for g in WCCG(s).query(corridor=False).frontier_gaps if g.movable)
+    name = g.movable[0]
+    cand = planner._candidates(s, name, g, None)[0]
+    key = planner._local_key(s, name, cand)
+    o = s.obstacle(name)
+    fp = geo.footprint(o)
+    dist = {q.name: fp.distance(geo.footprint(q)) for q in s.obstacles if q.movable and q.name != name}
+    far = max(dist, key=dist.get)
+    near = min(dist, key=dist.get)
+    assert dist[far] > 1.5 and dist[near] < 1.0
+    x, y, t = s.obstacle(far).pose
+    assert planner._local_key(s.with_poses({far: (x + 0.05, y, t)}), name, cand) == key
+    x, y, t = s.obstacle(near).pose
+    assert planner._local_key(s.with_poses({near: (x + 0.001, y, t)}), name, cand) != key
+    idle = next(r.name for r in s.robots if r.name not in cand[2]) if len(s.robots) > len(cand[2]) else None
+    if idle is not None:
+        close = (o.pose[0], o.pose[1] + 0.9, 0.0)
+        assert planner._local_key(s.with_poses({idle: close}), name, cand) != key
+    off = Pichs(s, SearchConfig(failure_memo_m=0.0))
+    assert off._local_key(s, name, cand) is None
