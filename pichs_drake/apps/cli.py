@@ -204,9 +204,22 @@ def _status_exit(scene, rep: dict) -> int:
     return 3
 
 
+def _run_with_progress(scene, opt, quiet: bool):
+    """run_plan with the progress line (closed however it ends); (report, files written)."""
+    from pichs_drake.apps.plan import run_plan
+
+    prog = _Progress(quiet)
+    written: list = []
+    try:
+        rep = run_plan(scene, opt, progress=prog, written=written)
+    finally:
+        prog.close()
+    return rep, written
+
+
 def cmd_plan(args) -> int:
     """`pichs plan`: plan (and by default execute) on a scene; exit 0 on an OK status, 3 otherwise."""
-    from pichs_drake.apps.plan import RunOptions, run_plan
+    from pichs_drake.apps.plan import RunOptions
     from pichs_drake.search.baselines import PLANNERS
 
     if args.method not in PLANNERS:
@@ -218,12 +231,7 @@ def cmd_plan(args) -> int:
                      mode_table=False if args.no_mode_table else None, time_limit_s=args.time_limit, seed=args.seed,
                      execute=not args.no_execute, mismatch=args.mismatch, html=args.html, figures=args.figures,
                      controllers=controllers(args))
-    prog = _Progress(args.quiet)
-    written: list = []
-    try:
-        rep = run_plan(scene, opt, progress=prog, written=written)
-    finally:
-        prog.close()
+    rep, written = _run_with_progress(scene, opt, args.quiet)
     print(_summary(scene, rep))
     return _write_report(scene, rep, args.json, written)
 
@@ -356,7 +364,7 @@ def cmd_replay(args) -> int:
 
 def cmd_demo(args) -> int:
     """`pichs demo`: plan, execute and drive the vehicle on a scene, writing recording, figures, summary to --out."""
-    from pichs_drake.apps.plan import RunOptions, run_plan
+    from pichs_drake.apps.plan import RunOptions
 
     scene_file = args.scene or _default_scene()
     check_outputs(inputs=[scene_file], folders=[(args.out, DEMO_NAMES)])
@@ -364,12 +372,7 @@ def cmd_demo(args) -> int:
     out = Path(args.out)
     opt = RunOptions(html=None if args.no_html else str(out / "demo.html"), figures=str(out),
                      controllers=controllers(args))
-    prog = _Progress(args.quiet)
-    written: list = []
-    try:
-        rep = run_plan(scene, opt, progress=prog, written=written)
-    finally:
-        prog.close()
+    rep, written = _run_with_progress(scene, opt, args.quiet)
     if out / "snapshots.png" in written:
         written.append(atomic_write(out / "demo.png", (out / "snapshots.png").read_bytes()))
     written.append(atomic_write(out / "summary.json", json.dumps(rep, indent=1)))
