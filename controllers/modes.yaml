@@ -8,6 +8,7 @@ neighbour_angle_deg: 20.0           # [deg] how far the neighbours turn the desi
 spacing_m: 0.1                      # [m] contact candidates along the boundary
 max_candidates: 100                 # [-] on one obstacle
 solver_candidates: 16               # [-] candidates given to the exact selection
+fewest_robots: true                 # [-] a mode uses the fewest robots that balance the push as well as the whole team can
 standoff_m: 0.03                    # [m] robot pre-contact gap (EvalSim and the execution place the robots by it)
 push_speed_mps: 0.3                 # [m/s] speed of the intents (the pushes' reference)
 intent_rotation_radps: 0.25         # [rad/s] rotation of the turning intents

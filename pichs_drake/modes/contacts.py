@@ -3,6 +3,7 @@ reach and use for an intended motion."""
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -123,6 +124,27 @@ def reachable_mask(scene: Scene, o: Obstacle, cand: Candidates, robot_radius: fl
     if ok.any():
         ok[ok] = planner_for(scene).reachable(c_W[ok], robot_radius + margin_m)
     return ok
+
+
+def reach_groups(scene: Scene, o: Obstacle, cand: Candidates, team: list[str], robot_radius: float,
+                 standoff_m: float, margin_m: float = TRANSIT_MARGIN_M) -> tuple[tuple[tuple[int, ...], int], ...]:
+    """Which robots of `team` can travel to which candidates, as the selection's capacity rows:
+    (candidate indices, k) for each free-space component (`TransitPlanner.components`) of the
+    candidates' pre-contact disks that only k < len(team) robots of the team start in (k = 0 for
+    none, or a disk that fits nowhere). A set of contacts within every row's k has an assignment of
+    distinct robots that can get there, and only such a set (the components partition both); empty
+    when the whole team shares the candidates' one component."""
+    planner = planner_for(scene)
+    r = robot_radius + margin_m
+    labels = planner.components(precontact_centres_W(o, cand, robot_radius, standoff_m), r)
+    at = planner.robot_components(r)
+    count = Counter(at[name] for name in team)
+    out = []
+    for label in sorted(set(labels.tolist())):
+        k = count.get(label, 0) if label else 0
+        if k < len(team):
+            out.append((tuple(np.nonzero(labels == label)[0].tolist()), k))
+    return tuple(out)
 
 
 def useful_mask(cand: Candidates, v_B: np.ndarray, tol: float = 1e-9) -> np.ndarray:

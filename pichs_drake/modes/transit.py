@@ -57,7 +57,8 @@ class TransitPlanner:
         nx, ny = int(X / h), int(Y / h)
         self._gx, self._gy = np.meshgrid((np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * h)
         self._free: dict[float, np.ndarray] = {}  # radius -> grid cells clear of the room and obstacles
-        self._reach: dict[float, tuple] = {}  # radius -> (free cells' labels, the robots' labels)
+        self._reach: dict[float, tuple] = {}  # radius -> (free cells' labels, {robot: its label})
+        self._dist: dict[str, np.ndarray] = {}  # robot -> grid path length [m] from its start to every cell
 
     def clear(self, pts: np.ndarray, radius: float, others: list[tuple[np.ndarray, float]] = ()) -> np.ndarray:
         """Whether a disk of `radius` fits at each point (room, obstacles, other robots' disks)."""
@@ -106,33 +107,80 @@ class TransitPlanner:
         that some robot of the scene can travel to: the point's free grid cell (the nearest within
         two cells) is connected, 8-neighbour, to a robot's. The other robots are not obstacles
         here; the team's transit decides the order (plan_team_transit)."""
+        starts = set(self.robot_components(radius).values()) - {0}
+        return np.isin(self.components(pts, radius), list(starts))
+
+    def components(self, pts: np.ndarray, radius: float) -> np.ndarray:
+        """The free-space component (a label > 0) of a robot disk of `radius` [m] (margin
+        included) at each point, 0 where there is no free cell within two cells: two points with
+        one label are joined by free space; a robot reaches the points of its own component
+        (`robot_components`)."""
+        labels = self._labels(radius)[0]
+        return self._labels_near(labels, pts)
+
+    def robot_components(self, radius: float) -> dict[str, int]:
+        """{robot: the component of its start (0: none)} for a disk of `radius` [m] (margin included)."""
+        return self._labels(radius)[1]
+
+    def _labels(self, radius: float) -> tuple[np.ndarray, dict[str, int]]:
         if radius not in self._reach:
             free = self._grid_free(radius, ())
             labels, _ = ndimage.label(free, structure=np.ones((3, 3), bool))
-            starts = {self._label_near(labels, r.pose[:2]) for r in self.scene.robots}
-            self._reach[radius] = (labels, starts - {0})
-        labels, starts = self._reach[radius]
-        P = np.atleast_2d(np.asarray(pts, float))
-        return np.array([self._label_near(labels, p) in starts for p in P], dtype=bool)
+            at = self._labels_near(labels, [r.pose[:2] for r in self.scene.robots])
+            self._reach[radius] = (labels, {r.name: int(k) for r, k in zip(self.scene.robots, at)})
+        return self._reach[radius]
 
-    def _label_near(self, labels: np.ndarray, p) -> int:
-        """The label of the free cell nearest to point p within two cells (0: none)."""
+    def transit_length(self, robot: str, goal_xy) -> float:
+        """How far `robot` travels to `goal_xy` [m] among the obstacles (not the other robots): the
+        straight segment when it is clear (exactly as `plan` checks it), else the grid's shortest
+        path from the robot's cell to the goal's plus the two end legs (an upper bound of the
+        planned path, which `plan` then shortcuts); inf when the goal is not free or not connected.
+        One Dijkstra per robot and scene, kept (a mode's assignment asks about every contact)."""
+        rob = self.scene.robot(robot)
+        r = rob.radius + self.cfg.margin_m
+        a, b = np.asarray(rob.pose[:2], float), np.asarray(goal_xy, float)
+        if not self.clear(b[None], r)[0]:
+            return math.inf
+        if self.segment_clear(a, b, r):
+            return float(np.linalg.norm(b - a))
+        if robot not in self._dist:
+            free = self._grid_free(r, ())
+            try:
+                start = self._end_cell(a, self._start_radius(a, r, (), robot), free, (), robot)
+            except UnreachableError:
+                start = None
+            d = np.full(free.size, np.inf) if start is None else \
+                dijkstra(self._graph(free), directed=False, indices=start) + float(np.hypot(
+                    self._gx.flat[start] - a[0], self._gy.flat[start] - a[1]))
+            self._dist[robot] = d
+        try:
+            end = self._end_cell(b, r, self._grid_free(r, ()), (), robot)
+        except UnreachableError:
+            return math.inf
+        return float(self._dist[robot][end] + math.hypot(self._gx.flat[end] - b[0], self._gy.flat[end] - b[1]))
+
+    def _labels_near(self, labels: np.ndarray, pts) -> np.ndarray:
+        """The label of the free cell nearest to each point within two cells (0: none; of equally
+        near cells the first in row order)."""
         h = self.cfg.cell_m
         ny, nx = labels.shape
-        i0, j0 = int(p[1] / h), int(p[0] / h)
-        best, label = np.inf, 0
-        for i in range(max(0, i0 - 2), min(ny, i0 + 3)):
-            for j in range(max(0, j0 - 2), min(nx, j0 + 3)):
-                d = math.hypot(self._gx[i, j] - p[0], self._gy[i, j] - p[1])
-                if labels[i, j] and d < best:
-                    best, label = d, int(labels[i, j])
-        return label
+        P = np.atleast_2d(np.asarray(pts, float))
+        di, dj = np.divmod(np.arange(25), 5)
+        I = (P[:, 1] / h).astype(int)[:, None] + di - 2
+        J = (P[:, 0] / h).astype(int)[:, None] + dj - 2
+        inside = (I >= 0) & (I < ny) & (J >= 0) & (J < nx)
+        I, J = np.clip(I, 0, ny - 1), np.clip(J, 0, nx - 1)
+        lab = np.where(inside, labels[I, J], 0)
+        d = np.hypot(self._gx[I, J] - P[:, :1], self._gy[I, J] - P[:, 1:])
+        d[lab == 0] = np.inf
+        k = np.argmin(d, axis=1)
+        rows = np.arange(len(P))
+        return np.where(np.isfinite(d[rows, k]), lab[rows, k], 0).astype(int)
 
-    def _grid_path(self, a, b, r, others, robot) -> np.ndarray:
+    def _graph(self, free: np.ndarray):
+        """The 8-connected graph (CSR, edge lengths [m]) of the free cells `free` (ny, nx)."""
         h = self.cfg.cell_m
-        gx, gy = self._gx, self._gy
-        ny, nx = gx.shape
-        free = self._grid_free(r, others)
+        ny, nx = free.shape
         idx = np.arange(nx * ny).reshape(ny, nx)
         rows, cols, w = [], [], []
         for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
@@ -142,25 +190,33 @@ class TransitPlanner:
             rows.append(idx[i0:i1, j0:j1][ok])
             cols.append(idx[i0 + di:i1 + di, j0 + dj:j1 + dj][ok])
             w.append(np.full(int(ok.sum()), h * math.hypot(di, dj)))
-        G = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(nx * ny, nx * ny)).tocsr()
-        ends = []
-        # a robot that ended a push touching its obstacle may back out of the margin (its own disk,
-        # 1 cm slimmer, must still clear everything on the way to the first free cell)
-        r_a = r if self.clear(a[None], r, others)[0] else self.scene.robot(robot).radius - 0.01
-        for p, rr in ((a, r_a), (b, r)):  # the nearest free cell that the exact check connects to p
-            d = np.hypot(gx - p[0], gy - p[1])
-            d[~free] = np.inf
-            order = np.argsort(d, axis=None)[:50]
-            for k in order:
-                if np.isinf(d.flat[k]):
-                    break
-                c = np.array([gx.flat[k], gy.flat[k]])
-                if self.segment_clear(p, c, rr, others):
-                    ends.append(int(k))
-                    break
-            else:
-                raise UnreachableError(f"{robot}: no free grid cell next to ({p[0]:.3f}, {p[1]:.3f})")
+        return coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(nx * ny, nx * ny)).tocsr()
+
+    def _start_radius(self, a: np.ndarray, r: float, others, robot: str) -> float:
+        """The disk a path from `a` starts with: r, or for a robot that ended a push touching its
+        obstacle, its own disk 1 cm slimmer (it may back out of the margin, but must still clear
+        everything on the way to the first free cell)."""
+        return r if self.clear(a[None], r, others)[0] else self.scene.robot(robot).radius - 0.01
+
+    def _end_cell(self, p: np.ndarray, rr: float, free: np.ndarray, others, robot: str) -> int:
+        """The nearest free cell (flat index) that the exact check connects to point p with a disk of rr [m]."""
+        gx, gy = self._gx, self._gy
+        d = np.hypot(gx - p[0], gy - p[1])
+        d[~free] = np.inf
+        for k in np.argsort(d, axis=None)[:50]:
+            if np.isinf(d.flat[k]):
+                break
+            if self.segment_clear(p, np.array([gx.flat[k], gy.flat[k]]), rr, others):
+                return int(k)
+        raise UnreachableError(f"{robot}: no free grid cell next to ({p[0]:.3f}, {p[1]:.3f})")
+
+    def _grid_path(self, a, b, r, others, robot) -> np.ndarray:
+        gx, gy = self._gx, self._gy
+        free = self._grid_free(r, others)
+        G = self._graph(free)
+        ends = [self._end_cell(a, self._start_radius(a, r, others, robot), free, others, robot),
+                self._end_cell(b, r, free, others, robot)]
         dist, pred = dijkstra(G, directed=False, indices=ends[0], return_predecessors=True)
         if not np.isfinite(dist[ends[1]]):
             raise UnreachableError(f"{robot}: no collision-free path to ({b[0]:.3f}, {b[1]:.3f})")
