@@ -1,37 +1,42 @@
-"""Benchmark: pushing-mode generation for one (obstacle, intent), 2 robots.
+"""Benchmark: pushing-mode generation for one (obstacle, intent), for a team of 2, 3 or 4 robots.
 
-    python benchmarks/bench_modes.py [--cases 200]
+    python benchmarks/bench_modes.py [--cases 200] [--robots 2 3 4]
 
 Fresh: candidates, reachability, screening and exact selection (solve_mode); each result goes into
 a ModeTable. Hit: then, scene by scene, a lookup with its repair LP for an intent 3 degrees from
-each stored one. Obstacles of the nominal suite (seeds 0-9), random intent directions with rotation
-rates in +-0.3 rad/s.
+each stored one. Obstacles of the nominal suite (seeds 0-9; with `--robots K` the suite's scenes
+drawn for a team of K, `generate(..., robots=K)`), random intent directions with rotation rates in
++-0.3 rad/s. One line per team size, and how many robots the modes use.
 """
 from __future__ import annotations
 
 import argparse
+import collections
 import math
 import time
 
 import numpy as np
 
 from pichs_drake.apps.generate import generate
+from pichs_drake.errors import InfeasibleModeError
 from pichs_drake.modes.solve import solve_mode
 from pichs_drake.modes.table import ModeTable
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--cases", type=int, default=200)
-    a = ap.parse_args()
+def bench(n_robots: int, cases: int) -> tuple[np.ndarray, np.ndarray, int, collections.Counter]:
+    """(fresh solve times [ms], hit times [ms], missed lookups, {contacts in a mode: count}) for a team of `n_robots`."""
     rng = np.random.default_rng(0)
-    scenes = [generate("nominal", s) for s in range(10)]
-    solve_mode(scenes[0], scenes[0].obstacles[0], np.array([0.3, 0.0, 0.0]))  # warm up kernels and solvers
-    fresh, hit = [], []
+    scenes = [generate("nominal", s, robots=None if n_robots == 2 else n_robots) for s in range(10)]
+    for o in scenes[0].obstacles:  # warm up kernels and solvers
+        try:
+            solve_mode(scenes[0], o, np.array([0.3, 0.0, 0.0]))
+        except InfeasibleModeError:
+            continue
+    fresh, hit, sizes = [], [], collections.Counter()
     table = ModeTable()
     misses = 0
-    cases = []
-    for k in range(a.cases):  # phase 1: fresh solves fill the table
+    todo = []
+    for k in range(cases):  # phase 1: fresh solves fill the table
         s = scenes[k % len(scenes)]
         o = s.obstacles[int(rng.integers(len(s.obstacles)))]
         ang, w = rng.uniform(-math.pi, math.pi), rng.uniform(-0.3, 0.3)
@@ -39,23 +44,36 @@ def main() -> None:
         t0 = time.perf_counter()
         try:
             m = solve_mode(s, o, v)
-        except Exception:
+        except InfeasibleModeError:
             continue
         fresh.append(time.perf_counter() - t0)
+        sizes[len(m.contacts)] += 1
         table.insert(s, o, m)
-        cases.append((s, o, np.array([0.3 * math.cos(ang + 0.05), 0.3 * math.sin(ang + 0.05), w])))
-    cases.sort(key=lambda c: id(c[0]))  # phase 2: lookups, scene by scene as a search would ask
-    for s, o, v2 in cases:
+        todo.append((s, o, np.array([0.3 * math.cos(ang + 0.05), 0.3 * math.sin(ang + 0.05), w])))
+    todo.sort(key=lambda c: id(c[0]))  # phase 2: lookups, scene by scene as a search would ask
+    for s, o, v2 in todo:
         t0 = time.perf_counter()
         got = table.lookup(s, o, v2)
         if got is None:
             misses += 1
         else:
             hit.append(time.perf_counter() - t0)
-    f, h = 1e3 * np.array(fresh), 1e3 * np.array(hit)
-    print(f"fresh solve: {len(f)} cases, median {np.median(f):.2f} ms, p90 {np.percentile(f, 90):.2f} ms")
-    print(f"table hit:   {len(h)} cases ({misses} lookups missed), median {np.median(h):.3f} ms, "
-          f"p90 {np.percentile(h, 90):.3f} ms")
+    return 1e3 * np.array(fresh), 1e3 * np.array(hit), misses, sizes
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--robots", type=int, nargs="+", default=[2], help="team sizes (1-8)")
+    a = ap.parse_args()
+    print("| robots | fresh cases | fresh median (ms) | fresh p90 (ms) | hits | hit median (ms) | hit p90 (ms) "
+          "| missed | contacts used (1/2/3/4) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in a.robots:
+        f, h, misses, sizes = bench(n, a.cases)
+        used = "/".join(str(sizes.get(k, 0)) for k in range(1, 5))
+        print(f"| {n} | {len(f)} | {np.median(f):.2f} | {np.percentile(f, 90):.2f} | {len(h)} | "
+              f"{np.median(h):.3f} | {np.percentile(h, 90):.3f} | {misses} | {used} |", flush=True)
 
 
 if __name__ == "__main__":
