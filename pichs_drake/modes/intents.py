@@ -3,6 +3,7 @@ and the best (twist, mode) pairs among them."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,16 +61,16 @@ def _intent(o: Obstacle, v_W, label: str) -> Intent:
 
 
 def best_modes_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | None = None, table=None,
-                       away=None) -> list[tuple[Intent, Mode]]:
+                       away=None, team: Sequence[str] | None = None) -> list[tuple[Intent, Mode]]:
     """The `keep_best` (intent, mode) pairs of lowest J_MF for pushing `obstacle` to open `gap`
-    (intents_for_gap's, with `away`)."""
+    (intents_for_gap's, with `away`), with the robots named in `team` (default: all)."""
     cfg = cfg or ModeConfig()
     found = []
     for it in intents_for_gap(scene, obstacle, gap, cfg, away):
         v_B = np.array(it.twist_B)
         try:
-            mode = table.get_or_solve(scene, obstacle, v_B, cfg) if table is not None else \
-                solve_mode(scene, obstacle, v_B, cfg)
+            mode = table.get_or_solve(scene, obstacle, v_B, cfg, team=team) if table is not None else \
+                solve_mode(scene, obstacle, v_B, cfg, team=team)
         except InfeasibleModeError:
             continue
         found.append((it, mode))

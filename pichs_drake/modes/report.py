@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -10,27 +11,55 @@ from pichs_drake.errors import InfeasibleModeError
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes import mechanics as mech
 from pichs_drake.modes.solve import Mode, ModeConfig, solve_mode
+from pichs_drake.modes.transit import planner_for
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Obstacle, Scene
 
 
-def assign_robots(scene: Scene, centres_W: np.ndarray) -> list[str]:
-    """Robots for the pre-contact centres, minimising the total straight-line distance."""
-    robots = scene.robots
-    best, best_d = None, np.inf
-    for perm in itertools.permutations(range(len(robots)), len(centres_W)):
-        d = sum(float(np.hypot(*(np.array(robots[i].pose[:2]) - c))) for i, c in zip(perm, centres_W))
-        if d < best_d:
-            best, best_d = perm, d
-    return [robots[i].name for i in best]  # type: ignore[union-attr]
+def assign_robots(scene: Scene, centres_W: np.ndarray, robots: Sequence[str] | None = None) -> list[str]:
+    """Robots for the pre-contact centres (one each, in centre order), from `robots` (default: the
+    whole team; those left out stay where they stand).
+
+    Of every assignment of distinct robots (n!/(n-k)! of them: 24 for 4 robots on 4 contacts) the
+    one of least total transit length (the team moves one robot after another, so that is its
+    transit time), ties by the least longest one, then by the team's order: exact. A robot's
+    transit length is the transit planner's (`TransitPlanner.transit_length`, among the
+    obstacles), inf to a centre it cannot get to; an assignment that leaves a robot standing where
+    a chosen robot must stand (their disks closer than the transit margin) is none. When no
+    assignment is finite, the straight-line distances decide (the transit then says why)."""
+    team = [scene.robot(n) for n in robots] if robots is not None else list(scene.robots)
+    centres_W = np.asarray(centres_W, float).reshape(-1, 2)
+    k, n = len(centres_W), len(team)
+    if k > n:
+        raise InfeasibleModeError(f"a mode with {k} contacts needs {k} robots, the team has {n}")
+    perms = np.array(list(itertools.permutations(range(n), k)), dtype=int).reshape(-1, k)
+    r_rob = max(r.radius for r in team)
+    at = np.array([r.pose[:2] for r in team], float)
+    gap = np.linalg.norm(at[:, None, :] - centres_W[None, :, :], axis=2)  # (n, k) straight lines
+    planner = planner_for(scene)
+    cost = np.array([[planner.transit_length(r.name, c) for c in centres_W] for r in team]).reshape(n, k)
+    blocks = (gap < np.array([r.radius for r in team])[:, None] + r_rob + ct.TRANSIT_MARGIN_M).any(axis=1)
+    chosen = np.zeros((len(perms), n), bool)
+    chosen[np.arange(len(perms))[:, None], perms] = True
+    left_in_the_way = (blocks[None, :] & ~chosen).any(axis=1)
+    legs = cost[perms, np.arange(k)]
+    total = np.where(left_in_the_way, np.inf, legs.sum(axis=1))
+    if not np.isfinite(total).any():
+        legs = gap[perms, np.arange(k)]
+        total = legs.sum(axis=1)
+    best = int(np.lexsort((np.arange(len(perms)), legs.max(axis=1, initial=0.0), total))[0])
+    return [team[i].name for i in perms[best]]
 
 
-def mode_robots(scene: Scene, o: Obstacle, mode: Mode, standoff_m: float) -> list[str]:
-    """The robots that take a mode's contacts (in contact order): the nearest assignment to its
-    pre-contact centres (for the team's largest radius)."""
+def mode_robots(scene: Scene, o: Obstacle, mode: Mode, standoff_m: float, robots: Sequence[str] | None = None
+                ) -> list[str]:
+    """The robots that take a mode's contacts (in contact order), from `robots` (default: the
+    whole team; the others are left free): `assign_robots` to its pre-contact centres (for the
+    largest radius among them)."""
+    team = [scene.robot(n) for n in robots] if robots is not None else list(scene.robots)
     c_W = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
-                                  max(r.radius for r in scene.robots), standoff_m)
-    return assign_robots(scene, c_W)
+                                  max(r.radius for r in team), standoff_m)
+    return assign_robots(scene, c_W, [r.name for r in team])
 
 
 def mode_report(scene: Scene, name: str, twist_W: np.ndarray, cfg: ModeConfig | None = None):
