@@ -1,5 +1,8 @@
 """The execution supervisor is a Drake system whose state (the plan and its progress) lives in the Context."""
+import itertools
 import math
+
+import pytest
 
 from conftest import TEST_SCENES
 from pydrake.systems.analysis import Simulator
@@ -178,20 +181,23 @@ def test_the_loop_runs_on_while_the_planner_works_when_the_world_does_not_wait()
     assert res.planning_wall_s >= 2.0 and res.execution_time_s > planning[-1][0]
 
 
-def test_robots_transiting_at_the_same_time_keep_their_radii_plus_the_margin_apart():
-    """Two robots come from opposite corners to push one box: they transit at the same time (both
-    moving for more than a second), and over the simulated trajectories (every 20 ms of the 5 ms
-    world) they are never closer than their radii plus the transit margin."""
+@pytest.mark.parametrize("scene, pushers", [("slot_two_robots", 2), ("slot_four_robots", 3)])
+def test_robots_transiting_at_the_same_time_keep_their_radii_plus_the_margin_apart(scene, pushers):
+    """Robots come from the corners to push one box (30 kg: two robots; 50 kg, more than two can
+    push: three of four): they transit at the same time (two or more moving together for more than
+    a second), and over the simulated trajectories (every 20 ms of the 5 ms world) no two are ever
+    closer than their radii plus the transit margin."""
     from pichs_drake.modes.transit import TransitConfig
 
-    s = load_scene(TEST_SCENES / "slot_two_robots.yaml")
+    s = load_scene(TEST_SCENES / f"{scene}.yaml")
+    names = [r.name for r in s.robots]
     planner = Pichs(s)
     res = planner.plan()
-    assert res.status == "success" and set(res.plan[0].robots) == {"r0", "r1"}
+    assert res.status == "success" and len(res.plan[0].robots) == pushers
     ex = ExecutionRunner(s, planner, ExecConfig())
     sup = ex.supervisor
     sup.start(ex.ctx, res.plan)
-    worst, both_s, prev = math.inf, 0.0, None
+    worst, together_s, prev = math.inf, 0.0, None
     while sup.progress(ex.ctx).phase != "done" and ex.ctx.get_time() < 200.0:
         phase = sup.progress(ex.ctx).phase
         if phase == "enter":
@@ -199,10 +205,25 @@ def test_robots_transiting_at_the_same_time_keep_their_radii_plus_the_margin_apa
         ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.02, 9))
         q = ex.station.scene_at(ex.ctx).poses()
         if phase == "transit" and prev is not None:
-            if all(math.dist(q[r][:2], prev[r][:2]) > 0.002 for r in ("r0", "r1")):
-                both_s += 0.02
-            worst = min(worst, math.dist(q["r0"][:2], q["r1"][:2]) - s.robot("r0").radius - s.robot("r1").radius)
+            if sum(math.dist(q[r][:2], prev[r][:2]) > 0.002 for r in names) >= 2:
+                together_s += 0.02
+            worst = min(worst, min(math.dist(q[a][:2], q[b][:2]) - s.robot(a).radius - s.robot(b).radius
+                                   for a, b in itertools.combinations(names, 2)))
         prev = q
-    assert sup.progress(ex.ctx).status == "success"
-    assert both_s > 1.0
+    p = sup.progress(ex.ctx)
+    assert p.status == "success", p.reason
+    assert together_s > 1.0
     assert worst >= TransitConfig().margin_m
+
+
+def test_a_four_robot_scene_plans_and_executes():
+    """With four robots the heavy slot box is planned and pushed (three or more on it), and the
+    vehicle drives through the opened slot to its goal without touching a robot or an obstacle."""
+    s = load_scene(TEST_SCENES / "slot_four_robots.yaml")
+    planner = Pichs(s)
+    res = planner.plan()
+    assert res.status == "success" and all(len(t.robots) >= 3 for t in res.plan)
+    out = ExecutionRunner(s, planner, ExecConfig()).run(res)
+    assert out.status == "success", out.reason
+    assert out.vehicle_reached_goal and not out.vehicle_touched
+    assert out.final_poses["b"][0] > 3.4  # the box left the slot, in the simulated world
