@@ -356,3 +356,19 @@ def test_the_failure_memo_keys_what_a_push_meets_and_nothing_else():
         assert planner._local_key(s.with_poses({idle: close}), name, cand) != key
     off = Pichs(s, SearchConfig(failure_memo_m=0.0))
     assert off._local_key(s, name, cand) is None
+
+
+def test_a_gap_plugged_behind_by_a_second_box_is_cleared_in_two_pushes_in_order():
+    """The doorway's box, then the heavier box right behind it (the two are too heavy to push as
+    one): the first push opens the doorway yet leaves the way plugged (independent raster), the
+    second opens it; both in the world too."""
+    s = load_scene(SCENES / "plugged_behind.yaml")
+    res = Pichs(s).plan()
+    assert res.status == "success" and [t.obstacle for t in res.plan] == ["door", "behind"]
+    after_door = s.with_poses({k: tuple(v) for k, v in res.plan[0].predicted["poses"].items()})
+    assert not raster_ref.connected(s, s.vehicle.width)
+    assert not raster_ref.connected(after_door, s.vehicle.width)  # plugged behind
+    assert raster_ref.connected(res.state, s.vehicle.width)
+    rep = run_plan(s, RunOptions())
+    assert rep["status"] == "success" and rep["vehicle_reached_goal"] and not rep["vehicle_touched"]
+    assert raster_ref.connected(s.with_poses(rep["final_poses"]), s.vehicle.width)

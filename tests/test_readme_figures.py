@@ -1,0 +1,86 @@
+"""The README's headline figures, recomputed from the data files in docs/data that it names.
+
+Each claim is a phrase as the README prints it, with a placeholder {} for the figure, the data file
+and how the figure follows from it (what the median is over is part of the claim: all runs or the
+successes). A figure changed in the README without its data, or data replaced without the README,
+fails here."""
+import csv
+import json
+import re
+import statistics
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs" / "data"
+
+
+def rows(name, **where):
+    with open(DATA / name, newline="") as f:
+        out = list(csv.DictReader(f))
+    return [r for r in out if all(r[k] == v for k, v in where.items())]
+
+
+def ok(r):
+    return r["success"] == "True"
+
+
+def n_success(name, **where):
+    return sum(ok(r) for r in rows(name, **where))
+
+
+def n_runs(name, **where):
+    return len(rows(name, **where))
+
+
+def median(name, col, successes=False, **where):
+    return statistics.median(float(r[col]) for r in rows(name, **where) if ok(r) or not successes)
+
+
+def pct(name, **where):
+    return 100.0 * n_success(name, **where) / n_runs(name, **where)
+
+
+def rollout_median_ms(name, suite):
+    return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
+
+
+NOM = "nominal40_pichs_d4f46cb.csv"
+OLD = "nominal40_all_methods_0556673.csv"
+# (phrase with {} for the figure, printed format, the figure)
+CLAIMS = [
+    ("**{} of 40**", "{:d}", lambda: n_success(NOM)),
+    ("median planning **{} s** (all 40 runs)", "{:.2f}", lambda: median(NOM, "planning_time_s")),
+    ("**{}** simulation calls (median, all runs)", "{:g}", lambda: median(NOM, "sim_calls")),
+    ("median **{} s** simulated (successes)", "{:.1f}", lambda: median(NOM, "clearing_time_s", True)),
+    ("PICHS had {} of 40", "{:d}", lambda: n_success(OLD, method="pichs")),
+    ("no-ModeTable {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-mode-table")),
+    ("dfs-wccg {} %", "{:.1f}", lambda: pct(OLD, method="dfs-wccg")),
+    ("no-presearch {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-presearch")),
+    ("sl-push {} %", "{:.1f}", lambda: pct(OLD, method="sl-push")),
+    ("rec-namo {} %", "{:.1f}", lambda: pct(OLD, method="rec-namo")),
+    ("sl-push alone reached {} %", "{:.1f}", lambda: pct("nominal40_sl-push_4b645da.csv")),
+    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
+                                                                                     "nominal")),
+    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
+                                                                            "dense30")),
+]
+
+
+@pytest.fixture(scope="module")
+def readme():
+    return re.sub(r"\s+", " ", (ROOT / "README.md").read_text())
+
+
+@pytest.mark.parametrize("phrase, fmt, value", CLAIMS, ids=[c[0] for c in CLAIMS])
+def test_a_readme_figure_is_its_data(readme, phrase, fmt, value):
+    printed = phrase.format(fmt.format(value()))
+    assert printed in readme, f"README should say {printed!r} (from docs/data)"
+
+
+def test_every_data_file_the_readme_names_exists(readme):
+    named = set(re.findall(r"docs/data/[\w.+-]+", readme))
+    assert named, "the README names its data files"
+    for path in named:
+        assert (ROOT / path).is_file(), path
