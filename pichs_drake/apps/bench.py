@@ -88,7 +88,7 @@ def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_
     if suite == "density8x8":
         variants = [{"obstacles": k} for k in (15, 30, 45)]
     elif suite == "robots":
-        gen, variants = "dense30", [{"robots": k} for k in (3, 4)]
+        gen, variants = "dense30", [{"robots": k} for k in (2, 3, 4)]  # the same rooms
     elif suite == "mismatch":
         gen, variants = "nominal", [{"mismatch": f} for f in (0.2, 0.4)]
     return [Job(gen, seed + i, m, time_limit_s, **v, controllers=controllers) for v in variants

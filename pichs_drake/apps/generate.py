@@ -127,14 +127,17 @@ def robots_reach_start(scene: Scene, margin_m: float = 0.02) -> bool:
 
 def generate(suite: str, seed: int, obstacles: int | None = None, robots: int | None = None) -> Scene:
     """A valid, blocked scene of `suite` for `seed` (raises InputError for unknown suites/counts);
-    `robots` overrides the suite's team size (the scene then differs from the one without it)."""
+    `robots` sets the team size in the same room: the suite's scene for the seed with its first
+    robots kept and further ones placed by `with_team` (so teams of 2, 3 and 4 are compared on the
+    same obstacles)."""
     if suite not in SUITES:
         raise InputError(f"unknown suite {suite!r} (choose from {', '.join(SUITES)})")
     spec = SUITES[suite]
     if robots is not None:
         if not 1 <= robots <= 8:
             raise InputError(f"robots must be between 1 and 8, got {robots}")
-        spec = replace(spec, robots=int(robots))
+        base = generate(suite, seed, obstacles)
+        return base if robots == len(base.robots) else with_team(base, int(robots), seed, spec)
     lo, hi = spec.count_range
     if obstacles is not None and not (lo <= obstacles <= hi):
         raise InputError(f"--obstacles must be between {lo} and {hi} for the {suite} suite, got {obstacles}")
@@ -217,6 +220,40 @@ def _attempt(spec: SuiteSpec, rng: np.random.Generator, k: int, name: str) -> Sc
         return parse_scene(scene_to_dict(scene), name)
     except ScenarioError:
         return None
+
+
+def with_team(scene: Scene, robots: int, seed: int, spec: SuiteSpec) -> Scene:
+    """`scene` with a team of `robots`: its first robots kept, further ones drawn (seeded by `seed`
+    alone, so larger teams extend smaller ones) in the strip by the start wall as `_place_robots` places them, also
+    ROBOT_CLEARANCE_M off every obstacle; every robot must still reach the start region.
+    InputError when no such team fits."""
+    kept = list(scene.robots[:robots])
+    X, Y = scene.workspace.size
+    ax = _short_axis((X, Y))
+    S = Y if ax == 0 else X
+    rng = np.random.default_rng([seed, 17])  # not the team size: a team of 4 is the team of 3 and one more
+    fps = [geo.footprint(o) for o in scene.obstacles]
+    r = spec.robot_radius
+    v = scene.vehicle
+    for i in range(len(kept), robots):
+        for _ in range(2000):
+            a, c = rng.uniform(r + 0.05, 1.6), rng.uniform(r + 0.05, S - r - 0.05)
+            p = np.array((a, c) if ax == 0 else (c, a))
+            if geo.overlapping(math.dist(p, v.start) - v.radius - r - 0.05):
+                continue
+            if any(geo.overlapping(math.dist(p, q.pose[:2]) - 2 * r - 0.1) for q in kept):
+                continue
+            if fps and shapely.distance(Point(p).buffer(r), fps).min() < ROBOT_CLEARANCE_M:
+                continue
+            kept.append(Robot(name=f"r{i}", radius=r, pose=(round(float(p[0]), 4), round(float(p[1]), 4), 0.0),
+                              max_force=spec.robot_max_force))
+            break
+        else:
+            raise InputError(f"{scene.name}: no room for a team of {robots} robots by the start wall")
+    out = replace(scene, robots=tuple(kept))
+    if not robots_reach_start(out):
+        raise InputError(f"{scene.name}: a team of {robots} robots cannot all reach the start region")
+    return parse_scene(scene_to_dict(out), scene.name)
 
 
 def _place_robots(spec: SuiteSpec, rng: np.random.Generator, vehicle: Vehicle, xy, S: float

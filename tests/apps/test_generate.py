@@ -88,3 +88,36 @@ def test_every_robot_can_reach_the_start(suite, obstacles):
             at = lambda p: labels[min(int(p[1] / raster_ref.CELL_M), labels.shape[0] - 1),  # noqa: E731
                                   min(int(p[0] / raster_ref.CELL_M), labels.shape[1] - 1)]
             assert at(r.pose) and at(r.pose) == at(s.vehicle.start), (s.name, r.name)
+
+
+def test_teams_of_2_3_4_share_the_room_and_extend_each_other():
+    """The robots suite compares team sizes on the same scenes: the obstacles and vehicle are the
+    suite's own for the seed, a larger team is the smaller one plus robots, and every added robot is
+    off the obstacles by the generator's clearance, off the other robots and the vehicle's start
+    disk (shapely distances), and can reach the start region (independent raster)."""
+    import math
+
+    from scipy import ndimage
+    from shapely.geometry import Point
+    from tests_helpers import footprint
+
+    from pichs_drake.apps.generate import ROBOT_CLEARANCE_M
+
+    for seed in range(6):
+        base = generate("dense30", seed)
+        teams = {k: generate("dense30", seed, robots=k) for k in (2, 3, 4)}
+        assert teams[2] == base
+        for k in (3, 4):
+            s = teams[k]
+            assert len(s.robots) == k and s.obstacles == base.obstacles and s.vehicle == base.vehicle
+            assert s.robots[:k - 1] == teams[k - 1].robots
+            d, _, _ = raster_ref.clearance(s)
+            r = s.robots[-1]
+            disk = Point(r.pose[:2]).buffer(r.radius)
+            assert min(disk.distance(footprint(o)) for o in s.obstacles) >= ROBOT_CLEARANCE_M - 1e-6
+            assert math.dist(r.pose[:2], s.vehicle.start) > s.vehicle.radius + r.radius
+            assert all(math.dist(r.pose[:2], q.pose[:2]) >= 2 * r.radius + 0.1 for q in s.robots[:-1])
+            labels, _ = ndimage.label(d > r.radius + 0.02)
+            at = lambda p: labels[min(int(p[1] / raster_ref.CELL_M), labels.shape[0] - 1),  # noqa: E731
+                                  min(int(p[0] / raster_ref.CELL_M), labels.shape[1] - 1)]
+            assert at(r.pose) and at(r.pose) == at(s.vehicle.start), (s.name, r.name)
