@@ -46,7 +46,7 @@ METHODS = {
 }
 # The files a sweep writes into its --out folder.
 OUTPUT_NAMES = ("results.csv", "table.md", "journal.jsonl", "success_vs_obstacles.png", "planning_time.png",
-                "table.png", "counts.png")
+                "table.png", "counts.png", "clearing_vs_team.png")
 # How long `--executor dask` waits for its scheduler before giving up [s].
 CONNECT_TIMEOUT_S = 5.0
 DEFAULT_SCENES = {"nominal": 40, "dense30": 10, "density8x8": 10, "robots": 10, "mismatch": 10, "hardware": 10}

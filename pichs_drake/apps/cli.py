@@ -21,6 +21,7 @@ from pathlib import Path
 
 from pichs_drake.apps import bench
 from pichs_drake.apps.bench_report import save_plots, table_md
+from pichs_drake.apps.teams_report import save_team_plot, team_sizes, teams_md
 from pichs_drake.apps.generate import generate
 from pichs_drake.apps.import_map import MapOptions, import_map
 from pichs_drake.apps.import_svg import SvgOptions, import_svg
@@ -240,8 +241,6 @@ def cmd_bench(args) -> int:
     """`pichs bench`: run methods on a suite's scenes; write results.csv, table.md and plots to --out."""
     from tqdm import tqdm
 
-
-
     methods = bench.parse_methods(args.methods)
     n = args.scenes if args.scenes is not None else bench.DEFAULT_SCENES.get(args.suite, 10)
     cs = controllers(args)
@@ -270,6 +269,10 @@ def cmd_bench(args) -> int:
                     with_paper=args.suite == "nominal")
     atomic_write(out / "table.md", text)
     pngs = save_plots(rows, out, with_paper=args.suite == "nominal")
+    if len(team_sizes(rows)) > 1:  # the robots suite: the same rooms with teams of several sizes
+        text += "\n" + teams_md(rows)
+        atomic_write(out / "table.md", text)
+        pngs.append(save_team_plot(rows, out / "clearing_vs_team.png"))
     print(text)
     print(f"wrote {out / 'results.csv'}, {out / 'table.md'}, " + ", ".join(str(p) for p in pngs))
     return 0

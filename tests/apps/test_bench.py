@@ -172,3 +172,22 @@ def test_table_counts_the_failures_by_class():
     assert "| method | planning_budget | no_candidate | corridor_closed | vehicle_touched | robot_stuck | other | failed |" in t
     assert "| pichs | 1 | 0 | 0 | 1 | 0 | 1 | 3 of 4 |" in t and "| rec-namo | 0 | 1 | 0 | 0 | 0 | 0 | 1 of 1 |" in t
     assert "- pichs, d: e-stop: operator" in t and "vehicle touched a robot" not in t
+
+
+def test_team_summary_pairs_the_same_rooms(tmp_path):
+    """Hand-made rows: two rooms, teams of 2 and 4; the ratio is taken on the room both cleared."""
+    from pichs_drake.apps.teams_report import save_team_plot, team_summary, teams_md
+
+    def row(scene, k, ok, clearing, planning=1.0):
+        return {"scene": scene, "robots": k, "success": ok, "clearing_time_s": clearing, "planning_time_s": planning}
+
+    rows = [row("a", 2, True, 40.0), row("b", 2, False, 0.0, 100.0),
+            row("a", 4, True, 24.0, 3.0), row("b", 4, True, 30.0, 5.0)]
+    two, four = team_summary(rows)
+    assert (two["robots"], two["k_ok"], two["n"], two["clearing_median_s"]) == (2, 1, 2, 40.0)
+    assert (four["k_ok"], four["clearing_median_s"], four["planning_median_s"]) == (2, 27.0, 4.0)
+    assert four["pairs"] == 1 and four["ratio_median"] == pytest.approx(0.6)  # room a only: 24 / 40
+    assert two["ratio_median"] == pytest.approx(1.0)
+    md = teams_md(rows)
+    assert "| 4 | 2 of 2" in md and "0.60" in md
+    assert save_team_plot(rows, tmp_path / "t.png").stat().st_size > 1000
