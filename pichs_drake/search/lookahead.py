@@ -100,34 +100,3 @@ def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, 
         return math.inf
 
     return [one(t) for t in twists_W]
-
-
-def travel_before_contact(scene: Scene, obstacle: str, gap, twist_W, width_m: float, steps=STEPS_M
-                          ) -> tuple[float, float, str | None]:
-    """How far `obstacle` travels along an intent's constant twist before it would touch another
-    obstacle, a wall or the vehicle's start or goal disk (the last free step of `steps`, 0 if the
-    first is not free), the gap's width then [m] (the two sides' clearance, capped at `width_m`),
-    and what it would touch first (an obstacle's name, "wall", "end", or None: free over every
-    step). A push that meets a neighbour it cannot move stalls there: this is what it can open."""
-    names = gap.bridge.obstacles
-    other = names[1] if names[0] == obstacle else names[0]
-    o = scene.obstacle(obstacle)
-    v = scene.vehicle
-    rest = [p for p in scene.obstacles if p.name != obstacle]
-    fps = [geo.footprint(p) for p in rest]
-    ends = [shapely.Point(v.start).buffer(v.radius), shapely.Point(v.goal).buffer(v.radius)]
-    X, Y = scene.workspace.size
-    room = shapely.box(0.0, 0.0, X, Y)
-    last_d, last_w = 0.0, min(width_m, geo.gap_width(scene, (obstacle, other)))
-    for d in steps:
-        pose = moved_pose(o.pose, twist_W, d)
-        fp = geo.footprint(o, pose)
-        if not room.contains(fp):
-            return last_d, last_w, "wall"
-        hit = next((p.name for p, f in zip(rest, fps) if fp.intersects(f)), None)
-        if hit is not None:
-            return last_d, last_w, hit
-        if any(fp.intersects(e) for e in ends):
-            return last_d, last_w, "end"
-        last_d, last_w = d, min(width_m, geo.gap_width(scene.with_poses({obstacle: pose}), (obstacle, other)))
-    return last_d, last_w, None
