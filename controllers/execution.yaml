@@ -9,7 +9,7 @@ arrive_tol_m: 0.03             # [m] a robot has arrived at its pre-contact pose
 replan_dist_m: 0.3             # [m] deviation from the prediction that triggers a replan
 replan_angle_rad: 0.7853981633974483  # [rad] (pi/4)
 gap_tol_m: 0.05                # [m] the gap "did not open" when this much short of its prediction
-max_replans: 3                 # [-] replans in one run at most
+max_replans: 6                 # [-] replans in one run at most
 vehicle_dwell_s: 1.0           # [s] the vehicle's reference waits this long at each corner of its corridor
 drive_timeout_s: 120.0         # [s] the drive has failed this long after its reference ended
 drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists
@@ -21,6 +21,7 @@ park_replans: 2                # [-] parkings planned again (from where the robo
 adapt_stuck_fraction: 0.5      # [-] a pushed obstacle that moved less than this fraction of its predicted displacement ...
 adapt_mass_factor: 1.5         # [-] ... is believed this much heavier in the replans,
 adapt_max_factor: 3.0          # [-] ... up to this multiple of its modelled mass
+adapt_global_factor: 1.25      # [-] ... and every other movable obstacle this much heavier (floor friction and the robots' force are common to all boxes; 1: the pushed one alone)
 mismatch: 0.0                  # [-] (pichs plan --mismatch) relative perturbation of mass, floor friction and force limit
 seed: 0                        # [-] (pichs plan --seed) draws the perturbation's signs
 estop_hold_s: 0.5              # [s] after an e-stop the robots are held (zero commands) this long before the run ends

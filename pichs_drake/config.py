@@ -75,11 +75,12 @@ def coerce_setting(schema: type, name: str, value: Any, source: str, key: str | 
 
 
 def fill_config(schema: type[T], data: Any, source: str, prefix: str = "", skip: Iterable[str] = (),
-                complete: bool = False) -> T:
+                complete: bool = False, later: Iterable[str] = ()) -> T:
     """The dataclass `schema` with the settings in the mapping `data` (defaults for the others;
-    with `complete`, a missing setting is an error). Keys in `skip` belong to someone else (the
-    sections of a file). Unknown keys and values of the wrong type raise InputFileError naming
-    `source` and the key (`prefix` + name: a section's keys are `section.name`)."""
+    with `complete`, a missing setting is an error, but for those in `later`: settings added after
+    such files were first written, which take their defaults). Keys in `skip` belong to someone
+    else (the sections of a file). Unknown keys and values of the wrong type raise InputFileError
+    naming `source` and the key (`prefix` + name: a section's keys are `section.name`)."""
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -90,17 +91,20 @@ def fill_config(schema: type[T], data: Any, source: str, prefix: str = "", skip:
         key = unknown[0] if isinstance(unknown[0], str) else brief(unknown[0])
         raise InputFileError(source, f"{prefix}{key[:80]}", f"unknown setting (known: {', '.join(names)})")
     if complete:
-        missing = [n for n in names if n not in data]
+        missing = [n for n in names if n not in data and n not in set(later)]
         if missing:
             raise InputFileError(source, prefix + missing[0], "missing (every setting is written in the file)")
     values = {k: coerce_setting(schema, k, v, source, prefix + k) for k, v in data.items() if k in names}
     return dataclasses.replace(schema(), **values)  # type: ignore[type-var]
 
 
-def read_sections(data: Any, layout: dict[str | None, type], source: str, complete: bool = False) -> dict:
+def read_sections(data: Any, layout: dict[str | None, type], source: str, complete: bool = False,
+                  later: dict[str | None, Iterable[str]] | None = None) -> dict:
     """A config file's parsed YAML `data` as the dataclasses of `layout`: its top level fills
-    layout[None], each nested mapping `name:` fills layout[name] (a section). Returns {None or
-    section name: dataclass}; raises InputFileError (see fill_config)."""
+    layout[None], each nested mapping `name:` fills layout[name] (a section); `later[section]`:
+    the settings a complete file may lack (fill_config). Returns {None or section name:
+    dataclass}; raises InputFileError (see fill_config)."""
+    later = later or {}
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -109,11 +113,12 @@ def read_sections(data: Any, layout: dict[str | None, type], source: str, comple
     out = {}
     for name, schema in layout.items():
         if name is None:
-            out[None] = fill_config(schema, data, source, skip=sections, complete=complete)
+            out[None] = fill_config(schema, data, source, skip=sections, complete=complete, later=later.get(None, ()))
             continue
         if name not in data and complete:
             raise InputFileError(source, name, f"missing section (the settings of {schema.__name__})")
-        out[name] = fill_config(schema, data.get(name), source, prefix=f"{name}.", complete=complete)
+        out[name] = fill_config(schema, data.get(name), source, prefix=f"{name}.", complete=complete,
+                                later=later.get(name, ()))
     return out
 
 

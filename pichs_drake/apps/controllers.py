@@ -17,7 +17,8 @@ Which file owns what (each parameter is written in exactly one file, with its un
                  hardware:        HardwareConfig: the LCM station's safety and timing limits
 
 `ControllerSet.load(DIR)` reads the five files once (every key required: a set is complete, so a
-run can be traced to all of its gains), checks types and ranges (one line naming the file and the
+run can be traced to all of its gains; but for the settings added since sets were first written,
+`LATER`: a set written before them is read with their defaults, named in its provenance), checks types and ranges (one line naming the file and the
 key, exit 2), hashes the files (`digest`: provenance in every report) and hands each layer its
 dataclass. The EvalSim rules carry the set's push controller, transit and modes (`evalsim`). A set
 is a plain picklable value: `pichs bench` sends it to its workers with each job, and the planner
@@ -85,7 +86,7 @@ BOUNDS: dict[str, tuple[float | None, float | None, bool, bool]] = {
     **{f"execution.{k}": _POS for k in ("time_step_s", "tick_s", "push_horizon_s", "transit_timeout_s",
                                         "replan_dist_m", "replan_angle_rad", "drive_timeout_s")},
     "execution.adapt_stuck_fraction": _FRACTION,
-    **{f"execution.{k}": (1.0, None, False, False) for k in ("adapt_mass_factor", "adapt_max_factor")},
+    **{f"execution.{k}": (1.0, None, False, False) for k in ("adapt_mass_factor", "adapt_max_factor", "adapt_global_factor")},
     "execution.park_spots": (1, None, False, False),
     "execution.mismatch": (0.0, 1.0, False, True),
     "execution.seed": (0, MAX_SEED, False, False),
@@ -116,6 +117,25 @@ def parameters() -> dict[str, tuple[str, str | None, str, type]]:
             for k in settings(schema)}
 
 
+# Settings added after controller sets were first written (commit 860934c): a set without one is still
+# read, with the setting's default, and its provenance names it ("defaults"); a set written today has them all.
+LATER = frozenset({
+    "modes.fewest_robots", "transit.concurrent_clearance_m", "transit.schedule_step_s", "search.failure_memo_m",
+    "search.escape_step_m", "search.escape_reach_m", "execution.park_spots", "execution.park_replans",
+    "execution.adapt_global_factor",
+})
+
+
+def _later_of(name: str) -> dict[str | None, set[str]]:
+    """{section: keys} of LATER in file `name`."""
+    out: dict[str | None, set[str]] = {}
+    for q in LATER:
+        f, s, k, _ = parameters()[q]
+        if f == name:
+            out.setdefault(s, set()).add(k)
+    return out
+
+
 def default_dir() -> Path:
     """The shipped set: the repository's controllers/ (the installed package's copy elsewhere)."""
     return CONTROLLERS_DIR
@@ -135,6 +155,7 @@ class ControllerSet:
     execution: ExecConfig
     hardware: HardwareConfig
     overrides: tuple[tuple[str, Any], ...] = ()  # (qualified name, value) applied after the files
+    defaults: tuple[str, ...] = ()  # LATER settings the files lack (their defaults are used)
     texts: dict[str, str] = field(default_factory=dict, repr=False, compare=False)  # the files as read
 
     @property
@@ -147,6 +168,8 @@ class ControllerSet:
         out: dict[str, Any] = {"path": self.path, "hash": self.digest}
         if self.overrides:
             out["overrides"] = {k: v for k, v in self.overrides}
+        if self.defaults:
+            out["defaults"] = {k: self.value(k) for k in self.defaults}
         return out
 
     def value(self, name: str) -> Any:
@@ -169,14 +192,19 @@ class ControllerSet:
         h = hashlib.sha256()
         parts: dict[tuple[str, str | None], Any] = {}
         texts = {}
+        lacking: list[str] = []
         for name in FILES:
             src = str(d / name)
             data = read_input(src, "controller file")
             h.update(name.encode() + b"\0" + data + b"\0")
             texts[name] = data.decode("utf-8", errors="replace")
-            for s, obj in read_sections(parse_yaml_bytes(data, src), LAYOUT[name], src, complete=True).items():
+            yaml = parse_yaml_bytes(data, src)
+            later = _later_of(name)
+            for s, obj in read_sections(yaml, LAYOUT[name], src, complete=True, later=later).items():
                 parts[(name, s)] = obj
-        cs = ControllerSet(str(d.resolve()), h.hexdigest(), texts=texts,
+                at = yaml if s is None else (yaml or {}).get(s) or {}
+                lacking += [qualified(name, s, k) for k in sorted(later.get(s, ())) if k not in at]
+        cs = ControllerSet(str(d.resolve()), h.hexdigest(), texts=texts, defaults=tuple(sorted(lacking)),
                            **{ATTRIBUTE[key]: obj for key, obj in parts.items()})
         cs.check({n: str(d / f) for n, (f, *_) in parameters().items()})
         return cs

@@ -86,7 +86,7 @@ class ExecConfig:
     replan_dist_m: float = 0.3  # [m] deviation from the prediction that triggers a replan
     replan_angle_rad: float = math.pi / 4  # [rad]
     gap_tol_m: float = 0.05  # [m] the gap "did not open" when this much short of its prediction
-    max_replans: int = 3  # [-]
+    max_replans: int = 6  # [-]
     vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
     drive_timeout_s: float = 120.0  # [s]
     drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists
@@ -100,6 +100,9 @@ class ExecConfig:
     # predicted displacement is harder to push than the planner believes: ...
     adapt_mass_factor: float = 1.5  # [-] ... replans assume it this much heavier,
     adapt_max_factor: float = 3.0  # [-] ... up to this multiple of its modelled mass
+    adapt_global_factor: float = 1.25  # [-] ... and every other movable obstacle this much heavier (floor friction
+    # and the robots' force limit are the same for every box: the world's friction-to-force ratio is the model's
+    # times an unknown factor common to all; 1: learn about the pushed obstacle alone)
     mismatch: float = 0.0  # [-] relative perturbation of mass, floor friction and force limit
     seed: int = 0  # [-] draws the perturbation's signs
     estop_hold_s: float = 0.5  # [s] after an e-stop the robots are held (zero commands) this long before the run ends
@@ -139,9 +142,11 @@ def widest_corridor(scene: Scene, lo_m: float, hi_m: float, tol_m: float = 0.01)
 
 def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, after: Scene,
                  cfg: ExecConfig) -> tuple[Scene, str | None]:
-    """The planner's belief after one push: its obstacle made adapt_mass_factor heavier (at most
-    adapt_max_factor times its mass in `model`) when it moved less than adapt_stuck_fraction of the
-    displacement EvalSim predicted: the world resists more than the model. Returns (belief, why or None)."""
+    """The planner's belief after one push. When its obstacle moved less than adapt_stuck_fraction
+    of the displacement EvalSim predicted, the world resists more than the model: that obstacle is
+    believed adapt_mass_factor heavier, every other movable one adapt_global_factor heavier (what
+    the push shows of the floor's friction and the robots' force holds for every box), each at most
+    adapt_max_factor times its mass in `model`. Returns (belief, why or None)."""
     name = task.obstacle
     pred = task.predicted.get("poses", {}).get(name)
     if pred is None:
@@ -151,9 +156,17 @@ def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, aft
     m0, m = model.obstacle(name).mass, belief.obstacle(name).mass
     if want < 0.05 or got >= cfg.adapt_stuck_fraction * want or m >= cfg.adapt_max_factor * m0 - 1e-9:
         return belief, None
-    m_new = min(m * cfg.adapt_mass_factor, cfg.adapt_max_factor * m0)
-    belief = replace(belief, obstacles=tuple(replace(o, mass=m_new) if o.name == name else o for o in belief.obstacles))
-    return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass"
+
+    def heavier(o):
+        if o.name != name and not o.movable:
+            return o
+        k = cfg.adapt_mass_factor if o.name == name else cfg.adapt_global_factor
+        return replace(o, mass=min(o.mass * k, cfg.adapt_max_factor * model.obstacle(o.name).mass))
+
+    belief = replace(belief, obstacles=tuple(heavier(o) for o in belief.obstacles))
+    m_new = belief.obstacle(name).mass
+    rest = f", the others {cfg.adapt_global_factor:g}x heavier" if cfg.adapt_global_factor != 1.0 else ""
+    return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass{rest}"
 
 
 def drive_corridor(obs: Scene, cfg: ExecConfig, goal_margin_m: float):

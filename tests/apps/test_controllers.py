@@ -202,3 +202,27 @@ def test_a_bench_job_carries_its_set_to_the_worker_and_into_results_csv():
     row = bench.run_job(job)
     assert row["controllers"] == cs.path and row["controllers_hash"] == cs.digest
     assert {"controllers", "controllers_hash"} <= set(bench.COLUMNS) and cs.digest[:16] in job.key()
+
+
+def test_a_set_written_before_later_settings_is_read_with_their_defaults(tmp_path):
+    """A set written before the settings of LATER existed (the shipped set with them deleted, as
+    at 860934c) loads: those take their dataclass defaults, and the provenance names them; a set
+    that lacks any other setting is still refused."""
+    from pichs_drake.apps.controllers import LATER, parameters
+
+    d = _copy(tmp_path)
+    for f in FILES:
+        lines = (d / f).read_text().splitlines(keepends=True)
+        keys = {k for q, (ff, s, k, _) in parameters().items() if q in LATER and ff == f}
+        (d / f).write_text("".join(ln for ln in lines if ln.split(":")[0].strip() not in keys))
+    cs = ControllerSet.load(d)
+    assert set(cs.defaults) == set(LATER)
+    for q in LATER:
+        f, s, k, schema = parameters()[q]
+        assert cs.value(q) == getattr(schema(), k)
+    assert cs.provenance()["defaults"] == {q: cs.value(q) for q in sorted(LATER)}
+    assert "defaults" not in ControllerSet.load().provenance()  # the shipped set has every setting
+    text = (d / "execution.yaml").read_text()
+    (d / "execution.yaml").write_text(text.replace("tick_s: 0.05", "", 1))
+    with pytest.raises(InputError, match="tick_s: missing"):
+        ControllerSet.load(d)

@@ -188,6 +188,34 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     assert "moved 0.02 m of 0.30 m" in adapt_belief(model, model, task(0.3), model, moved(0.02), cfg)[1]
 
 
+def test_a_short_push_makes_every_other_movable_obstacle_a_little_heavier():
+    """The floor's friction and the robots' force are common to every box: a push that fell short
+    makes its obstacle adapt_mass_factor heavier and each other movable one adapt_global_factor
+    (1.25) heavier, each capped at adapt_max_factor; fixed obstacles keep their mass; with
+    adapt_global_factor 1 only the pushed one changes."""
+    from dataclasses import replace
+
+    from pichs_drake.execution.supervisor import ExecConfig, adapt_belief
+    from pichs_drake.search.plan import PushTask
+
+    model = load_scene(SCENES / "two_doors.yaml")
+    a = model.obstacle("door_a")
+    x, y, th = a.pose
+    task = PushTask(("door_a", "wall:top"), "door_a", "away+0deg", (0.3, 0.0, 0.0), [], [], {},
+                    {"poses": {"door_a": [x + 0.3, y, th]}})
+    after = model.with_poses({"door_a": (x + 0.02, y, th)})
+    cfg, belief = ExecConfig(), model
+    assert cfg.adapt_global_factor == 1.25
+    for _ in range(6):
+        belief, _ = adapt_belief(model, belief, task, model, after, cfg)
+    ratio = {o.name: belief.obstacle(o.name).mass / o.mass for o in model.obstacles}
+    assert ratio["door_a"] == pytest.approx(3.0)  # 1.5 a time, capped: it stops learning there
+    assert ratio["door_b"] == pytest.approx(1.25 ** 3)  # three lessons before door_a's cap ended them
+    assert ratio["wall_a"] == ratio["wall_b"] == 1.0
+    one, _ = adapt_belief(model, model, task, model, after, replace(cfg, adapt_global_factor=1.0))
+    assert one.obstacle("door_b").mass == model.obstacle("door_b").mass
+
+
 def test_the_vehicle_drives_the_widest_corridor_there_is():
     """widest_corridor's margin agrees with a brute force over a 5 mm grid of margins to the
     bisection's 1 cm; the upper bound when even that is connected; nothing when the lower bound is closed."""
