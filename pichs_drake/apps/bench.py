@@ -26,7 +26,7 @@ SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardwa
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
            "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
            "clearing_time_s", "controllers", "controllers_hash", "replan_time_s", "wall_time_s", "failure",
-           "failure_reason")
+           "failure_reason", "plan_cost", "time_limit_s", "max_sim_calls", "rollouts_per_round", "rollout_workers")
 # The causes of a run that is not a success (the `failure` column; "" for a success):
 #   planning_budget  the search ran out of time or simulation calls (budget_exhausted)
 #   no_candidate     no validated push opens the way: infeasible, the search space exhausted
@@ -38,6 +38,7 @@ FAILURES = ("planning_budget", "no_candidate", "corridor_closed", "vehicle_touch
 # method -> RunOptions overrides
 METHODS = {
     "pichs": {},
+    "pichs-w1": {"heuristic_weight": 1.0},  # the paper's f = chi + min_g Cost(g) (search.yaml's weight: 4)
     "pichs-no-presearch": {"presearch": False},
     "pichs-no-mode-table": {"mode_table": False},
     "dfs-wccg": {"method": "dfs-wccg"},
@@ -128,6 +129,16 @@ def failure_class(status: str, reason: str) -> str:
     return "other"
 
 
+def rules_of(cfg) -> dict:
+    """The rules a job's planner runs under, from its SearchConfig (results.csv's time_limit_s,
+    max_sim_calls, rollouts_per_round and rollout_workers: the processes a round of rollouts runs
+    in, `workers` or one per core where the job runs)."""
+    from pichs_drake.evalsim.pool import available_cores
+
+    return {"time_limit_s": cfg.time_limit_s, "max_sim_calls": cfg.max_sim_calls,
+            "rollouts_per_round": cfg.rollouts_per_round, "rollout_workers": cfg.workers or available_cores()}
+
+
 def run_job(job: Job) -> dict:
     """Plan and execute one job; a row of results.csv (never raises for a failed run)."""
     from pichs_drake.apps.controllers import ControllerSet
@@ -136,17 +147,17 @@ def run_job(job: Job) -> dict:
     t0 = time.perf_counter()
     scene = job.scene()
     cs = job.controllers or ControllerSet.load()
+    opt = RunOptions(time_limit_s=job.time_limit_s, mismatch=job.mismatch, seed=job.seed, controllers=cs,
+                     **METHODS[job.method])
     row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
            "robots": len(scene.robots), "mismatch": job.mismatch, "controllers": cs.path,
-           "controllers_hash": cs.digest}
+           "controllers_hash": cs.digest, **rules_of(opt.search())}
     try:
-        opt = RunOptions(time_limit_s=job.time_limit_s, mismatch=job.mismatch, seed=job.seed, controllers=cs,
-                         **METHODS[job.method])
         rep = run_plan(scene, opt)
     except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep
         rep = {"status": f"error: {type(e).__name__}: {e}"[:200], "planning_time_s": math.nan,
                "execution_time_s": math.nan, "sim_calls": 0, "pushes": 0, "expansions": 0, "visited": 0,
-               "replans": 0, "vehicle_reached_goal": False, "replan_time_s": math.nan,
+               "replans": 0, "vehicle_reached_goal": False, "replan_time_s": math.nan, "plan_cost": None,
                "wall_time_s": round(time.perf_counter() - t0, 3)}
     row.update({k: rep.get(k) for k in COLUMNS if k in rep and k not in row})  # the job's own fields stay
     row["success"] = rep["status"] in ("success", "already_clear")

@@ -3,8 +3,12 @@
 The JSON report (`plan_report`) has the fields the command line promises (status,
 planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
 final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
-vehicle_touched, corridor_exists, replan_time_s; after an execution clearing_time_s,
-replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s)."""
+vehicle_touched, corridor_exists, replan_time_s; from `run_plan` plan_cost and wall_time_s; after an execution clearing_time_s,
+replan_reasons, executed, execution_reason, vehicle_touched_body).
+
+plan_cost [s] is the plan's chi, the paper's objective as the search defines it: the sum over its
+pushes of the EvalSim-predicted time (transit, push, settle) plus alpha_s_per_J times the effort
+[J]; null when there is no plan or its pushes were not simulated (rec-namo)."""
 from __future__ import annotations
 
 import time
@@ -16,7 +20,7 @@ from pichs_drake.errors import InputError
 from pichs_drake.execution.runner import ExecResult, ExecutionRunner
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.baselines import PLANNERS
-from pichs_drake.search.plan import SearchResult
+from pichs_drake.search.plan import SearchResult, plan_cost
 from pichs_drake.viz.meshcat_viz import Recording
 
 OK_STATUSES = ("success", "already_clear")
@@ -25,11 +29,13 @@ OK_STATUSES = ("success", "already_clear")
 @dataclass
 class RunOptions:
     """The options of `pichs plan` (and of one `pichs bench` job). None: the controller set's value
-    (search.yaml's presearch, mode_table, time_limit_s; execution.yaml's seed and mismatch)."""
+    (search.yaml's presearch, mode_table, heuristic_weight, time_limit_s; execution.yaml's seed and
+    mismatch)."""
 
     method: str = "pichs"
     presearch: bool | None = None
     mode_table: bool | None = None
+    heuristic_weight: float | None = None  # [-] PICHS's f = chi + weight * min_g Cost(g) (1: the paper's f)
     time_limit_s: float | None = None  # [s]
     seed: int | None = None
     execute: bool = True
@@ -41,7 +47,7 @@ class RunOptions:
     def search(self):
         """The set's SearchConfig with these options applied."""
         return _given(self.controllers.search, time_limit_s=self.time_limit_s, presearch=self.presearch,
-                      mode_table=self.mode_table)
+                      mode_table=self.mode_table, heuristic_weight=self.heuristic_weight)
 
     def execution(self):
         """The set's ExecConfig with these options applied."""
@@ -110,10 +116,12 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         from pichs_drake.viz.plan_plot import save_ranked_gaps_png
 
         written.append(save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png"))
+    cost = _plan_cost(res, planner.cfg.alpha_s_per_J)
     if not opt.execute:
-        return plan_report(res, controllers=cs)
+        return {**plan_report(res, controllers=cs), "plan_cost": cost}
     if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
-        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs)
+        return {**plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs),
+                "plan_cost": cost}
     say({"phase": "executing"})
     exec_cfg = opt.execution()
     rec = Recording(opt.html, scene.workspace.size)
@@ -128,4 +136,13 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         states = [scene] + ex.snapshots
         titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
         written.append(save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png"))
-    return plan_report(res, ex, controllers=cs)
+    return {**plan_report(res, ex, controllers=cs), "plan_cost": cost}
+
+
+def _plan_cost(res: SearchResult, alpha_s_per_J: float) -> float | None:
+    """The planned cost chi [s] of a found plan (`search.plan.plan_cost`, rounded to 1 ms); None
+    when the search found none or its pushes carry no EvalSim prediction (rec-namo)."""
+    if res.status not in OK_STATUSES:
+        return None
+    c = plan_cost(res.plan, alpha_s_per_J)
+    return None if c is None else round(c, 3)

@@ -49,7 +49,7 @@ from pichs_drake.search.lookahead import (
     far_side_samples,
     opening_distances,
 )
-from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task, state_key
+from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task, plan_cost, state_key
 from pichs_drake.search.push_out import push_out
 from pichs_drake.wccg.graph import WCCG, FrontierGap
 
@@ -218,17 +218,17 @@ class Pichs:
         self._failed: dict = {}  # _local_key -> trace index of the simulated failure
         hits0 = self.table.hits if self.table is not None else 0
 
-        def done(status, node_plan, st, reason="", ranked=()):
+        def done(status, node_plan, st, reason="", ranked=(), cost=None):
             return SearchResult(status, node_plan, st, time.perf_counter() - t0, sims, expansions, len(seen),
                                 self._mode_solves, (self.table.hits - hits0) if self.table is not None else 0,
-                                reason, list(ranked), trace)
+                                reason, list(ranked), trace, cost)
 
         trace: list[dict] = []
 
         seen: set = {state_key(root, cfg.pose_res_m, cfg.pose_res_rad)}
         q = self.goal_wccg(root).query(corridor=False)
         if q.connected:
-            return done("already_clear", [], root, "the corridor exists")
+            return done("already_clear", [], root, "the corridor exists", cost=0.0)
         if fixed_only_blocked(root, self.goal_width(root)):
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
         if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
@@ -244,7 +244,7 @@ class Pichs:
             while heap:
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
-                    return done("success", node.plan, node.state, "corridor open", ranked0)
+                    return done("success", node.plan, node.state, "corridor open", ranked0, node.chi)
                 if len(node.plan) >= cfg.max_depth:
                     deep = True
                     continue
@@ -405,7 +405,10 @@ class Pichs:
             return result("infeasible", f"pushing obstacles off the vehicle's start and goal disks left "
                                         f"{', '.join(on) or 'an obstacle'} on its {key} disk")
         rest = self.plan(state=s, progress=progress, budget=budget.spent(sims))
-        return replace(rest, plan=tasks + rest.plan if rest.status in ("success", "already_clear") else [],
+        ok = rest.status in ("success", "already_clear")
+        pre = plan_cost(tasks, self.cfg.alpha_s_per_J)
+        return replace(rest, plan=tasks + rest.plan if ok else [],
+                       cost=rest.cost + pre if ok and rest.cost is not None and pre is not None else None,
                        status="success" if rest.status == "already_clear" else rest.status,
                        planning_time_s=time.perf_counter() - t0, sim_calls=rest.sim_calls + sims,
                        expansions=rest.expansions + len(tasks), visited=rest.visited + len(tasks))

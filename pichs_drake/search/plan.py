@@ -88,11 +88,26 @@ class SearchResult:
     ranked: list[tuple[FrontierGap, float, float]] = field(default_factory=list)  # root: (gap, C, C_pre)
     trace: list[dict] = field(default_factory=list)  # every rollout: node, child, gap, obstacle, intent, outcome
     # (and `spare`: rolled out beside an earlier candidate of its obstacle that succeeded; not used)
+    cost: float | None = None  # [s] PICHS: the goal node's chi (unrounded), plus that of its pushes off the
+    # vehicle's start or goal disk; None for the other planners (`plan_cost` gives theirs from the tasks)
 
     @property
     def pushes(self) -> int:
         """Pushes in the plan."""
         return len(self.plan)
+
+
+def plan_cost(plan: list[PushTask], alpha_s_per_J: float) -> float | None:
+    """A plan's cost chi [s] as the search counts it (chi' = chi + dT + alpha dJ per push): the
+    sum of its tasks' predicted time_s plus alpha_s_per_J times their predicted effort [J]. 0 for
+    an empty plan; None when a task has no EvalSim prediction (rec-namo's displacements)."""
+    total = 0.0
+    for t in plan:
+        dt, dj = t.predicted.get("time_s"), t.predicted.get("effort")
+        if dt is None or dj is None:
+            return None
+        total += float(dt) + alpha_s_per_J * float(dj)
+    return total
 
 
 def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:

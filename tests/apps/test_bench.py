@@ -25,7 +25,7 @@ def test_suites_expand_to_jobs():
     j = bench.jobs_for("mismatch", 1, 0, ["pichs", "rec-namo"], 50.0)
     assert {(x.mismatch, x.method) for x in j} == {(0.2, "pichs"), (0.2, "rec-namo"), (0.4, "pichs"), (0.4, "rec-namo")}
     assert {x.robots for x in bench.jobs_for("robots", 1, 0, ["pichs"], 1.0)} == {3, 4}
-    assert len(bench.parse_methods("all")) == 6
+    assert len(bench.parse_methods("all")) == 7
     with pytest.raises(InputError):
         bench.parse_methods("pichs,astar")
     with pytest.raises(InputError):
