@@ -24,6 +24,7 @@ import numpy as np
 import shapely
 
 from pichs_drake.errors import InfeasibleModeError, PichsError
+from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes import mechanics as mech
 from pichs_drake.modes.intents import opening_direction
@@ -108,23 +109,31 @@ class DfsWccg(_Baseline):
                 return None
             stats["exp"] += 1
             for g in q.frontier_gaps:
-                opened = self.opened_test(s, far_side_samples(s, g.beyond_side, self.goal_width(s)))
+                samples = far_side_samples(s, g.beyond_side, self.goal_width(s))
                 for name in g.movable:
                     o = s.obstacle(name)
                     other = g.other(name)
                     away = opening_direction(g, name)
+                    cands = []  # (intent, mode, robots) per fixed direction with a reachable face
                     for deg in self.DIRECTIONS_DEG:
                         d = geo.rotate(away, math.radians(deg))
                         try:
                             mode = centred_mode(s, o, d, self.mode_cfg.standoff_m)
                         except PichsError:
                             continue
-                        it = intent_along(o, d, f"fixed{deg:+.0f}deg")
-                        check_budget()  # before each rollout: a node has up to 4 per obstacle and gap
-                        robots = mode_robots(s, o, mode, self.mode_cfg.standoff_m)
-                        res = self.evalsim.rollout(name, np.array(it.twist_W), mode, robots, (name, other),
-                                                   state=s, opened=opened)
-                        stats["sims"] += res.simulated
+                        cands.append((intent_along(o, d, f"fixed{deg:+.0f}deg"), mode,
+                                      mode_robots(s, o, mode, self.mode_cfg.standoff_m)))
+                    results: list = []  # rolled out rollouts_per_round at a time, read in order
+                    for i, (it, mode, robots) in enumerate(cands):
+                        if i == len(results):
+                            check_budget()  # before each round: a node has up to 4 per obstacle and gap
+                            n = max(1, min(cfg.rollouts_per_round, budget.sim_calls - stats["sims"]))
+                            batch = cands[i:i + n]
+                            got = pool.map([(s, name, tuple(c[0].twist_W), c[1], c[2], other, samples, None, None)
+                                            for c in batch])
+                            stats["sims"] += sum(r.simulated for r in got)
+                            results += got
+                        res = results[i]
                         if not res.success:
                             continue
                         child = s.with_poses(res.final_poses)
@@ -138,7 +147,8 @@ class DfsWccg(_Baseline):
             return None
 
         try:
-            plan = dfs(root, [])
+            with RolloutPool(self, cfg.workers or available_cores()) as pool:  # the rounds PICHS rolls out
+                plan = dfs(root, [])
         except TimeoutError:
             return self._result("budget_exhausted", [], root, t0, stats["sims"], stats["exp"], len(seen), "budget")
         if plan is None:
@@ -169,11 +179,16 @@ class SlPush(_Baseline):
             return done
         route = swept_route(root)
         line = shapely.LineString(route)
-        clear = root.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2
-        s, plan, sims, passes = root, [], 0, 0
+        clear = root.vehicle.radius + self.evalsim.cfg.safety_margin_m / 2  # = the pool's route test
         waiting = [o.name for o in sorted((o for o in root.obstacles if o.movable and
                                            geo.footprint(o).distance(line) < clear),
                                           key=lambda o: line.project(shapely.Point(o.pose[:2])))]
+        with RolloutPool(self, self.cfg.workers or available_cores()) as pool:  # the rounds PICHS rolls out
+            return self._clear_band(root, t0, budget, route, line, clear, waiting, pool)
+
+    def _clear_band(self, root, t0, budget, route, line, clear, waiting, pool) -> SearchResult:
+        """`plan`'s passes over the intruders `waiting`, their rollouts in `pool`."""
+        s, plan, sims, passes = root, [], 0, 0
         while waiting:
             passes += 1
             left = []
@@ -184,7 +199,8 @@ class SlPush(_Baseline):
                 if budget.out_of_time() or sims >= budget.sim_calls:
                     return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
                 out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, self.SIDE_ANGLES_DEG,
-                                  stop=budget.out_of_time)
+                                  stop=budget.out_of_time, max_sims=budget.sim_calls - sims, pool=pool,
+                                  per_round=self.cfg.rollouts_per_round)
                 sims += n
                 if out is None:
                     left.append(name)
@@ -192,7 +208,7 @@ class SlPush(_Baseline):
                     it, mode, robots, res = out
                     plan.append(make_task(name, (name, name), it, mode, robots, res, route=route))
                     s = s.with_poses(res.final_poses)
-            if budget.out_of_time():  # a push_out cut short by the limit
+            if left and (budget.out_of_time() or sims >= budget.sim_calls):  # a push_out cut short by a limit
                 return self._result("budget_exhausted", [], root, t0, sims, len(plan), len(plan) + passes, "budget")
             if len(left) == len(waiting):
                 return self._result("infeasible", [], root, t0, sims, len(plan), len(plan) + passes,

@@ -263,7 +263,7 @@ class Pichs:
                 lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
                 sims_left = budget.sim_calls - sims
                 used, stopped = self._roll_lanes(pool, node, lanes, samples, route, trace,
-                                                 lambda n: budget.out_of_time() or n >= sims_left)
+                                                 lambda n: budget.out_of_time() or n >= sims_left, sims_left)
                 sims += used
                 if stopped:
                     why = "cancelled" if budget.cancelled() else \
@@ -296,11 +296,12 @@ class Pichs:
                     ranked0)
 
     def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, route, trace: list,
-                    over_budget) -> tuple[int, bool]:
+                    over_budget, sims_left: int | None = None) -> tuple[int, bool]:
         """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
         or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
-        at a time (a lone lane takes every slot), read in order; every rollout goes into `trace`. Returns the
-        simulation calls used and whether `over_budget(calls used so far)` stopped it."""
+        at a time (a lone lane takes every slot; no more than `sims_left` in all), read in order; every
+        rollout goes into `trace`. Returns the simulation calls used and whether `over_budget(calls used
+        so far)` stopped it."""
         used = 0
         while True:
             per_round = self.cfg.rollouts_per_round
@@ -315,7 +316,7 @@ class Pichs:
                     ln.k += 1
             jobs = [(ln, ln.cands[ln.k + j]) for j in range(per_round) for ln in lanes
                     if not ln.done and ln.k + j < len(ln.cands)]
-            jobs = jobs[:per_round]
+            jobs = jobs[:per_round if sims_left is None else max(1, min(per_round, sims_left - used))]
             if not jobs:
                 return used, False
             if over_budget(used):
@@ -381,23 +382,26 @@ class Pichs:
             return SearchResult(status, [], root, time.perf_counter() - t0, sims, len(tasks), len(tasks) + 1,
                                 reason=reason)
 
-        for key, end in (("start", root.vehicle.start), ("goal", root.vehicle.goal)):
-            route = [tuple(end), (end[0] + 1e-3, end[1])]
-            for o in root.obstacles:
-                o = s.obstacle(o.name)
-                if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
-                    continue
-                out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, stop=budget.out_of_time,
-                                  max_sims=budget.sim_calls - sims)
-                sims += n
-                if out is None:
-                    if budget.out_of_time() or sims >= budget.sim_calls:
-                        return result("budget_exhausted", "cancelled" if budget.cancelled() else
-                                      "time limit" if budget.out_of_time() else "simulation budget")
-                    return result("infeasible", f"{o.name} sits on the vehicle's {key} disk and could not be pushed off")
-                it, mode, robots, res = out
-                tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
-                s = s.with_poses(res.final_poses)
+        with RolloutPool(self, self.cfg.workers or available_cores()) as pool:  # as the search's rounds
+            for key, end in (("start", root.vehicle.start), ("goal", root.vehicle.goal)):
+                route = [tuple(end), (end[0] + 1e-3, end[1])]
+                for o in root.obstacles:
+                    o = s.obstacle(o.name)
+                    if not o.movable or geo.footprint(o).distance(shapely.Point(end)) >= R:
+                        continue
+                    out, n = push_out(self.evalsim, self.mode_cfg, s, o, route, clear, stop=budget.out_of_time,
+                                      max_sims=budget.sim_calls - sims, pool=pool,
+                                      per_round=self.cfg.rollouts_per_round)
+                    sims += n
+                    if out is None:
+                        if budget.out_of_time() or sims >= budget.sim_calls:
+                            return result("budget_exhausted", "cancelled" if budget.cancelled() else
+                                          "time limit" if budget.out_of_time() else "simulation budget")
+                        return result("infeasible",
+                                      f"{o.name} sits on the vehicle's {key} disk and could not be pushed off")
+                    it, mode, robots, res = out
+                    tasks.append(make_task(o.name, (o.name, o.name), it, mode, robots, res, route=route))
+                    s = s.with_poses(res.final_poses)
         q = self.goal_wccg(s).query(corridor=False)
         if not (q.start_free and q.goal_free):
             key, end = ("start", s.vehicle.start) if not q.start_free else ("goal", s.vehicle.goal)

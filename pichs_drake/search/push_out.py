@@ -23,13 +23,18 @@ def intent_along(o: Obstacle, d_W: np.ndarray, label: str, speed: float = 0.3) -
 
 
 def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_m: float,
-             angles_deg=(0.0, 45.0, -45.0), stop=None, max_sims: int | None = None):
+             angles_deg=(0.0, 45.0, -45.0), stop=None, max_sims: int | None = None, pool=None, per_round: int = 1):
     """((intent, mode, robots, rollout) or None, rollouts made): push `o` until its footprint is
     clear_m from the polyline `route` (two points or more; a tiny segment for a disk). Directions:
     straight away from the route's nearest point, turned by each of `angles_deg`, then the same on
-    the other side; the first EvalSim success wins. `stop() -> bool` (the caller's budgets) is
-    asked before each rollout, and at most `max_sims` rollouts are simulated: either ends the
-    attempt as a failure."""
+    the other side; the first EvalSim success in that order wins. `stop() -> bool` (the caller's
+    budgets) is asked before each round of rollouts, and at most `max_sims` rollouts are simulated:
+    either ends the attempt as a failure.
+
+    With `pool` (a RolloutPool of the planner whose `evalsim` this is: its route test clears the
+    vehicle's radius + safety_margin_m / 2, which must be clear_m), the candidates are rolled out
+    `per_round` at a time side by side, as the search's are (the first success in order counts,
+    every rollout counts as a simulation call); without, one by one here."""
     line = shapely.LineString(route)
     p = np.array(o.pose[:2])
     foot = np.array(line.interpolate(line.project(shapely.Point(p))).coords[0])
@@ -42,18 +47,33 @@ def push_out(evalsim, mode_cfg: ModeConfig, s: Scene, o: Obstacle, route, clear_
     def off(sc: Scene, name=o.name) -> bool:
         return geo.footprint(sc.obstacle(name)).distance(line) >= clear_m
 
+    def candidates():
+        for d in [geo.rotate(sgn * side, math.radians(a)) for sgn in (1.0, -1.0) for a in angles_deg]:
+            it = intent_along(o, d, "out-of-route")
+            try:
+                mode = solve_mode(s, o, np.array(it.twist_B), mode_cfg)
+            except PichsError:
+                continue
+            yield it, mode, mode_robots(s, o, mode, mode_cfg.standoff_m)
+
+    cands = candidates()
+    per_round = max(1, int(per_round)) if pool is not None else 1
     sims = 0
-    for d in [geo.rotate(sgn * side, math.radians(a)) for sgn in (1.0, -1.0) for a in angles_deg]:
+    while True:
         if (stop is not None and stop()) or (max_sims is not None and sims >= max_sims):
             break
-        it = intent_along(o, d, "out-of-route")
-        try:
-            mode = solve_mode(s, o, np.array(it.twist_B), mode_cfg)
-        except PichsError:
-            continue
-        robots = mode_robots(s, o, mode, mode_cfg.standoff_m)
-        res = evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name), state=s, opened=off)
-        sims += res.simulated
-        if res.success:
-            return (it, mode, robots, res), sims
+        n = per_round if max_sims is None else max(1, min(per_round, max_sims - sims))
+        batch = [c for _, c in zip(range(n), cands)]
+        if not batch:
+            break
+        if pool is None:
+            results = [evalsim.rollout(o.name, np.array(it.twist_W), mode, robots, (o.name, o.name), state=s,
+                                       opened=off) for it, mode, robots in batch]
+        else:
+            results = pool.map([(s, o.name, tuple(it.twist_W), mode, robots, o.name, None, None, list(route))
+                                for it, mode, robots in batch])
+        sims += sum(r.simulated for r in results)
+        for (it, mode, robots), res in zip(batch, results):
+            if res.success:
+                return (it, mode, robots, res), sims
     return None, sims
