@@ -99,8 +99,19 @@ def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
         assert (r["failure"] == "") == (r["success"] == "True") and r["failure"] in ("", *bench.FAILURES), r
         assert (r["failure_reason"] != "") == (r["failure"] != ""), r
         assert float(r["wall_time_s"]) >= float(r["planning_time_s"]) and float(r["replan_time_s"]) >= 0.0, r
+    # the same rules for every method, recorded per run; a plan cost for every simulated plan that succeeded
+    assert {tuple(r[k] for k in ("time_limit_s", "max_sim_calls", "rollouts_per_round", "rollout_workers"))
+            for r in rows} == {(f"{limit}", "5000", "2", rows[0]["rollout_workers"])}
+    for r in rows:
+        if r["success"] == "True" and r["method"] != "rec-namo" and r["status"] == "success":
+            assert float(r["plan_cost"]) > 0, r
+        if r["success"] != "True" or (r["method"] == "rec-namo" and r["status"] == "success"):
+            assert r["plan_cost"] == "", r  # no plan, or pushes not simulated
     table = (tmp_path / "table.md").read_text()
     assert table.count("| pichs") >= 1 and "#### failures by cause" in table
+    assert "**Rules (the same for every method):** planning time limit 3 s" in table
+    assert "#### medians with 95 % bootstrap intervals" in table and "#### paired per scene: pichs" in table
+    assert "| pichs-w1 | 2 |" in table  # paired on both scenes
 
 
 CLASSES = [  # (status, reason as the search or the supervisor gives it, class)
