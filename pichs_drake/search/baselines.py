@@ -1,5 +1,8 @@
 """The paper's baselines, each a real planner whose plan runs in the same world as PICHS (same
-EvalSim, success test, execution and vehicle drive: `apps.plan.run_plan`).
+EvalSim, success test, execution and vehicle drive: `apps.plan.run_plan`), under the same rules
+(the budget's time limit and simulation cap, checked before each round of rollouts; the rollouts
+`rollouts_per_round` at a time in a RolloutPool of `workers` processes, read in order: the first
+success in order counts and every rollout counts as a simulation call, as in PICHS's expansions).
 
 * `dfs-wccg`: simulation-in-the-loop depth-first search over the WCCG's frontier gaps, in the
   order the WCCG lists them, with a fixed set of pushes per adjacent obstacle: one robot at the
