@@ -129,20 +129,10 @@ def failure_class(status: str, reason: str) -> str:
     return "other"
 
 
-def rules_of(cfg) -> dict:
-    """The rules a job's planner runs under, from its SearchConfig (results.csv's time_limit_s,
-    max_sim_calls, rollouts_per_round and rollout_workers: the processes a round of rollouts runs
-    in, `workers` or one per core where the job runs)."""
-    from pichs_drake.evalsim.pool import available_cores
-
-    return {"time_limit_s": cfg.time_limit_s, "max_sim_calls": cfg.max_sim_calls,
-            "rollouts_per_round": cfg.rollouts_per_round, "rollout_workers": cfg.workers or available_cores()}
-
-
 def run_job(job: Job) -> dict:
     """Plan and execute one job; a row of results.csv (never raises for a failed run)."""
     from pichs_drake.apps.controllers import ControllerSet
-    from pichs_drake.apps.plan import RunOptions, run_plan
+    from pichs_drake.apps.plan import RunOptions, run_plan, search_rules
 
     t0 = time.perf_counter()
     scene = job.scene()
@@ -151,7 +141,7 @@ def run_job(job: Job) -> dict:
                      **METHODS[job.method])
     row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
            "robots": len(scene.robots), "mismatch": job.mismatch, "controllers": cs.path,
-           "controllers_hash": cs.digest, **rules_of(opt.search())}
+           "controllers_hash": cs.digest, **search_rules(opt.search())}
     try:
         rep = run_plan(scene, opt)
     except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.errors import InputError
+from pichs_drake.evalsim.pool import available_cores
 from pichs_drake.execution.runner import ExecResult, ExecutionRunner
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.baselines import PLANNERS
@@ -52,6 +53,14 @@ class RunOptions:
     def execution(self):
         """The set's ExecConfig with these options applied."""
         return _given(self.controllers.execution, mismatch=self.mismatch, seed=self.seed)
+
+
+def search_rules(cfg) -> dict:
+    """The rules a planner with SearchConfig `cfg` runs under (results.csv's time_limit_s,
+    max_sim_calls, rollouts_per_round and rollout_workers: the processes a round of rollouts runs
+    in, `workers` or one per core where it runs)."""
+    return {"time_limit_s": cfg.time_limit_s, "max_sim_calls": cfg.max_sim_calls,
+            "rollouts_per_round": cfg.rollouts_per_round, "rollout_workers": cfg.workers or available_cores()}
 
 
 def _given(cfg, **values):
