@@ -3,8 +3,8 @@
 The JSON report (`plan_report`) has the fields the command line promises (status,
 planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
 final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
-vehicle_touched, corridor_exists, replan_time_s; from `run_plan` plan_cost and wall_time_s; after an execution clearing_time_s,
-replan_reasons, executed, execution_reason, vehicle_touched_body).
+vehicle_touched, corridor_exists, replan_time_s, plan_cost; after an execution clearing_time_s,
+replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s).
 
 plan_cost [s] is the plan's chi, the paper's objective as the search defines it: the sum over its
 pushes of the EvalSim-predicted time (transit, push, settle) plus alpha_s_per_J times the effort
@@ -73,11 +73,12 @@ def _poses(obstacles) -> dict[str, list[float]]:
 
 
 def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: dict | None = None,
-                controllers: ControllerSet | None = None) -> dict:
+                controllers: ControllerSet | None = None, alpha_s_per_J: float | None = None) -> dict:
     """The report of a run (a JSON-ready dict): the search's result, and the execution's when
     there was one. `final_poses` ({name: pose}) overrides the poses reported (default: the
     execution's measured ones, else the plan's predicted end state); `controllers`: the set that
-    ran (its path and hash: `controllers`)."""
+    ran (its path and hash: `controllers`); `alpha_s_per_J` [s/J]: the planner's effort weight, for
+    plan_cost (default: the set's; without either, plan_cost is null)."""
     rep = {"status": res.status, "reason": res.reason, "planning_time_s": round(res.planning_time_s, 3),
            "execution_time_s": 0.0, "sim_calls": res.sim_calls, "pushes": res.pushes,
            "expansions": res.expansions, "visited": res.visited, "replans": 0,
@@ -100,6 +101,9 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
         rep["final_poses"] = {k: list(map(float, v)) for k, v in final_poses.items()}
     if controllers is not None:
         rep["controllers"] = controllers.provenance()
+    if alpha_s_per_J is None and controllers is not None:
+        alpha_s_per_J = controllers.search.alpha_s_per_J
+    rep["plan_cost"] = None if alpha_s_per_J is None else _plan_cost(res, alpha_s_per_J)
     return rep
 
 
@@ -125,12 +129,12 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         from pichs_drake.viz.plan_plot import save_ranked_gaps_png
 
         written.append(save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png"))
-    cost = _plan_cost(res, planner.cfg.alpha_s_per_J)
+    alpha = planner.cfg.alpha_s_per_J
     if not opt.execute:
-        return {**plan_report(res, controllers=cs), "plan_cost": cost}
+        return plan_report(res, controllers=cs, alpha_s_per_J=alpha)
     if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
-        return {**plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs),
-                "plan_cost": cost}
+        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs,
+                           alpha_s_per_J=alpha)
     say({"phase": "executing"})
     exec_cfg = opt.execution()
     rec = Recording(opt.html, scene.workspace.size)
@@ -145,7 +149,7 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         states = [scene] + ex.snapshots
         titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
         written.append(save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png"))
-    return {**plan_report(res, ex, controllers=cs), "plan_cost": cost}
+    return plan_report(res, ex, controllers=cs, alpha_s_per_J=alpha)
 
 
 def _plan_cost(res: SearchResult, alpha_s_per_J: float) -> float | None:

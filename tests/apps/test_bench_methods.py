@@ -68,8 +68,13 @@ def test_plan_cost_is_time_plus_alpha_effort_on_one_box():
     assert plan_cost(r.plan, cfg.alpha_s_per_J) > dt + 0.1
     rep = run_plan(s, RunOptions(execute=False))
     assert rep["plan_cost"] == pytest.approx(expected, abs=1e-3)
-    # a different alpha gives a different cost (the column follows the set's alpha_s_per_J)
-    assert plan_app._plan_cost(r, 0.0) == pytest.approx(dt, abs=1e-3)
+    # a different alpha gives a different cost (the column follows the planner's alpha_s_per_J)
+    assert plan_app.plan_report(r, alpha_s_per_J=0.0)["plan_cost"] == pytest.approx(dt, abs=1e-3)
+    # the report of any run with a controller set (pichs hardware's too) carries it; without alpha: null
+    from pichs_drake.apps.controllers import ControllerSet
+
+    assert plan_app.plan_report(r, controllers=ControllerSet.load())["plan_cost"] == pytest.approx(expected, abs=1e-3)
+    assert plan_app.plan_report(r)["plan_cost"] is None
 
 
 def test_plan_cost_of_plans_without_a_cost():
