@@ -3,8 +3,12 @@
 The JSON report (`plan_report`) has the fields the command line promises (status,
 planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
 final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
-vehicle_touched, corridor_exists, replan_time_s; after an execution clearing_time_s,
-replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s)."""
+vehicle_touched, corridor_exists, replan_time_s, plan_cost; after an execution clearing_time_s,
+replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s).
+
+plan_cost [s] is the plan's chi, the paper's objective as the search defines it: the sum over its
+pushes of the EvalSim-predicted time (transit, push, settle) plus alpha_s_per_J times the effort
+[J]; null when there is no plan or its pushes were not simulated (rec-namo)."""
 from __future__ import annotations
 
 import time
@@ -13,10 +17,11 @@ from pathlib import Path
 
 from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.errors import InputError
+from pichs_drake.evalsim.pool import available_cores
 from pichs_drake.execution.runner import ExecResult, ExecutionRunner
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.baselines import PLANNERS
-from pichs_drake.search.plan import SearchResult
+from pichs_drake.search.plan import SearchResult, plan_cost
 from pichs_drake.viz.meshcat_viz import Recording
 
 OK_STATUSES = ("success", "already_clear")
@@ -25,11 +30,13 @@ OK_STATUSES = ("success", "already_clear")
 @dataclass
 class RunOptions:
     """The options of `pichs plan` (and of one `pichs bench` job). None: the controller set's value
-    (search.yaml's presearch, mode_table, time_limit_s; execution.yaml's seed and mismatch)."""
+    (search.yaml's presearch, mode_table, heuristic_weight, time_limit_s; execution.yaml's seed and
+    mismatch)."""
 
     method: str = "pichs"
     presearch: bool | None = None
     mode_table: bool | None = None
+    heuristic_weight: float | None = None  # [-] PICHS's f = chi + weight * min_g Cost(g) (1: the paper's f)
     time_limit_s: float | None = None  # [s]
     seed: int | None = None
     execute: bool = True
@@ -41,11 +48,19 @@ class RunOptions:
     def search(self):
         """The set's SearchConfig with these options applied."""
         return _given(self.controllers.search, time_limit_s=self.time_limit_s, presearch=self.presearch,
-                      mode_table=self.mode_table)
+                      mode_table=self.mode_table, heuristic_weight=self.heuristic_weight)
 
     def execution(self):
         """The set's ExecConfig with these options applied."""
         return _given(self.controllers.execution, mismatch=self.mismatch, seed=self.seed)
+
+
+def search_rules(cfg) -> dict:
+    """The rules a planner with SearchConfig `cfg` runs under (results.csv's time_limit_s,
+    max_sim_calls, rollouts_per_round and rollout_workers: the processes a round of rollouts runs
+    in, `workers` or one per core where it runs)."""
+    return {"time_limit_s": cfg.time_limit_s, "max_sim_calls": cfg.max_sim_calls,
+            "rollouts_per_round": cfg.rollouts_per_round, "rollout_workers": cfg.workers or available_cores()}
 
 
 def _given(cfg, **values):
@@ -58,11 +73,12 @@ def _poses(obstacles) -> dict[str, list[float]]:
 
 
 def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: dict | None = None,
-                controllers: ControllerSet | None = None) -> dict:
+                controllers: ControllerSet | None = None, alpha_s_per_J: float | None = None) -> dict:
     """The report of a run (a JSON-ready dict): the search's result, and the execution's when
     there was one. `final_poses` ({name: pose}) overrides the poses reported (default: the
     execution's measured ones, else the plan's predicted end state); `controllers`: the set that
-    ran (its path and hash: `controllers`)."""
+    ran (its path and hash: `controllers`); `alpha_s_per_J` [s/J]: the planner's effort weight, for
+    plan_cost (default: the set's; without either, plan_cost is null)."""
     rep = {"status": res.status, "reason": res.reason, "planning_time_s": round(res.planning_time_s, 3),
            "execution_time_s": 0.0, "sim_calls": res.sim_calls, "pushes": res.pushes,
            "expansions": res.expansions, "visited": res.visited, "replans": 0,
@@ -85,6 +101,9 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
         rep["final_poses"] = {k: list(map(float, v)) for k, v in final_poses.items()}
     if controllers is not None:
         rep["controllers"] = controllers.provenance()
+    if alpha_s_per_J is None and controllers is not None:
+        alpha_s_per_J = controllers.search.alpha_s_per_J
+    rep["plan_cost"] = None if alpha_s_per_J is None else _plan_cost(res, alpha_s_per_J)
     return rep
 
 
@@ -110,10 +129,12 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         from pichs_drake.viz.plan_plot import save_ranked_gaps_png
 
         written.append(save_ranked_gaps_png(scene, res.ranked, Path(opt.figures) / "ranked_gaps.png"))
+    alpha = planner.cfg.alpha_s_per_J
     if not opt.execute:
-        return plan_report(res, controllers=cs)
+        return plan_report(res, controllers=cs, alpha_s_per_J=alpha)
     if res.status not in OK_STATUSES:  # nothing to execute: nothing moved
-        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs)
+        return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs,
+                           alpha_s_per_J=alpha)
     say({"phase": "executing"})
     exec_cfg = opt.execution()
     rec = Recording(opt.html, scene.workspace.size)
@@ -128,4 +149,13 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         states = [scene] + ex.snapshots
         titles = ["start"] + [f"after push {k + 1} ({t.obstacle})" for k, t in enumerate(ex.executed)]
         written.append(save_snapshot_strip_png(states, titles, Path(opt.figures) / "snapshots.png"))
-    return plan_report(res, ex, controllers=cs)
+    return plan_report(res, ex, controllers=cs, alpha_s_per_J=alpha)
+
+
+def _plan_cost(res: SearchResult, alpha_s_per_J: float) -> float | None:
+    """The planned cost chi [s] of a found plan (`search.plan.plan_cost`, rounded to 1 ms); None
+    when the search found none or its pushes carry no EvalSim prediction (rec-namo)."""
+    if res.status not in OK_STATUSES:
+        return None
+    c = plan_cost(res.plan, alpha_s_per_J)
+    return None if c is None else round(c, 3)
