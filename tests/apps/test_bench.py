@@ -152,15 +152,17 @@ def test_failure_class_of_a_budget_exhausted_run():
 
 def test_failure_class_of_execution_failed_runs():
     """Two runs that fail in the execution, classed from the reasons the supervisor gave: one_box in
-    a world 90 % off (the door hardly moves; three replans do not open the corridor):
+    a world 90 % off (the door hardly moves; max_replans replans do not open the corridor):
     corridor_closed; narrow_hall (r0 cannot get out of the vehicle's way): robot_stuck."""
     from conftest import TEST_SCENES
 
+    from pichs_drake.apps.controllers import ControllerSet
     from pichs_drake.apps.plan import RunOptions, run_plan
     from pichs_drake.scene.format import load_scene
 
     rep = run_plan(load_scene(TEST_SCENES / "one_box.yaml"), RunOptions(mismatch=0.9, seed=5))
-    assert rep["status"] == "execution_failed" and rep["replans"] == 3 and rep["replan_time_s"] > 0.0
+    n = ControllerSet.load().execution.max_replans
+    assert rep["status"] == "execution_failed" and rep["replans"] == n and rep["replan_time_s"] > 0.0
     assert bench.failure_class(rep["status"], rep["execution_reason"]) == "corridor_closed", rep["execution_reason"]
     rep = run_plan(load_scene(TEST_SCENES / "narrow_hall.yaml"), RunOptions())
     assert rep["status"] == "execution_failed" and not rep["vehicle_touched"]
