@@ -20,6 +20,9 @@ failure_memo_m: 1.0            # [m] a failed push is not simulated again while 
 corridor_margin_m: 0.02        # [m] the goal: a corridor this much wider than W on each side (the vehicle's room)
 escape_step_m: 2.0             # [m] a push along a passage (out of a slot, down a corridor, through a door) goes at most this far
 escape_reach_m: 6.0            # [m] how far along a passage its way out is looked for
+concurrent_pushes: true        # [-] consecutive pushes with disjoint sub-teams and swept regions run at the same time (stages)
+concurrent_margin_m: 0.3       # [m] the swept regions (moved obstacles, transits, pushing poses) of one stage's pushes stay this far apart
+concurrent_joint_m: 1.0        # [m] closer than this, one EvalSim rollout of the stage's pushes together must reproduce each success
 evalsim:
   time_step_s: 0.01            # [s] plant step of rollouts
   horizon_s: 8.0               # [s] longest push

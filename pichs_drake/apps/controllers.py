@@ -77,6 +77,7 @@ BOUNDS: dict[str, tuple[float | None, float | None, bool, bool]] = {
     "search.time_limit_s": (0.0, MAX_TIME_S, True, False),
     **{f"search.{k}": _POS for k in ("pose_res_m", "pose_res_rad", "grid_m", "vehicle_speed_mps")},
     "search.failure_memo_m": (0.0, 100.0, False, False),
+    **{f"search.{k}": (0.0, 100.0, False, False) for k in ("concurrent_margin_m", "concurrent_joint_m")},
     **{f"search.{k}": (1, None, False, False) for k in ("gaps_per_node", "max_depth", "rollouts_per_round",
                                                         "modes_per_obstacle")},
     "search.workers": (0, 256, False, False),

@@ -3,7 +3,8 @@
 The JSON report (`plan_report`) has the fields the command line promises (status,
 planning_time_s, execution_time_s, sim_calls, pushes, expansions, visited, replans, plan,
 final_poses, vehicle_reached_goal) plus a few more (reason, mode_solves, table_hits,
-vehicle_touched, corridor_exists, replan_time_s; after an execution clearing_time_s,
+vehicle_touched, corridor_exists, replan_time_s, plan_time_s: the plan's predicted time, each stage
+of concurrent pushes counted as its longest push, and each plan entry's `stage`; after an execution clearing_time_s,
 replan_reasons, executed, execution_reason, vehicle_touched_body; from `run_plan` wall_time_s)."""
 from __future__ import annotations
 
@@ -69,7 +70,7 @@ def plan_report(res: SearchResult, ex: ExecResult | None = None, final_poses: di
            "mode_solves": res.mode_solves, "table_hits": res.table_hits,
            "plan": [t.to_json() for t in res.plan], "final_poses": _poses(res.state.obstacles),
            "vehicle_reached_goal": False, "vehicle_touched": False, "corridor_exists": res.status == "already_clear",
-           "replan_time_s": 0.0}
+           "replan_time_s": 0.0, "plan_time_s": round(res.plan_time_s, 3)}
     if ex is not None:
         rep.update({
             "status": res.status if (ex.status == "success" and res.status == "already_clear") else ex.status,

@@ -31,6 +31,7 @@ import numpy as np
 import shapely
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder
 
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.reference import TwistReference
@@ -116,6 +117,56 @@ class _Rig:
         return _Rig(scene, st, ctrl, ref, diagram, base, layout)
 
 
+@dataclass(frozen=True)
+class JointPush:
+    """One push of a joint rollout (`EvalSim.rollout_joint`): `obstacle` pushed along world twist
+    `twist_W` [m/s, m/s, rad/s] by `robots` (robots[i] on contact i of `contacts_B`, (p_B, n_B) pairs
+    in the obstacle's frame [m]) to open `gap`; `opened(scene) -> bool`: its second success test."""
+
+    obstacle: str
+    twist_W: tuple[float, float, float]
+    robots: tuple[str, ...]
+    contacts_B: tuple
+    gap: tuple[str, str]
+    opened: object = None
+
+
+@dataclass
+class _JointRig:
+    """A whole-scene diagram with `n` push controllers (each with its own reference) summed into the
+    robots' commands: several sub-teams push at once, each by its own controller instance."""
+
+    scene: Scene
+    station: object
+    controllers: list
+    references: list
+    diagram: object
+    base: object
+
+    @staticmethod
+    def build(scene: Scene, cfg: EvalSimConfig, n: int) -> "_JointRig":
+        st = make_station(scene, StationConfig(time_step_s=cfg.time_step_s))
+        b = DiagramBuilder()
+        b.AddSystem(st.diagram)
+        d = st.diagram
+        add = b.AddSystem(Adder(n, 3 * len(scene.robots)))
+        ctrls, refs = [], []
+        for i in range(n):
+            ctrl = b.AddSystem(PushController(scene, cfg.mpc))
+            ref = b.AddSystem(TwistReference())
+            b.Connect(d.GetOutputPort("obstacle_poses_W"), ctrl.GetInputPort("obstacle_poses_W"))
+            b.Connect(d.GetOutputPort("robot_poses_W"), ctrl.GetInputPort("robot_poses_W"))
+            b.Connect(ref.get_output_port(0), ctrl.GetInputPort("obstacle_ref_W"))
+            b.Connect(ctrl.GetOutputPort("robot_cmd_W"), add.get_input_port(i))
+            ctrls.append(ctrl)
+            refs.append(ref)
+        b.Connect(add.get_output_port(0), d.GetInputPort("robot_cmd_W"))
+        diagram = b.Build()
+        base = diagram.CreateDefaultContext()
+        st.set_poses(base, scene.poses())
+        return _JointRig(scene, st, ctrls, refs, diagram, base)
+
+
 class EvalSim:
     """Rollouts of candidate pushes in one scene.
 
@@ -136,7 +187,8 @@ class EvalSim:
         self._lock = threading.Lock()  # rollouts run in parallel threads
         self.planner = TransitPlanner(scene, self.cfg.transit)
         self._planners: dict[Scene, TransitPlanner] = {scene: self.planner}
-        self.stats = {"reduced": 0, "full": 0, "fallbacks": 0}
+        self.stats = {"reduced": 0, "full": 0, "fallbacks": 0, "joint": 0}
+        self._joint: dict[int, _JointRig] = {}  # pushes at once -> its whole-scene diagram
 
     def _near_set(self, state: Scene, obstacle: str, gap: tuple[str, str]) -> frozenset:
         """Names of the obstacles a rollout simulates: those within near_m of the pushed obstacle
@@ -184,6 +236,112 @@ class EvalSim:
         res = self._run(rig, sc, obstacle, twist_W, gap, pre, contacts, paths, on_context, opened, on_check)
         res.wall_ms = 1e3 * (time.perf_counter() - t_wall)
         return res
+
+    def rollout_joint(self, pushes: list[JointPush], state: Scene | None = None) -> list[EvalResult]:
+        """Several pushes with disjoint sub-teams in ONE rollout of the whole scene from `state`: the
+        union of their robots transits as one team (plan_team_transit); each push starts when its
+        own robots have arrived (its robots wait at their pre-contact poses until then: transit is
+        clear of every obstacle), driven by its own push controller and reference, stopped by its
+        own PushMonitor (or its horizon) while the others go on; then the whole scene settles. One
+        EvalResult per push (in order), each judged by `verdict` on the common final state, with
+        its own time (its team's transit + its push + the settling) and effort (its robots'); the
+        final poses are the joint rollout's. A transit that cannot be planned fails every push."""
+        cfg = self.cfg
+        sc = self.scene if state is None else state
+        t_wall = time.perf_counter()
+        goals, contacts = {}, []
+        for p in pushes:
+            pre, c = ct.team_precontact_W(sc, sc.obstacle(p.obstacle), list(p.robots), [q[0] for q in p.contacts_B],
+                                          [q[1] for q in p.contacts_B], cfg.standoff_m)
+            goals.update(pre)
+            contacts.append(c)
+        before = [geo.gap_width(sc, p.gap) for p in pushes]
+        try:
+            paths = plan_team_transit(sc, goals, planner=self._planner_for(sc))
+        except UnreachableError as e:
+            ms = 1e3 * (time.perf_counter() - t_wall)
+            return [EvalResult(False, f"unreachable: {e}", p.gap, b, b, 0.0, 0.0, sc.poses(), ms, simulated=False)
+                    for p, b in zip(pushes, before)]
+        arrive = [max(paths[r].start_s + paths[r].time_s for r in c) if c else 0.0 for c in contacts]
+        offset = [a - min(arrive) for a in arrive]  # [s] each push's start in the rollout
+        with self._lock:
+            if len(pushes) not in self._joint:
+                self._joint[len(pushes)] = _JointRig.build(self.scene, cfg, len(pushes))
+            rig = self._joint[len(pushes)]
+        st = rig.station
+        start = sc.with_poses({k: (float(v[0]), float(v[1]), 0.0) for k, v in goals.items()})
+        ctx = rig.base.Clone()
+        st.set_poses(ctx, start.poses())
+        obs = [start.obstacle(p.obstacle) for p in pushes]
+        for ctrl, ref, o, p, dt in zip(rig.controllers, rig.references, obs, pushes, offset):
+            ctrl.set_mode(ctx, o, {})
+            ref.set(ctx, np.array(o.pose), np.asarray(p.twist_W, float), dt + reference_delay_s(cfg))
+        sim = Simulator(rig.diagram, ctx)
+        sim.Initialize()
+        radii = {r.name: r.radius for r in sc.robots}
+        names = [r.name for r in rig.scene.robots]
+        pc = st.plant_context(ctx)
+        monitors = []
+        for p, c in zip(pushes, contacts):
+            held = (lambda poses, p=p, c=c: contact_held(poses, p.obstacle, c, {k: radii[k] for k in c},
+                                                         cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m))
+            monitors.append((PushMonitor(sc, p.obstacle, p.gap, cfg, p.opened, held), held))
+        n = len(pushes)
+        phase = ["wait"] * n
+        effort, t_end, reached, why, held_end = [0.0] * n, [0.0] * n, [False] * n, ["horizon reached"] * n, [False] * n
+        rows = [[names.index(r) for r in c] for c in contacts]
+        t = 0.0
+        t_max = max(offset) + cfg.horizon_s
+        while any(ph != "done" for ph in phase) and t < t_max - 1e-9:
+            for i in range(n):
+                if phase[i] == "wait" and t >= offset[i] - 1e-9:
+                    rig.controllers[i].set_mode(ctx, obs[i], contacts[i])
+                    phase[i] = "push"
+            t = round(min(t + cfg.chunk_s, t_max), 9)
+            sim.AdvanceTo(t)
+            x = st.plant.GetPositionsAndVelocities(pc)
+            poses = st.scene_at(ctx).poses()
+            cmd = sum(c.command(c.GetMyContextFromRoot(ctx)) for c in rig.controllers)
+            F = st.drive.forces(x, np.asarray(cmd).reshape(-1, 3))
+            v = x[st.drive.velocity_indices]
+            power = np.abs((F[:, :2] * v[:, :2]).sum(1))
+            for i in range(n):
+                if phase[i] != "push":
+                    continue
+                effort[i] += float(power[rows[i]].sum()) * cfg.chunk_s
+                stop, ok, reason = monitors[i][0].check(poses)
+                if not stop and t >= offset[i] + cfg.horizon_s - 1e-9:
+                    stop, reason = True, "horizon reached"
+                if stop:
+                    reached[i], why[i], t_end[i] = ok, reason or why[i], t
+                    held_end[i] = monitors[i][1](poses)
+                    rig.controllers[i].set_mode(ctx, obs[i], {})
+                    phase[i] = "done"
+        for i in range(n):
+            if phase[i] != "done":
+                t_end[i], held_end[i] = t, monitors[i][1](st.scene_at(ctx).poses())
+                rig.controllers[i].set_mode(ctx, obs[i], {})
+        t_stop = t
+        while t < t_stop + cfg.settle_s - 1e-9:  # settle: until every body is at rest
+            t = round(min(t + cfg.settle_check_s, t_stop + cfg.settle_s), 9)
+            sim.AdvanceTo(t)
+            if float(np.abs(st.plant.GetVelocities(pc)).max(initial=0.0)) < cfg.rest_speed:
+                break
+        final = sc.with_poses(st.scene_at(ctx).poses())
+        X, Y = sc.workspace.size
+        inside = all(geo.inside_room(q, (X, Y)) for q in final.obstacles)
+        target = sc.vehicle.width + cfg.safety_margin_m
+        ms = 1e3 * (time.perf_counter() - t_wall)
+        with self._lock:
+            self.stats["joint"] += 1
+        out = []
+        for i, p in enumerate(pushes):
+            after = geo.gap_width(final, p.gap)
+            is_open = p.opened is not None and p.opened(final)
+            ok, reason = verdict(reached[i], why[i], held_end[i], before[i], after, target, inside, is_open, cfg)
+            out.append(EvalResult(ok, reason, p.gap, before[i], after, arrive[i] + (t_end[i] - offset[i]) + (t - t_stop),
+                                  effort[i], final.poses(), ms, transit={k: paths[k].points for k in contacts[i]}))
+        return out
 
     def _transit(self, sc: Scene, obstacle: str, mode: Mode, robots: list[str]):
         """Pre-contact poses, contacts (body frame) and the team's transit paths to them (raises

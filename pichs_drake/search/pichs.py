@@ -31,7 +31,7 @@ import shapely
 
 from pichs_drake.errors import PichsError
 from pichs_drake.evalsim.pool import RolloutPool, available_cores
-from pichs_drake.evalsim.rollout import EvalResult, EvalSim
+from pichs_drake.evalsim.rollout import EvalResult, EvalSim, JointPush
 from pichs_drake.evalsim.rules import EvalSimConfig
 from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
 from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
@@ -41,6 +41,7 @@ from pichs_drake.modes.table import ModeTable
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
+from pichs_drake.search.concurrent import stage_plan
 from pichs_drake.search.corridor_gaps import CorridorGap, corridor_gaps
 from pichs_drake.search.cost_to_go import CostToGo
 from pichs_drake.search.escape import Escape, escape_for
@@ -88,6 +89,12 @@ class SearchConfig:
     escape_step_m: float = 2.0  # [m] a push along a passage (escape.py) goes at most this far (the rollout's
     # horizon covers about 2.4 m at the push speed); a longer passage takes several pushes
     escape_reach_m: float = 6.0  # [m] how far along a passage its way out is looked for
+    concurrent_pushes: bool = True  # [-] group consecutive pushes of a plan whose sub-teams and swept regions
+    # are disjoint into stages that run at the same time (search/concurrent.py; false: one after another)
+    concurrent_margin_m: float = 0.3  # [m] pushes of one stage keep their swept regions (moved obstacles,
+    # the robots' transits and pushing poses) at least this far apart
+    concurrent_joint_m: float = 1.0  # [m] ... and when they come closer than this, one EvalSim rollout of the
+    # stage's pushes together must reproduce each push's success (else they run one after another)
 
 
 @dataclass
@@ -244,7 +251,9 @@ class Pichs:
             while heap:
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
-                    return done("success", node.plan, node.state, "corridor open", ranked0)
+                    staged, joints = self.staged(root, node.plan)
+                    sims += joints
+                    return done("success", staged, node.state, "corridor open", ranked0)
                 if len(node.plan) >= cfg.max_depth:
                     deep = True
                     continue
@@ -358,6 +367,27 @@ class Pichs:
         return (name, other, it.label, tuple(np.round(it.twist_W, 6).tolist()), tuple(robots),
                 tuple(np.round(np.asarray(mode.points_B, float), 5).ravel().tolist()),
                 None if escape is None else repr(escape), near, idle)
+
+    def staged(self, root: Scene, plan: list[PushTask]) -> tuple[list[PushTask], int]:
+        """`plan` from `root` with its stages (`concurrent.stage_plan`; with concurrent_pushes off,
+        unchanged) and the joint rollouts that took."""
+        cfg = self.cfg
+        if not cfg.concurrent_pushes or len(plan) < 2:
+            return plan, 0
+        return stage_plan(root, plan, cfg.concurrent_margin_m, cfg.concurrent_joint_m, self.joint_ok)
+
+    def joint_ok(self, start: Scene, tasks: list[PushTask], tol_m: float = 0.1, tol_rad: float = 0.2) -> bool:
+        """Whether one EvalSim rollout of `tasks` together from `start` (`EvalSim.rollout_joint`)
+        reproduces each one's validated push: every push succeeds and leaves its obstacle within
+        tol_m and tol_rad of the pose the plan predicted for it."""
+        pushes = [JointPush(t.obstacle, tuple(t.twist_W), tuple(t.robots), tuple(t.contacts_B), tuple(t.gap),
+                            self.task_opened(start, t)) for t in tasks]
+        for t, r in zip(tasks, self.evalsim.rollout_joint(pushes, start)):
+            want, got = t.predicted["poses"][t.obstacle], r.final_poses[t.obstacle]
+            if not r.success or math.dist(want[:2], got[:2]) > tol_m or \
+                    abs(geo.wrap_angle(want[2] - got[2])) > tol_rad:
+                return False
+        return True
 
     def rollout_job(self, state: Scene, name: str, twist_W, mode, robots: list[str], other: str,
                     samples: np.ndarray | None, escape: Escape | None = None, route=None) -> EvalResult:

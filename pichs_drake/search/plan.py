@@ -58,6 +58,8 @@ class PushTask:
     route: list[tuple[float, float]] | None = None  # the route the obstacle must leave [m] (sl-push, a push
     # off the vehicle's start or goal disk, a corridor gap's: the fixed obstacles' corridor)
     escape: Escape | None = None  # a push along a passage: the distance the obstacle must travel
+    stage: int | None = None  # the plan's stage it runs in (search/concurrent.py: the pushes of one stage run
+    # at the same time, each with its own sub-team); None: one after another, as planned
 
     def to_json(self) -> dict:
         """JSON-ready dict (the `plan` entries of `pichs plan --json`)."""
@@ -68,7 +70,8 @@ class PushTask:
                 "predicted": self.predicted,
                 "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side)),
                 "route": None if self.route is None else [list(map(float, q)) for q in self.route],
-                "escape": None if self.escape is None else self.escape.to_json()}
+                "escape": None if self.escape is None else self.escape.to_json(),
+                "stage": self.stage}
 
 
 @dataclass
@@ -93,6 +96,37 @@ class SearchResult:
     def pushes(self) -> int:
         """Pushes in the plan."""
         return len(self.plan)
+
+    @property
+    def plan_time_s(self) -> float:
+        """The plan's predicted time [s] (transit + push + settle): the sum over its stages of each
+        stage's longest push (`plan_time_s`); pushes without a stage count one after another."""
+        return plan_time_s(self.plan)
+
+
+def plan_time_s(plan: list[PushTask]) -> float:
+    """The predicted time [s] of `plan`: pushes of one stage (the same `stage`, consecutive) run at
+    the same time and take the longest of them; the stages and the pushes without one, one after
+    another. Pushes not simulated (no predicted time) count 0."""
+    total, k = 0.0, 0
+    while k < len(plan):
+        j = k + 1
+        while plan[k].stage is not None and j < len(plan) and plan[j].stage == plan[k].stage:
+            j += 1
+        total += max(float(t.predicted.get("time_s", 0.0)) for t in plan[k:j])
+        k = j
+    return total
+
+
+def stages(plan: list[PushTask]) -> list[list[PushTask]]:
+    """The plan's consecutive pushes grouped by stage (a push without one is a stage of its own)."""
+    out: list[list[PushTask]] = []
+    for t in plan:
+        if out and t.stage is not None and out[-1][-1].stage == t.stage:
+            out[-1].append(t)
+        else:
+            out.append([t])
+    return out
 
 
 def state_key(scene: Scene, res_m: float, res_rad: float) -> tuple:
