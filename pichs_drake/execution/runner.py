@@ -8,6 +8,7 @@ the robots' force limit each scaled by 1 +- mismatch, signs drawn from `seed`). 
              |   (the plan and its progress as state: supervisor.py)
              +-> PushController  (same as EvalSim) <- TwistReference      -+
              +-> TransitFollower (transit, parking, the vehicle's drive)  -+-> Adder -> station.robot_cmd_W
+             +-> PushController j > 0 <- TwistReference j (a stage's other sub-teams: supervisor slot j)
 
 The SupervisorSystem runs each task (transit planned from the observed poses, push with EvalSim's
 controller and stop rules, settle), rebuilds the WCCG from the observed poses after each push,
@@ -151,9 +152,17 @@ class ExecutionRunner:
         self.controller = b.AddSystem(PushController(self.backend.controller_scene, self.push_cfg.mpc))
         self.reference = b.AddSystem(TwistReference())
         self.follower = b.AddSystem(TransitFollower(n, self.push_cfg.transit))
+        # a push controller (and reference) per sub-team that may push at once: one per robot of the
+        # team when the planner groups concurrent pushes (search.yaml concurrent_pushes), else one
+        slots = max(1, len(scene.robots)) if planner.cfg.concurrent_pushes else 1
+        self.controllers, self.references = [self.controller], [self.reference]
+        for _ in range(1, slots):
+            self.controllers.append(b.AddSystem(PushController(self.backend.controller_scene, self.push_cfg.mpc)))
+            self.references.append(b.AddSystem(TwistReference()))
         self.supervisor = b.AddSystem(SupervisorSystem(scene, self.world, self.service, self.controller, self.cfg,
-                                                       self.push_cfg, drive=self.backend.drives_vehicle))
-        add = b.AddSystem(Adder(2, 3 * n))
+                                                       self.push_cfg, drive=self.backend.drives_vehicle,
+                                                       push_slots=slots))
+        add = b.AddSystem(Adder(1 + slots, 3 * n))
         d, sup = self.station.diagram, self.supervisor
         for port in ("obstacle_poses_W", "robot_poses_W"):
             b.Connect(d.GetOutputPort(port), self.controller.GetInputPort(port))
@@ -165,6 +174,14 @@ class ExecutionRunner:
         b.Connect(self.reference.get_output_port(0), self.controller.GetInputPort("obstacle_ref_W"))
         b.Connect(self.controller.GetOutputPort("robot_cmd_W"), add.get_input_port(0))
         b.Connect(self.follower.GetOutputPort("robot_cmd_W"), add.get_input_port(1))
+        for j in range(1, slots):  # the other sub-teams' controllers, on the supervisor's slot j
+            ctrl, ref = self.controllers[j], self.references[j]
+            for port in ("obstacle_poses_W", "robot_poses_W"):
+                b.Connect(d.GetOutputPort(port), ctrl.GetInputPort(port))
+            b.Connect(sup.GetOutputPort(f"push_mode_{j}"), ctrl.GetInputPort("push_mode"))
+            b.Connect(sup.GetOutputPort(f"reference_params_{j}"), ref.GetInputPort("reference_params"))
+            b.Connect(ref.get_output_port(0), ctrl.GetInputPort("obstacle_ref_W"))
+            b.Connect(ctrl.GetOutputPort("robot_cmd_W"), add.get_input_port(1 + j))
         b.Connect(add.get_output_port(0), d.GetInputPort("robot_cmd_W"))
         if d.HasOutputPort("estop"):
             b.Connect(d.GetOutputPort("estop"), sup.GetInputPort("estop"))

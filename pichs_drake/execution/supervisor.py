@@ -23,6 +23,14 @@ Phases (`Progress.phase`):
             ways do not cross move at the same time);
   push    - the same controller and stop rules as EvalSim (evalsim.rules.PushMonitor every chunk_s, up to
             push_horizon_s), then settle (settle_s);
+  stage   - a stage of concurrent pushes (consecutive plan entries with the same `stage`,
+            search/concurrent.py; at most `push_slots`): the union of their robots transits as one
+            team from the observed poses (plan_team_transit: robots apart by radii + margin on the
+            team schedule); each sub-team's push starts when its own robots have arrived, on its
+            own push controller (output slot `push_mode_<j>`, `reference_params_<j>`; slot 0 the
+            ports above) with its own PushMonitor, and settles; robots of no push stay where they
+            are. When every push has settled, each is judged in plan order as at `judge` (a
+            stage whose joint transit cannot be planned runs its pushes one after another);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
             (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
   park    - idle robots in the vehicle's swept corridor move aside (`plan_parking`); one still in
@@ -243,9 +251,34 @@ def plan_parking(obs: Scene, corridor: list[tuple[float, float]], movers, cleara
     return paths
 
 
-PHASES = {"idle": "idle", "next": "executing", "transit": "executing", "push": "executing", "settle": "executing",
+PHASES = {"idle": "idle", "next": "executing", "stage": "executing", "transit": "executing", "push": "executing", "settle": "executing",
           "judge": "executing", "park": "driving", "enter": "driving", "drive": "driving", "estopped": "estopped",
           "done": "done"}  # the supervisor's phase -> the run's phase as operators see it (planning: run_status)
+
+
+@dataclass
+class StagePush:
+    """One push of a running stage (`Progress.stage`): its task, contacts, the robots' indices, its
+    own phase (transit | push | settle | done), push_mode vector and reference, monitor, times and
+    verdict. Replaced, never mutated in place, except by the tick on the Simulator's copy."""
+
+    task: PushTask
+    contacts: dict  # robot -> (p_B, n_B)
+    robots: tuple  # robot indices (rows of robot_poses_W)
+    phase: str = "transit"
+    mode: np.ndarray | None = None
+    ref: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    monitor: PushMonitor | None = None
+    t0_s: float = 0.0  # [s] its push's start
+    until_s: float = math.inf  # [s] its next check (push) or end (settle)
+    ok: bool = False
+    reason: str = ""
+
+    def __copy__(self):
+        out = object.__new__(StagePush)
+        out.__dict__.update(self.__dict__)
+        out.contacts, out.monitor = dict(self.contacts), copy.copy(self.monitor)
+        return out
 
 
 def run_status(p: Progress) -> dict:
@@ -257,7 +290,7 @@ def run_status(p: Progress) -> dict:
         phase = "replanning" if p.request_kind == "replan" else "planning"
     else:
         phase = PHASES[p.phase]
-    running = p.task is not None
+    running = len(p.stage) or int(p.task is not None)
     return {"phase": phase, "step": p.phase, "task": len(p.executed) + 1 if running else 0,
             "tasks": len(p.executed) + running + len(p.queue), "obstacle": p.task.obstacle if running else "",
             "replans": p.replans, "status": p.status, "reason": p.reason,
@@ -269,7 +302,7 @@ class Progress:
     """The SupervisorSystem's state: where the plan stands. Scenes, tasks and arrays in it are never
     mutated in place (they are replaced), so a copy copies only the containers."""
 
-    phase: str = "idle"  # idle | next | planning | transit | push | settle | judge | park | enter | drive | estopped | done
+    phase: str = "idle"  # idle | next | planning | stage | transit | push | settle | judge | park | enter | drive | estopped | done
     queue: list = field(default_factory=list)  # PushTasks still to run
     planned: bool = False  # a plan was loaded or made (else `next` asks for the first one)
     request: int | None = None  # the planner service's request the supervisor waits for (phase planning)
@@ -281,7 +314,8 @@ class Progress:
     replans: int = 0
     sims: int = 0  # simulation calls of the replans
     reasons: list = field(default_factory=list)  # why each replan happened
-    task: PushTask | None = None  # the one running
+    task: PushTask | None = None  # the one running (of a stage: its first)
+    stage: list = field(default_factory=list)  # StagePush of the running stage of concurrent pushes (else empty)
     before: Scene | None = None  # observed when it began
     contacts: dict = field(default_factory=dict)  # robot -> (p_B, n_B) of the running push
     t0_s: float = 0.0  # [s] the push's start
@@ -312,6 +346,7 @@ class Progress:
         for k in ("queue", "executed", "snapshots", "reasons"):
             setattr(out, k, list(getattr(self, k)))
         out.paths, out.contacts, out.monitor = dict(self.paths), dict(self.contacts), copy.copy(self.monitor)
+        out.stage = [copy.copy(m) for m in self.stage]
         return out
 
 
@@ -333,10 +368,12 @@ class SupervisorSystem(LeafSystem):
 
     `world` is the scene the station simulates (with the vehicle); `scene` the planner's model;
     `service` the planner service (its `planner`: the scene's); `controller` the PushController it
-    drives (for its mode vectors); `drive` False on hardware."""
+    drives (for its mode vectors); `drive` False on hardware; `push_slots`: push controllers it
+    drives (slot 0 on `push_mode`, `reference_params`; slot j > 0 on `push_mode_<j>`,
+    `reference_params_<j>`): a stage runs at most that many pushes at once (1: one after another)."""
 
     def __init__(self, scene: Scene, world: Scene, service: PlannerService, controller, cfg: ExecConfig,
-                 push_cfg: EvalSimConfig, drive: bool = True):
+                 push_cfg: EvalSimConfig, drive: bool = True, push_slots: int = 1):
         super().__init__()
         self.scene, self.world, self.cfg, self.push_cfg, self.drive = scene, world, cfg, push_cfg, drive
         self.service = service
@@ -354,6 +391,12 @@ class SupervisorSystem(LeafSystem):
         n_mode = controller.GetInputPort("push_mode").size()
         self.DeclareVectorOutputPort("push_mode", n_mode, self._calc_mode, prerequisites_of_calc=state_only)
         self.DeclareVectorOutputPort("reference_params", 7, self._calc_ref, prerequisites_of_calc=state_only)
+        self.push_slots = max(1, int(push_slots))
+        for j in range(1, self.push_slots):
+            self.DeclareVectorOutputPort(f"push_mode_{j}", n_mode, partial(self._calc_slot_mode, j),
+                                         prerequisites_of_calc=state_only)
+            self.DeclareVectorOutputPort(f"reference_params_{j}", 7, partial(self._calc_slot_ref, j),
+                                         prerequisites_of_calc=state_only)
         self.DeclareAbstractOutputPort("paths", lambda: AbstractValue.Make({}), self._calc_paths,
                                        prerequisites_of_calc=state_only)
         self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make({}), self._calc_status,
@@ -379,11 +422,22 @@ class SupervisorSystem(LeafSystem):
         return self.GetMyContextFromRoot(root_context).get_abstract_state(self._state).get_value()
 
     def _calc_mode(self, context, out: BasicVector) -> None:
-        m = context.get_abstract_state(self._state).get_value().mode
+        p = context.get_abstract_state(self._state).get_value()
+        m = p.stage[0].mode if p.stage else p.mode
         out.SetFromVector(np.zeros(out.size()) if m is None else m)
 
     def _calc_ref(self, context, out: BasicVector) -> None:
-        out.SetFromVector(context.get_abstract_state(self._state).get_value().ref)
+        p = context.get_abstract_state(self._state).get_value()
+        out.SetFromVector(p.stage[0].ref if p.stage else p.ref)
+
+    def _calc_slot_mode(self, j: int, context, out: BasicVector) -> None:
+        p = context.get_abstract_state(self._state).get_value()
+        m = p.stage[j].mode if j < len(p.stage) else None
+        out.SetFromVector(np.zeros(out.size()) if m is None else m)
+
+    def _calc_slot_ref(self, j: int, context, out: BasicVector) -> None:
+        p = context.get_abstract_state(self._state).get_value()
+        out.SetFromVector(p.stage[j].ref if j < len(p.stage) else np.zeros(7))
 
     def _calc_paths(self, context, out) -> None:
         out.set_value(dict(context.get_abstract_state(self._state).get_value().paths))
@@ -431,6 +485,13 @@ class SupervisorSystem(LeafSystem):
             p.replans += 1
             return self._request(p, obs, "replan")
         task = p.queue.pop(0)
+        if task.stage is not None and self.push_slots > 1 and p.queue and p.queue[0].stage == task.stage:
+            members = [task]
+            while p.queue and p.queue[0].stage == task.stage and len(members) < self.push_slots:
+                members.append(p.queue.pop(0))
+            if self._start_stage(p, t, obs, members):
+                return
+            task = p.queue.pop(0)  # the stage's transit could not be planned: its pushes one after another
         p.task, p.before = task, obs
         pre, p.contacts = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
                                                [c[0] for c in task.contacts_B], [c[1] for c in task.contacts_B],
@@ -443,6 +504,93 @@ class SupervisorSystem(LeafSystem):
         p.paths = self._timed(paths, self.push_cfg.transit.speed_mps, t)
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
         p.phase = "transit"
+
+    def _start_stage(self, p: Progress, t: float, obs: Scene, members: list[PushTask]) -> bool:
+        """Start a stage of concurrent pushes (phase `stage`): one team transit of every member's
+        robots to their pre-contact poses, planned from `obs`. False when that transit cannot be
+        planned: the members go back to the queue's front without a stage (one after another)."""
+        goals, stage = {}, []
+        for task in members:
+            pre, contacts = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
+                                                 [c[0] for c in task.contacts_B], [c[1] for c in task.contacts_B],
+                                                 self.push_cfg.standoff_m)
+            goals.update(pre)
+            stage.append(StagePush(task, contacts, tuple(self._index[k] for k in contacts)))
+        try:
+            paths = plan_team_transit(obs, goals, self.push_cfg.transit)
+        except UnreachableError:
+            p.queue = [replace(m, stage=None) for m in members] + p.queue
+            return False
+        p.task, p.before, p.stage = members[0], obs, stage
+        p.paths = self._timed(paths, self.push_cfg.transit.speed_mps, t)
+        p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + self.cfg.transit_timeout_s
+        p.phase = "stage"
+        return True
+
+    def _push_monitor(self, obs: Scene, task: PushTask, contacts: dict) -> PushMonitor:
+        """The push's stop rules (EvalSim's), from the observed state at its start."""
+        opened = self._planner.task_opened(obs, task)
+        c = self.push_cfg
+        radii = {name: obs.robot(name).radius for name in contacts}
+        held = partial(contact_held, obstacle=task.obstacle, contacts=dict(contacts), radii=radii,
+                       tol_normal_m=c.contact_tol_m, tol_along_m=c.contact_tol_m + c.mpc.slip_deadband_m)
+        return PushMonitor(with_vehicle(obs), task.obstacle, task.gap, c, opened, held)
+
+    def _stage(self, p: Progress, t: float, poses: dict, q_rob) -> None:
+        """Move each push of the running stage on by its own phase; judge them all once every one has
+        settled (or failed its transit)."""
+        obs = None
+        for m in p.stage:
+            if m.phase == "transit":
+                mine = {i: p.paths[i] for i in m.robots if i in p.paths}
+                if paths_done(mine, q_rob, t, self.cfg.arrive_tol_m):
+                    p.paths = {i: x for i, x in p.paths.items() if i not in m.robots}
+                    obs = obs or self._observed(p, poses)
+                    o = obs.obstacle(m.task.obstacle)
+                    m.mode = self._controller.mode_vector(o, m.contacts)
+                    m.ref = TwistReference.params(o.pose, m.task.twist_W, t + reference_delay_s(self.push_cfg))
+                    m.monitor = self._push_monitor(obs, m.task, m.contacts)
+                    m.t0_s, m.until_s, m.phase = t, t + self.push_cfg.chunk_s, "push"
+                elif t >= p.until_s:
+                    p.paths = {i: x for i, x in p.paths.items() if i not in m.robots}
+                    m.ok, m.reason, m.phase = False, f"{rs.TRANSIT}the robots did not arrive", "done"
+            elif m.phase == "push":
+                if t < m.until_s - 1e-6:
+                    continue
+                stop, ok, reason = m.monitor.check(poses)
+                if not stop and t >= m.t0_s + self.cfg.push_horizon_s - 1e-6:
+                    stop, reason = True, "horizon reached"
+                if stop:
+                    m.ok, m.reason, m.mode, m.monitor = ok, reason, None, None
+                    m.until_s, m.phase = t + self.push_cfg.settle_s, "settle"
+                else:
+                    m.until_s += self.push_cfg.chunk_s
+            elif m.phase == "settle" and t >= m.until_s - 1e-6:
+                m.phase = "done"
+        if all(m.phase == "done" for m in p.stage):
+            self._judge_stage(p, t, poses)
+
+    def _judge_stage(self, p: Progress, t: float, poses: dict) -> None:
+        """Each push of the finished stage judged in plan order, as `_judge` does for one: executed,
+        snapshot, belief; the world against the prediction after the whole stage (the poses of its
+        last push, which hold every member's) and each member's gap."""
+        obs = self._observed(p, poses)
+        why, learned = None, []
+        for m in p.stage:
+            p.executed.append(m.task)
+            p.snapshots.append(obs)
+            transit_failed = not m.ok and m.reason.startswith(rs.TRANSIT)
+            if not transit_failed:
+                p.belief, got = adapt_belief(self.scene, p.belief, m.task, p.before, obs, self.cfg)
+                if got:
+                    learned.append(got)
+            why = why or (m.reason if transit_failed else self._gap_deviation(m.task, obs))
+        why = why or self._pose_deviation(p.stage[-1].task, obs)
+        if why is not None and not self._planner.goal_wccg(obs).query(corridor=False).connected:
+            p.queue = []
+            names = ", ".join(m.task.obstacle for m in p.stage)
+            p.reasons.append(f"after {names}: {why}" + "".join(f"; {x}" for x in learned))
+        p.task, p.stage, p.paths, p.phase = None, [], {}, "next"
 
     def _request(self, p: Progress, obs: Scene, kind: str) -> None:
         """Ask the planner service for a plan from `obs` with the belief; hold the robots meanwhile."""
@@ -475,7 +623,7 @@ class SupervisorSystem(LeafSystem):
         if not p.status:  # the clearing had not ended: the corridor as observed now
             self._record_corridor(p, t, self._observed(p, poses))
         p.status, p.reason = "estopped", f"e-stop: {p.estop_reason}"
-        p.request, p.task, p.mode, p.monitor, p.paths = None, None, None, None, {}
+        p.request, p.task, p.mode, p.monitor, p.paths, p.stage = None, None, None, None, {}, []
         p.until_s, p.phase = t + self.cfg.estop_hold_s, "estopped"
 
     def _estopped(self, p: Progress, t: float, poses: dict, q_rob) -> None:
@@ -501,12 +649,7 @@ class SupervisorSystem(LeafSystem):
             o = obs.obstacle(p.task.obstacle)
             p.mode = self._controller.mode_vector(o, p.contacts)
             p.ref = TwistReference.params(o.pose, p.task.twist_W, t + reference_delay_s(self.push_cfg))
-            opened = self._planner.task_opened(obs, p.task)
-            c = self.push_cfg
-            radii = {name: obs.robot(name).radius for name in p.contacts}
-            held = partial(contact_held, obstacle=p.task.obstacle, contacts=dict(p.contacts), radii=radii,
-                           tol_normal_m=c.contact_tol_m, tol_along_m=c.contact_tol_m + c.mpc.slip_deadband_m)
-            p.monitor = PushMonitor(with_vehicle(obs), p.task.obstacle, p.task.gap, c, opened, held)
+            p.monitor = self._push_monitor(obs, p.task, p.contacts)
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
             p.paths = {}
@@ -547,6 +690,11 @@ class SupervisorSystem(LeafSystem):
     def deviated(self, task: PushTask, obs: Scene) -> str | None:
         """Why the world departs from the task's prediction (an obstacle more than replan_dist_m or
         replan_angle_rad from it, or the gap did not open), or None."""
+        why = self._pose_deviation(task, obs)
+        return why if why is not None else self._gap_deviation(task, obs)
+
+    def _pose_deviation(self, task: PushTask, obs: Scene) -> str | None:
+        """An obstacle more than replan_dist_m or replan_angle_rad from the task's predicted pose, or None."""
         now = {o.name: o.pose for o in obs.obstacles}
         for name, pr in task.predicted["poses"].items():
             if name not in now:
@@ -555,6 +703,10 @@ class SupervisorSystem(LeafSystem):
             if math.dist(pr[:2], q[:2]) > self.cfg.replan_dist_m or \
                     abs(geo.wrap_angle(pr[2] - q[2])) > self.cfg.replan_angle_rad:
                 return f"{name} is {math.dist(pr[:2], q[:2]):.2f} m from its predicted pose"
+        return None
+
+    def _gap_deviation(self, task: PushTask, obs: Scene) -> str | None:
+        """The task's gap did not open (or its push did not open the way), or None."""
         opened = self._planner.task_opened(obs, task)
         if opened is not None and opened(obs):
             return None
