@@ -1,0 +1,75 @@
+"""A stage of concurrent pushes runs at once in the world: each sub-team on its own push controller,
+the robots kept apart by radii + the transit margin, and the vehicle drives through both gates."""
+import itertools
+import math
+
+import pytest
+from conftest import TEST_SCENES
+
+from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.modes.transit import TransitConfig
+from pichs_drake.scene.format import load_scene
+from pichs_drake.search.pichs import Pichs, SearchConfig
+
+
+def _run(scene_name: str, cfg: SearchConfig | None = None):
+    """Plan and execute `scene_name`, sampling the world every 20 ms: (scene, plan, supervisor's
+    end state, phases seen, least robot separation beyond the radii [m], seconds during which one
+    push of a stage pushed while another push of it had not finished)."""
+    s = load_scene(TEST_SCENES / f"{scene_name}.yaml")
+    planner = Pichs(s, cfg)
+    res = planner.plan()
+    assert res.status == "success"
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, res.plan)
+    names = [r.name for r in s.robots]
+    worst, overlap, phases = math.inf, 0.0, set()
+    while sup.progress(ex.ctx).phase != "done" and ex.ctx.get_time() < 200.0:
+        p = sup.progress(ex.ctx)
+        phases.add(p.phase)
+        if p.phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        if p.phase == "stage" and any(m.phase == "push" for m in p.stage) and \
+                sum(m.phase != "done" for m in p.stage) >= 2:
+            overlap += 0.02
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.02, 9))
+        q = ex.station.scene_at(ex.ctx).poses()
+        worst = min(worst, min(math.dist(q[a][:2], q[b][:2]) - s.robot(a).radius - s.robot(b).radius
+                               for a, b in itertools.combinations(names, 2)))
+    return s, res, sup.progress(ex.ctx), phases, worst, overlap, ex
+
+
+@pytest.mark.parametrize("scene_name", ["two_gates_four_robots", "two_near_gates_four_robots"])
+def test_two_concurrent_pushes_open_both_gates_and_the_vehicle_drives(scene_name):
+    """The stage's two pushes run at once (phase `stage`, one push going while the other's robot is
+    still in transit or pushing, never the one-task `transit`/`push` phases); both boxes leave their
+    gates in the simulated world, the vehicle reaches its goal without a touch, no two robots ever
+    come closer than their radii plus the transit margin, and the clearing takes about the plan's
+    time (the longer push, within 1.5 s), less than the two pushes one after another."""
+    s, res, p, phases, worst, overlap, _ = _run(scene_name)
+    assert [t.stage for t in res.plan] == [0, 0]
+    assert p.status == "success", p.reason
+    assert p.reached and not p.touched and p.replans == 0
+    assert [t.obstacle for t in p.executed] == ["b1", "b2"]
+    assert "stage" in phases and not phases & {"transit", "push", "settle"}
+    assert overlap > 0.5
+    snap = p.snapshots[-1]
+    for name in ("b1", "b2"):
+        assert snap.obstacle(name).pose[1] - s.obstacle(name).pose[1] > 0.35  # out of the gate's lower half
+    assert worst >= TransitConfig().margin_m
+    total = sum(t.predicted["time_s"] for t in res.plan)
+    assert p.clearing_time_s < total - 1.0
+    assert abs(p.clearing_time_s - res.plan_time_s) < 1.5
+
+
+def test_without_concurrency_the_pushes_run_one_after_another():
+    """The same gates with concurrent_pushes off: two one-task pushes (phases transit and push, never
+    stage), and the clearing takes about the sum of both pushes."""
+    s, res, p, phases, worst, overlap, ex = _run("two_gates_four_robots", SearchConfig(concurrent_pushes=False))
+    assert all(t.stage is None for t in res.plan)
+    assert len(ex.controllers) == 1  # one push controller, as before concurrency
+    assert p.status == "success", p.reason
+    assert "stage" not in phases and {"transit", "push"} <= phases and overlap == 0.0
+    assert p.clearing_time_s > res.plan_time_s - 1.5 and res.plan_time_s == pytest.approx(
+        sum(t.predicted["time_s"] for t in res.plan))
