@@ -251,8 +251,8 @@ def plan_parking(obs: Scene, corridor: list[tuple[float, float]], movers, cleara
     return paths
 
 
-PHASES = {"idle": "idle", "next": "executing", "stage": "executing", "transit": "executing", "push": "executing", "settle": "executing",
-          "judge": "executing", "park": "driving", "enter": "driving", "drive": "driving", "estopped": "estopped",
+PHASES = {"idle": "idle", "next": "executing", "stage": "executing", "transit": "executing", "push": "executing",
+          "settle": "executing", "judge": "executing", "park": "driving", "enter": "driving", "drive": "driving", "estopped": "estopped",
           "done": "done"}  # the supervisor's phase -> the run's phase as operators see it (planning: run_status)
 
 

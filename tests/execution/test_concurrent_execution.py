@@ -73,3 +73,36 @@ def test_without_concurrency_the_pushes_run_one_after_another():
     assert "stage" not in phases and {"transit", "push"} <= phases and overlap == 0.0
     assert p.clearing_time_s > res.plan_time_s - 1.5 and res.plan_time_s == pytest.approx(
         sum(t.predicted["time_s"] for t in res.plan))
+
+
+def test_a_context_cloned_mid_stage_finishes_it_exactly_as_the_original():
+    """The running stage (its pushes' phases, monitors, controller slots) lives in the Context: a
+    second Simulator from a clone taken while one push pushes and the other is unfinished ends the
+    clearing with the same executed tasks, clearing time and measured poses."""
+    from pydrake.systems.analysis import Simulator
+
+    s = load_scene(TEST_SCENES / "two_near_gates_four_robots.yaml")
+    planner = Pichs(s)
+    res = planner.plan()
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, res.plan)
+
+    def mid(p):
+        return p.phase == "stage" and any(m.phase == "push" for m in p.stage) and \
+            sum(m.phase != "done" for m in p.stage) == 2
+
+    while not mid(sup.progress(ex.ctx)) and ex.ctx.get_time() < 30.0:
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.05, 9))
+    assert mid(sup.progress(ex.ctx))
+    twin_ctx = ex.ctx.Clone()
+    twin = Simulator(ex.diagram, twin_ctx)
+    twin.Initialize()
+    for sim, ctx in ((ex.sim, ex.ctx), (twin, twin_ctx)):
+        while sup.progress(ctx).phase not in ("park", "enter", "done") and ctx.get_time() < 60.0:
+            sim.AdvanceTo(round(ctx.get_time() + 0.1, 9))
+    a, b = sup.progress(ex.ctx), sup.progress(twin_ctx)
+    assert a.status == b.status == "success" and [t.obstacle for t in a.executed] == [t.obstacle for t in b.executed]
+    assert abs(a.clearing_time_s - b.clearing_time_s) < 1e-9
+    pa, pb = ex.station.scene_at(ex.ctx).poses(), ex.station.scene_at(twin_ctx).poses()
+    assert max(math.dist(pa[k][:2], pb[k][:2]) for k in pa) < 1e-6
