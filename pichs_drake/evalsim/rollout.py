@@ -26,6 +26,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 import shapely
@@ -283,8 +284,8 @@ class EvalSim:
         pc = st.plant_context(ctx)
         monitors = []
         for p, c in zip(pushes, contacts):
-            held = (lambda poses, p=p, c=c: contact_held(poses, p.obstacle, c, {k: radii[k] for k in c},
-                                                         cfg.contact_tol_m, cfg.contact_tol_m + cfg.mpc.slip_deadband_m))
+            held = partial(contact_held, obstacle=p.obstacle, contacts=c, radii={k: radii[k] for k in c},
+                           tol_normal_m=cfg.contact_tol_m, tol_along_m=cfg.contact_tol_m + cfg.mpc.slip_deadband_m)
             monitors.append((PushMonitor(sc, p.obstacle, p.gap, cfg, p.opened, held), held))
         n = len(pushes)
         phase = ["wait"] * n
@@ -339,8 +340,9 @@ class EvalSim:
             after = geo.gap_width(final, p.gap)
             is_open = p.opened is not None and p.opened(final)
             ok, reason = verdict(reached[i], why[i], held_end[i], before[i], after, target, inside, is_open, cfg)
-            out.append(EvalResult(ok, reason, p.gap, before[i], after, arrive[i] + (t_end[i] - offset[i]) + (t - t_stop),
-                                  effort[i], final.poses(), ms, transit={k: paths[k].points for k in contacts[i]}))
+            took = arrive[i] + (t_end[i] - offset[i]) + (t - t_stop)  # its transit, its push, the settling
+            out.append(EvalResult(ok, reason, p.gap, before[i], after, took, effort[i], final.poses(), ms,
+                                  transit={k: paths[k].points for k in contacts[i]}))
         return out
 
     def _transit(self, sc: Scene, obstacle: str, mode: Mode, robots: list[str]):

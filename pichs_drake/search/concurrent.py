@@ -12,9 +12,12 @@ already in that stage,
 * their swept regions (`Sweep`: every obstacle each moves, as the hull of its footprints before
   and after, the pushing robots' disks at their pre-contact and final poses, and their transit
   paths inflated by their radii) are at least `concurrent_margin_m` apart;
-* when those regions come closer than `concurrent_joint_m` (their bodies could interact), one
-  EvalSim rollout of the stage with k (`EvalSim.rollout_joint`: every push by its own controller,
-  in one simulation) reproduces every member's success (`joint_ok`), else k starts a new stage.
+* when those regions come closer than `concurrent_joint_m` (their bodies could interact), or when
+  a member's validated success may rest on the passage test (`passage_dependent`: the face beyond
+  its gap joining the start's face depends on the whole scene, so on what the other pushes have
+  done by then), one EvalSim rollout of the stage with k (`EvalSim.rollout_joint`: every push by
+  its own controller, in one simulation) reproduces every member's success (`joint_ok`), else k
+  starts a new stage.
 
 A stage's time is its longest member's (transit + push + settle: `plan.plan_time_s`). The
 predicted poses of the stage's last push are the state after the whole stage (the members do not
@@ -82,12 +85,22 @@ def independent(a: PushTask, sa: Sweep, b: PushTask, sb: Sweep) -> bool:
     return not (sa.moved & touches_b or sb.moved & touches_a)
 
 
+def passage_dependent(task: PushTask, target_m: float) -> bool:
+    """Whether the push's validated success may rest on its passage test (the face beyond its gap
+    joined the start's face: a test of the whole scene) rather than on its own bodies: it has that
+    test (a far side, no escape) and its gap ended narrower than `target_m` (W + safety margin)."""
+    after = task.predicted.get("gap_width_after")
+    return task.escape is None and task.beyond_side is not None and (after is None or after < target_m - 1e-9)
+
+
 def stage_plan(root: Scene, plan: list[PushTask], margin_m: float, joint_m: float,
-               joint_ok: Callable[[Scene, list[PushTask]], bool] | None = None) -> tuple[list[PushTask], int]:
+               joint_ok: Callable[[Scene, list[PushTask]], bool] | None = None,
+               target_m: float | None = None) -> tuple[list[PushTask], int]:
     """The plan (from state `root`) with every push's `stage` set (module docstring), and how many
     joint rollouts `joint_ok(stage start state, the stage's pushes) -> bool` were asked for (None:
-    pushes closer than joint_m are never grouped). A push without a predicted state (not simulated)
-    is a stage of its own."""
+    pushes that need one are never grouped). `target_m`: the width [m] a gap must reach (W + the
+    safety margin) for `passage_dependent`; None: pushes are never passage dependent. A push
+    without a predicted state (not simulated) is a stage of its own."""
     states = [root]
     for t in plan:
         states.append(states[-1].with_poses(t.predicted.get("poses", {})))
@@ -101,7 +114,8 @@ def stage_plan(root: Scene, plan: list[PushTask], margin_m: float, joint_m: floa
         if join:
             join = all(independent(plan[m], sweeps[m], t, sweeps[k]) and sweeps[m].distance(sweeps[k]) >= margin_m
                        for m in members)
-        if join and any(sweeps[m].distance(sweeps[k]) < joint_m for m in members):
+        dependent = target_m is not None and any(passage_dependent(plan[i], target_m) for i in members + [k])
+        if join and (dependent or any(sweeps[m].distance(sweeps[k]) < joint_m for m in members)):
             if joint_ok is None:
                 join = False
             else:

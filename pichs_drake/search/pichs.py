@@ -372,9 +372,10 @@ class Pichs:
         """`plan` from `root` with its stages (`concurrent.stage_plan`; with concurrent_pushes off,
         unchanged) and the joint rollouts that took."""
         cfg = self.cfg
-        if not cfg.concurrent_pushes or len(plan) < 2:
+        if not cfg.concurrent_pushes or not plan:
             return plan, 0
-        return stage_plan(root, plan, cfg.concurrent_margin_m, cfg.concurrent_joint_m, self.joint_ok)
+        return stage_plan(root, plan, cfg.concurrent_margin_m, cfg.concurrent_joint_m, self.joint_ok,
+                          root.vehicle.width + self.evalsim.cfg.safety_margin_m)
 
     def joint_ok(self, start: Scene, tasks: list[PushTask], tol_m: float = 0.1, tol_rad: float = 0.2) -> bool:
         """Whether one EvalSim rollout of `tasks` together from `start` (`EvalSim.rollout_joint`)

@@ -113,7 +113,7 @@ def plan_time_s(plan: list[PushTask]) -> float:
         j = k + 1
         while plan[k].stage is not None and j < len(plan) and plan[j].stage == plan[k].stage:
             j += 1
-        total += max(float(t.predicted.get("time_s", 0.0)) for t in plan[k:j])
+        total += max(float(t.predicted.get("time_s") or 0.0) for t in plan[k:j])
         k = j
     return total
 

@@ -1,8 +1,8 @@
 """Concurrent pushes (search/concurrent.py): a plan's independent pushes by disjoint sub-teams form
 one stage, whose time is its longest push; pushes that share a robot or come too close do not."""
-import copy
 import json
 import math
+from dataclasses import replace
 
 import pytest
 import yaml
@@ -11,7 +11,7 @@ from conftest import TEST_SCENES
 from pichs_drake.apps.cli import main
 from pichs_drake.evalsim.rollout import JointPush
 from pichs_drake.scene.format import load_scene, parse_scene
-from pichs_drake.search.concurrent import push_sweep, stage_plan
+from pichs_drake.search.concurrent import passage_dependent, push_sweep, stage_plan
 from pichs_drake.search.pichs import Pichs, SearchConfig
 from pichs_drake.search.plan import plan_time_s, stages
 
@@ -129,3 +129,22 @@ def test_plan_json_has_the_stages_and_the_plan_time(tmp_path):
     rep = json.loads(out.read_text())
     assert code == 0 and rep["pushes"] == 2 and [t["stage"] for t in rep["plan"]] == [0, 0]
     assert rep["plan_time_s"] == pytest.approx(max(t["predicted"]["time_s"] for t in rep["plan"]), abs=1e-3)
+
+
+def test_a_push_whose_success_may_rest_on_the_passage_test_needs_the_joint_rollout(gates):
+    """Far apart pushes need no joint rollout, unless one of them succeeded by the passage test (its
+    gap narrower than W + margin at the end: whether the face beyond it joins the start's face
+    depends on what the other push has done): then the joint rollout decides."""
+    s, planner, res = gates
+    target = s.vehicle.width + planner.evalsim.cfg.safety_margin_m
+    plan = [replace(t, stage=None) for t in res.plan]
+    assert not any(passage_dependent(t, target) for t in plan)
+    asked = []
+    out, joints = stage_plan(s, plan, 0.3, 1.0, lambda st, ts: asked.append(1) or False, target)
+    assert joints == 0 and [t.stage for t in out] == [0, 0]
+    short = replace(plan[1], predicted={**plan[1].predicted, "gap_width_after": target - 0.05})
+    assert passage_dependent(short, target)
+    out, joints = stage_plan(s, [plan[0], short], 0.3, 1.0, lambda st, ts: asked.append(1) or False, target)
+    assert joints == 1 and asked == [1] and [t.stage for t in out] == [0, 1]
+    out, joints = stage_plan(s, [plan[0], short], 0.3, 1.0, planner.joint_ok, target)
+    assert joints == 1 and [t.stage for t in out] == [0, 0]  # the joint rollout reproduces both
