@@ -29,7 +29,9 @@ Phases (`Progress.phase`):
             team schedule); each sub-team's push starts when its own robots have arrived, on its
             own push controller (output slot `push_mode_<j>`, `reference_params_<j>`; slot 0 the
             ports above) with its own PushMonitor, and settles; robots of no push stay where they
-            are. When every push has settled, each is judged in plan order as at `judge` (a
+            are, or, when the next stage needs them on an obstacle this one does not move, transit
+            meanwhile to their pre-contact poses for it (in the same team schedule; their goals and
+            paths concurrent_margin_m clear of this stage's swept regions). When every push has settled, each is judged in plan order as at `judge` (a
             stage whose joint transit cannot be planned runs its pushes one after another);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
             (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
@@ -74,6 +76,7 @@ from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitConfig, TransitPath, TransitPlanner, plan_team_transit
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Robot, Scene
+from pichs_drake.search.concurrent import push_sweep
 from pichs_drake.search.plan import PushTask, SearchResult
 from pichs_drake.wccg.graph import WCCG
 from pichs_drake.world.lcm_station import EStop
@@ -516,8 +519,20 @@ class SupervisorSystem(LeafSystem):
                                                  self.push_cfg.standoff_m)
             goals.update(pre)
             stage.append(StagePush(task, contacts, tuple(self._index[k] for k in contacts)))
+        paths = None
+        ahead, region = self._ahead(obs, members, p.queue)
+        if ahead:  # idle robots go to their next pushes' pre-contact poses meanwhile, clear of this stage
+            try:
+                paths = plan_team_transit(obs, {**goals, **ahead}, self.push_cfg.transit)
+            except UnreachableError:
+                paths = None
+            margin = self._planner.cfg.concurrent_margin_m
+            if paths is not None and any(region.distance(shapely.LineString(np.vstack([paths[k].points[:1],
+                                                                                     paths[k].points])))
+                                         < obs.robot(k).radius + margin for k in ahead):
+                paths = None
         try:
-            paths = plan_team_transit(obs, goals, self.push_cfg.transit)
+            paths = paths or plan_team_transit(obs, goals, self.push_cfg.transit)
         except UnreachableError:
             p.queue = [replace(m, stage=None) for m in members] + p.queue
             return False
@@ -526,6 +541,35 @@ class SupervisorSystem(LeafSystem):
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + self.cfg.transit_timeout_s
         p.phase = "stage"
         return True
+
+    def _ahead(self, obs: Scene, members: list[PushTask], queue: list[PushTask]):
+        """({robot: pre-contact centre} for robots of no push of the stage that the next stage in
+        `queue` needs, the union of the members' swept regions (`concurrent.push_sweep`, from their
+        predicted poses)). A next push counts when none of its robots pushes in this stage, no member
+        moves its obstacle or a side of its gap, and each of its robots' pre-contact disks stays
+        concurrent_margin_m clear of the members' regions (so it waits out of their way)."""
+        if not queue:
+            return {}, None
+        nxt = [queue[0]]
+        while queue[0].stage is not None and len(nxt) < len(queue) and queue[len(nxt)].stage == queue[0].stage:
+            nxt.append(queue[len(nxt)])
+        sweeps = [push_sweep(obs, obs.with_poses(m.predicted["poses"]), m) for m in members if m.predicted.get("poses")]
+        if len(sweeps) < len(members):
+            return {}, None
+        busy = {k for m in members for k in m.robots}
+        moved = set().union(*(w.moved for w in sweeps))
+        region = shapely.unary_union([w.region for w in sweeps])
+        margin = self._planner.cfg.concurrent_margin_m
+        out = {}
+        for task in nxt:
+            if busy & set(task.robots) or moved & {task.obstacle, *task.gap}:
+                continue
+            pre, _ = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
+                                          [c[0] for c in task.contacts_B], [c[1] for c in task.contacts_B],
+                                          self.push_cfg.standoff_m)
+            if all(region.distance(shapely.Point(c)) >= obs.robot(k).radius + margin for k, c in pre.items()):
+                out.update(pre)
+        return out, region
 
     def _push_monitor(self, obs: Scene, task: PushTask, contacts: dict) -> PushMonitor:
         """The push's stop rules (EvalSim's), from the observed state at its start."""

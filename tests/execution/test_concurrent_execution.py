@@ -4,12 +4,15 @@ import itertools
 import math
 
 import pytest
+import yaml
 from conftest import TEST_SCENES
 
 from pichs_drake.execution.runner import ExecConfig, ExecutionRunner
+from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitConfig
-from pichs_drake.scene.format import load_scene
+from pichs_drake.scene.format import load_scene, parse_scene
 from pichs_drake.search.pichs import Pichs, SearchConfig
+from pichs_drake.search.plan import PushTask
 
 
 def _run(scene_name: str, cfg: SearchConfig | None = None):
@@ -58,6 +61,10 @@ def test_two_concurrent_pushes_open_both_gates_and_the_vehicle_drives(scene_name
     for name in ("b1", "b2"):
         assert snap.obstacle(name).pose[1] - s.obstacle(name).pose[1] > 0.35  # out of the gate's lower half
     assert worst >= TransitConfig().margin_m
+    pushers = {k for t in res.plan for k in t.robots}
+    for r in s.robots:  # robots of no push stay where they were (no next push needs them)
+        if r.name not in pushers:
+            assert math.dist(snap.robot(r.name).pose[:2], r.pose[:2]) < 0.01
     total = sum(t.predicted["time_s"] for t in res.plan)
     assert p.clearing_time_s < total - 1.0
     assert abs(p.clearing_time_s - res.plan_time_s) < 1.5
@@ -106,3 +113,41 @@ def test_a_context_cloned_mid_stage_finishes_it_exactly_as_the_original():
     assert abs(a.clearing_time_s - b.clearing_time_s) < 1e-9
     pa, pb = ex.station.scene_at(ex.ctx).poses(), ex.station.scene_at(twin_ctx).poses()
     assert max(math.dist(pa[k][:2], pb[k][:2]) for k in pa) < 1e-6
+
+
+def test_an_idle_robot_goes_to_its_next_pushs_precontact_pose_during_the_stage():
+    """r1 waits beyond the second gate, by a third box b3 that no push of the stage moves; the plan
+    is given a next stage in which r1 pushes b3. While the stage's two pushes run, r1 transits to its
+    pre-contact pose for that push (within the arrival tolerance by the stage's end; it stays put
+    without a next push: the test above), and no two robots come closer than radii + margin."""
+    d = yaml.safe_load((TEST_SCENES / "two_gates_four_robots.yaml").read_text())
+    for r in d["robots"]:
+        if r["name"] == "r1":
+            r["pose"] = [9.5, 3.6, 0.0]
+    d["obstacles"].append({"name": "b3", "shape": "box", "size": [0.4, 0.4], "pose": [8.6, 3.5, 0.0], "mass": 8.0})
+    s = parse_scene(d)
+    planner = Pichs(s)
+    res = planner.plan()
+    assert [(t.obstacle, t.robots, t.stage) for t in res.plan] == [("b1", ["r2"], 0), ("b2", ["r3"], 0)]
+    contact = ((-0.2, 0.0), (1.0, 0.0))  # b3's back face, pushed along +x
+    third = PushTask(gap=("b3", "b3"), obstacle="b3", intent="away+0deg", twist_W=(0.3, 0.0, 0.0), robots=["r1"],
+                     contacts_B=[contact], transit={}, predicted={}, stage=1)
+    pre, _ = ct.team_precontact_W(s, s.obstacle("b3"), ["r1"], [contact[0]], [contact[1]], 0.03)
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, res.plan + [third])
+    names = [r.name for r in s.robots]
+    worst, r1_at_end, r1_start = math.inf, None, s.robot("r1").pose
+    while sup.progress(ex.ctx).phase not in ("park", "enter", "done") and ex.ctx.get_time() < 60.0:
+        p = sup.progress(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.02, 9))
+        q = ex.station.scene_at(ex.ctx).poses()
+        if p.phase == "stage":
+            r1_at_end = q["r1"]
+        worst = min(worst, min(math.dist(q[a][:2], q[b][:2]) - s.robot(a).radius - s.robot(b).radius
+                               for a, b in itertools.combinations(names, 2)))
+    p = sup.progress(ex.ctx)
+    assert p.status == "success" and [t.obstacle for t in p.executed] == ["b1", "b2"]  # the corridor opened first
+    assert math.dist(r1_start[:2], pre["r1"]) > 1.0
+    assert math.dist(r1_at_end[:2], pre["r1"]) < ExecConfig().arrive_tol_m
+    assert worst >= TransitConfig().margin_m
