@@ -47,6 +47,9 @@ def rollout_median_ms(name, suite):
 
 
 NOM = "nominal40_pichs_d4f46cb.csv"
+DENSE = "dense30_20_852a7b7.csv"
+D8 = "density8x8_10_81fba85.csv"
+MIS = "mismatch40_852a7b7.csv"
 OLD = "nominal40_all_methods_0556673.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
@@ -54,6 +57,14 @@ CLAIMS = [
     ("median planning **{} s** (all 40 runs)", "{:.2f}", lambda: median(NOM, "planning_time_s")),
     ("**{}** simulation calls (median, all runs)", "{:g}", lambda: median(NOM, "sim_calls")),
     ("median **{} s** simulated (successes)", "{:.1f}", lambda: median(NOM, "clearing_time_s", True)),
+    ("dense30 (30 obstacles in 8 x 5 m) **{} of 20**", "{:d}", lambda: n_success(DENSE)),
+    ("median planning **{} s** (all 20 runs", "{:.2f}", lambda: median(DENSE, "planning_time_s")),
+    ("at 15 obstacles **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="15")),
+    ("at 30 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="30")),
+    ("at 45 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="45")),
+    ("hardware suite **{} of 10**", "{:d}", lambda: n_success("hardware10_81fba85.csv")),
+    ("by +-20 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.2")),
+    ("by +-40 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.4")),
     ("PICHS had {} of 40", "{:d}", lambda: n_success(OLD, method="pichs")),
     ("no-ModeTable {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-mode-table")),
     ("dfs-wccg {} %", "{:.1f}", lambda: pct(OLD, method="dfs-wccg")),
