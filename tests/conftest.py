@@ -34,6 +34,20 @@ def base_scene_dict() -> dict:
     }
 
 
+def slot_scene_dict(mass: float, robots_xy, box_x: float = 3.0) -> dict:
+    """A fixed wall across x = 3 with a 1.2 m slot, a 0.5 x 1.0 box of `mass` in it at x = box_x,
+    robots of radius 0.18 at `robots_xy` on the start side (6 x 4 m room, W = 1 m)."""
+    d = base_scene_dict()
+    d["workspace"]["size"] = [6.0, 4.0]
+    d["vehicle"] = {"width": 1.0, "start": [0.6, 2.0], "goal": [5.4, 2.0]}
+    d["obstacles"] = [
+        {"name": "lo", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 0.7, 0.0], "movable": False},
+        {"name": "hi", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 3.3, 0.0], "movable": False},
+        {"name": "b", "shape": "box", "size": [0.5, 1.0], "pose": [box_x, 2.0, 0.0], "mass": mass}]
+    d["robots"] = [{"name": f"r{i}", "radius": 0.18, "pose": [x, y, 0.0]} for i, (x, y) in enumerate(robots_xy)]
+    return d
+
+
 def slow_planner(scene, spin_s: float):
     """PICHS on `scene` whose every plan first keeps the CPU busy in Python for spin_s [s] (a long
     search, without its results), honouring its budget meanwhile (a cancelled plan returns

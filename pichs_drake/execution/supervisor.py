@@ -603,10 +603,7 @@ class SupervisorSystem(LeafSystem):
                 if paths_done(mine, q_rob, t, self.cfg.arrive_tol_m):
                     p.paths = {i: x for i, x in p.paths.items() if i not in m.robots}
                     obs = obs or self._observed(p, poses)
-                    o = obs.obstacle(m.task.obstacle)
-                    m.mode = self._controller.mode_vector(o, m.contacts)
-                    m.ref = TwistReference.params(o.pose, m.task.twist_W, t + reference_delay_s(self.push_cfg))
-                    m.monitor = self._push_monitor(obs, m.task, m.contacts)
+                    m.mode, m.ref, m.monitor = self._start_push(obs, m.task, m.contacts, t)
                     m.t0_s, m.until_s, m.phase = t, t + self.push_cfg.chunk_s, "push"
                 elif t >= p.until_s:
                     p.paths = {i: x for i, x in p.paths.items() if i not in m.robots}
@@ -614,9 +611,7 @@ class SupervisorSystem(LeafSystem):
             elif m.phase == "push":
                 if t < m.until_s - 1e-6:
                     continue
-                stop, ok, reason = m.monitor.check(poses)
-                if not stop and t >= m.t0_s + self.cfg.push_horizon_s - 1e-6:
-                    stop, reason = True, "horizon reached"
+                stop, ok, reason = self._push_check(m.monitor, m.t0_s, t, poses)
                 if stop:
                     m.ok, m.reason, m.mode, m.monitor = ok, reason, None, None
                     m.until_s, m.phase = t + self.push_cfg.settle_s, "settle"
@@ -702,22 +697,31 @@ class SupervisorSystem(LeafSystem):
     def _transit(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m):
             p.paths = {}
-            obs = self._observed(p, poses)
-            o = obs.obstacle(p.task.obstacle)
-            p.mode = self._controller.mode_vector(o, p.contacts)
-            p.ref = TwistReference.params(o.pose, p.task.twist_W, t + reference_delay_s(self.push_cfg))
-            p.monitor = self._push_monitor(obs, p.task, p.contacts)
+            p.mode, p.ref, p.monitor = self._start_push(self._observed(p, poses), p.task, p.contacts, t)
             p.t0_s, p.until_s, p.phase = t, t + self.push_cfg.chunk_s, "push"
         elif t >= p.until_s:
             p.paths = {}
             p.task_ok, p.task_reason, p.phase = False, f"{rs.TRANSIT}the robots did not arrive", "judge"
 
+    def _start_push(self, obs: Scene, task: PushTask, contacts, t: float):
+        """(mode vector, reference parameters, monitor) of a push of `task` starting at t from `obs`."""
+        o = obs.obstacle(task.obstacle)
+        return (self._controller.mode_vector(o, contacts),
+                TwistReference.params(o.pose, task.twist_W, t + reference_delay_s(self.push_cfg)),
+                self._push_monitor(obs, task, contacts))
+
+    def _push_check(self, monitor, t0_s: float, t: float, poses: dict) -> tuple[bool, bool, str]:
+        """(stop, success, reason) of a running push that started at t0_s: its monitor's check, or
+        the push horizon reached."""
+        stop, ok, reason = monitor.check(poses)
+        if not stop and t >= t0_s + self.cfg.push_horizon_s - 1e-6:
+            stop, reason = True, "horizon reached"
+        return stop, ok, reason
+
     def _push(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if t < p.until_s - 1e-6:
             return
-        stop, ok, reason = p.monitor.check(poses)
-        if not stop and t >= p.t0_s + self.cfg.push_horizon_s - 1e-6:
-            stop, reason = True, "horizon reached"
+        stop, ok, reason = self._push_check(p.monitor, p.t0_s, t, poses)
         if stop:
             p.task_ok, p.task_reason, p.mode, p.monitor = ok, reason, None, None
             p.until_s, p.phase = t + self.push_cfg.settle_s, "settle"

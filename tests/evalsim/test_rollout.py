@@ -3,7 +3,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import base_scene_dict
+from conftest import base_scene_dict, slot_scene_dict
 
 from pichs_drake.errors import InfeasibleModeError
 from pichs_drake.evalsim.rollout import EvalSim
@@ -18,16 +18,7 @@ from pichs_drake.scene.geometry import gap_width
 
 def slot_scene(mass, box_x=3.0):
     """A fixed wall across x = 3 with a 1.2 m slot; a 0.5 x 1.0 box sits in the slot."""
-    d = base_scene_dict()
-    d["workspace"]["size"] = [6.0, 4.0]
-    d["vehicle"] = {"width": 1.0, "start": [0.6, 2.0], "goal": [5.4, 2.0]}
-    d["obstacles"] = [
-        {"name": "lo", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 0.7, 0.0], "movable": False},
-        {"name": "hi", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 3.3, 0.0], "movable": False},
-        {"name": "b", "shape": "box", "size": [0.5, 1.0], "pose": [box_x, 2.0, 0.0], "mass": mass}]
-    d["robots"] = [{"name": "r0", "radius": 0.18, "pose": [0.5, 0.5, 0.0]},
-                   {"name": "r1", "radius": 0.18, "pose": [0.5, 3.5, 0.0]}]
-    return parse_scene(d)
+    return parse_scene(slot_scene_dict(mass, [(0.5, 0.5), (0.5, 3.5)], box_x))
 
 
 def candidate(scene, twist_W, name="b"):

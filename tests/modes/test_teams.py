@@ -2,7 +2,7 @@
 force balance and in the Drake rollout (a box two robots cannot move, three can)."""
 import numpy as np
 import pytest
-from conftest import base_scene_dict
+from conftest import slot_scene_dict
 
 from pichs_drake.evalsim.rollout import EvalSim
 from pichs_drake.modes import contacts as ct
@@ -17,16 +17,7 @@ MU_GROUND, F_MAX_N, G = 0.4, 80.0, 9.81
 def slot_scene(mass, robots=3):
     """A fixed wall across x = 3 with a 1.2 m slot; a 0.5 x 1.0 box of `mass` sits in it. The
     robots wait on the start side, where every contact of the box's back face is reachable."""
-    d = base_scene_dict()
-    d["workspace"]["size"] = [6.0, 4.0]
-    d["vehicle"] = {"width": 1.0, "start": [0.6, 2.0], "goal": [5.4, 2.0]}
-    d["obstacles"] = [
-        {"name": "lo", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 0.7, 0.0], "movable": False},
-        {"name": "hi", "shape": "box", "size": [0.4, 1.4], "pose": [3.0, 3.3, 0.0], "movable": False},
-        {"name": "b", "shape": "box", "size": [0.5, 1.0], "pose": [3.0, 2.0, 0.0], "mass": mass}]
-    d["robots"] = [{"name": f"r{i}", "radius": 0.18, "pose": [0.5, y, 0.0]}
-                   for i, y in enumerate([0.5, 3.5, 2.0, 1.2][:robots])]
-    s = parse_scene(d)
+    s = parse_scene(slot_scene_dict(mass, [(0.5, 0.5), (0.5, 3.5), (0.5, 2.0), (0.5, 1.2)][:robots]))
     assert s.physics.mu_ground == MU_GROUND and all(r.max_force == F_MAX_N for r in s.robots)
     return s
 
