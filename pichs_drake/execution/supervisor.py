@@ -611,12 +611,9 @@ class SupervisorSystem(LeafSystem):
             elif m.phase == "push":
                 if t < m.until_s - 1e-6:
                     continue
-                stop, ok, reason = self._push_check(m.monitor, m.t0_s, t, poses)
+                stop, ok, reason, m.until_s = self._push_check(m.monitor, m.t0_s, m.until_s, t, poses)
                 if stop:
-                    m.ok, m.reason, m.mode, m.monitor = ok, reason, None, None
-                    m.until_s, m.phase = t + self.push_cfg.settle_s, "settle"
-                else:
-                    m.until_s += self.push_cfg.chunk_s
+                    m.ok, m.reason, m.mode, m.monitor, m.phase = ok, reason, None, None, "settle"
             elif m.phase == "settle" and t >= m.until_s - 1e-6:
                 m.phase = "done"
         if all(m.phase == "done" for m in p.stage):
@@ -710,23 +707,21 @@ class SupervisorSystem(LeafSystem):
                 TwistReference.params(o.pose, task.twist_W, t + reference_delay_s(self.push_cfg)),
                 self._push_monitor(obs, task, contacts))
 
-    def _push_check(self, monitor, t0_s: float, t: float, poses: dict) -> tuple[bool, bool, str]:
-        """(stop, success, reason) of a running push that started at t0_s: its monitor's check, or
-        the push horizon reached."""
+    def _push_check(self, monitor, t0_s: float, until_s: float, t: float, poses: dict
+                    ) -> tuple[bool, bool, str, float]:
+        """(stop, success, reason, next time) of a running push that started at t0_s: its monitor's
+        check, or the push horizon reached; then it settles (settle_s), else it runs another chunk."""
         stop, ok, reason = monitor.check(poses)
         if not stop and t >= t0_s + self.cfg.push_horizon_s - 1e-6:
             stop, reason = True, "horizon reached"
-        return stop, ok, reason
+        return stop, ok, reason, (t + self.push_cfg.settle_s if stop else until_s + self.push_cfg.chunk_s)
 
     def _push(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if t < p.until_s - 1e-6:
             return
-        stop, ok, reason = self._push_check(p.monitor, p.t0_s, t, poses)
+        stop, ok, reason, p.until_s = self._push_check(p.monitor, p.t0_s, p.until_s, t, poses)
         if stop:
-            p.task_ok, p.task_reason, p.mode, p.monitor = ok, reason, None, None
-            p.until_s, p.phase = t + self.push_cfg.settle_s, "settle"
-        else:
-            p.until_s += self.push_cfg.chunk_s
+            p.task_ok, p.task_reason, p.mode, p.monitor, p.phase = ok, reason, None, None, "settle"
 
     def _settle(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if t >= p.until_s - 1e-6:
