@@ -49,7 +49,7 @@ def rollout_median_ms(name, suite):
 NOM = "nominal40_pichs_d4f46cb.csv"
 DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
-MIS = "mismatch40_852a7b7.csv"
+MIS = "mismatch40_683d148.csv"
 OLD = "nominal40_all_methods_0556673.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
