@@ -91,7 +91,9 @@ def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
     ok = {"success", "already_clear", "infeasible", "budget_exhausted", "execution_failed"}
     for r in rows:
         assert r["status"] in ok, r
-        assert float(r["planning_time_s"]) <= limit + 3.0, r  # a rollout or mode batch may finish past the limit
+        # a round of rollouts started within the limit may finish past it, the longer the busier the machine
+        # (the rule itself, checked before each round, is tested with a fake clock in tests/search/test_same_rules.py)
+        assert float(r["planning_time_s"]) <= limit + 10.0, r
         if r["success"] == "True":  # success is the world's verdict: the vehicle drove to its goal
             assert r["vehicle_reached_goal"] == "True" and float(r["execution_time_s"]) > 0, r
         if r["method"] == "rec-namo":

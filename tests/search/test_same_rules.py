@@ -32,6 +32,30 @@ def test_every_method_stops_at_the_simulation_cap(monkeypatch, method, cap):
     assert r.status == "budget_exhausted" and r.plan == []
 
 
+@pytest.mark.parametrize("method", SIMULATING)
+def test_every_method_checks_its_time_limit_before_each_round(monkeypatch, method):
+    """The time limit is asked before each round of rollouts: rollouts that each take the whole
+    limit (a stand-in that advances a fake clock by it) stop every method after its first round,
+    whatever the machine's speed."""
+    import time
+
+    now = [0.0]
+    monkeypatch.setattr(time, "perf_counter", lambda: now[0])  # the budget's clock (and every other)
+    calls = []
+
+    def slow(self, obstacle, twist_W, mode, robots, gap, on_context=None, state=None, opened=None, on_check=None):
+        calls.append(obstacle)
+        now[0] += 10.0  # each rollout takes the whole limit
+        return EvalResult(False, "stand-in: fails", tuple(gap), 0.5, 0.5, 1.0, 1.0, {}, 0.1)
+
+    monkeypatch.setattr(EvalSim, "rollout", slow)
+    s = load_scene(TEST_SCENES / "two_doors.yaml")
+    cfg = SearchConfig(time_limit_s=10.0, rollouts_per_round=2, workers=1, failure_memo_m=0.0)
+    r = PLANNERS[method](s, cfg).plan()
+    assert r.status == "budget_exhausted" and r.plan == [], (method, r.status, r.reason)
+    assert 1 <= len(calls) <= cfg.rollouts_per_round, (method, len(calls))  # one round at most
+
+
 @pytest.mark.parametrize("method", ["dfs-wccg", "sl-push"])
 def test_baselines_roll_out_in_rounds_as_pichs_does(monkeypatch, method):
     """dfs-wccg and sl-push hand their rollouts to a RolloutPool rollouts_per_round at a time (2:
