@@ -50,6 +50,7 @@ NOM = "nominal40_pichs_d4f46cb.csv"
 DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
 MIS = "mismatch40_683d148.csv"
+ROB = "robots10_683d148.csv"
 OLD = "nominal40_all_methods_0556673.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
@@ -65,6 +66,11 @@ CLAIMS = [
     ("hardware suite **{} of 10**", "{:d}", lambda: n_success("hardware10_81fba85.csv")),
     ("by +-20 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.2")),
     ("by +-40 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.4")),
+    ("2 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="2")),
+    ("3 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="3")),
+    ("4 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="4")),
+    ("(median clearing {} s", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="4")),
+    ("against {} s)", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="2")),
     ("PICHS had {} of 40", "{:d}", lambda: n_success(OLD, method="pichs")),
     ("no-ModeTable {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-mode-table")),
     ("dfs-wccg {} %", "{:.1f}", lambda: pct(OLD, method="dfs-wccg")),
