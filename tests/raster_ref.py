@@ -107,24 +107,24 @@ def geodesic_length(scene, width: float, cell: float = 0.02) -> float:
     from scipy.sparse.csgraph import dijkstra
 
     d, xs, ys = clearance(scene, cell)
-    free = d > width / 2
-    ny, nx = free.shape
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, w = [], [], []
-    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        i0, i1 = max(0, -di), ny - max(0, di)
-        j0, j1 = max(0, -dj), nx - max(0, dj)
-        ia = idx[i0:i1, j0:j1]
-        ib = idx[i0 + di:i1 + di, j0 + dj:j1 + dj]
-        ok = free[i0:i1, j0:j1] & free[i0 + di:i1 + di, j0 + dj:j1 + dj]
-        rows.append(ia[ok])
-        cols.append(ib[ok])
-        w.append(np.full(ok.sum(), cell * math.hypot(di, dj)))
-    n = ny * nx
-    G = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+    free = np.pad(d > width / 2, 1)  # a blocked border: every neighbour index below is in range
+    ii, jj = np.nonzero(free)
+    ids = np.full(free.shape, -1)
+    ids[ii, jj] = np.arange(len(ii))  # the free cells, numbered
+    src, dst, w = [], [], []
+    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):  # each undirected neighbour pair once
+        nb = ids[ii + di, jj + dj]
+        keep = nb >= 0
+        src.append(ids[ii, jj][keep])
+        dst.append(nb[keep])
+        w.append(np.full(keep.sum(), cell * math.hypot(di, dj)))
+    G = coo_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(len(ii), len(ii))).tocsr()
+    ny, nx = d.shape
 
     def node(p):
-        return idx[min(int(p[1] / cell), ny - 1), min(int(p[0] / cell), nx - 1)]
+        return ids[min(int(p[1] / cell), ny - 1) + 1, min(int(p[0] / cell), nx - 1) + 1]
 
-    dist = dijkstra(G, directed=False, indices=node(scene.vehicle.start))
-    return float(dist[node(scene.vehicle.goal)])
+    a, b = node(scene.vehicle.start), node(scene.vehicle.goal)
+    if a < 0 or b < 0:
+        return math.inf
+    return float(dijkstra(G, directed=False, indices=a)[b])
