@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib
 import math
 import os
 import re
@@ -81,8 +82,8 @@ def source_tag(source: bytes) -> int:
 
 _AOT = None  # the compiled module, when it is used
 if os.environ.get("PICHS_JIT", "0") in ("", "0"):
-    try:
-        from pichs_drake.scene import kernels_aot as _AOT
+    try:  # the compiled extension module beside this file (no source module: nothing of the package is loaded)
+        _AOT = importlib.import_module(f"{__package__}.kernels_aot")
     except ImportError:  # not built (or not importable here): the JIT kernels
         _AOT = None
     else:
