@@ -223,50 +223,42 @@ def _attempt(spec: SuiteSpec, rng: np.random.Generator, k: int, name: str) -> Sc
 
 
 def with_team(scene: Scene, robots: int, seed: int, spec: SuiteSpec) -> Scene:
-    """`scene` with a team of `robots`: its first robots kept, further ones drawn (seeded by `seed`
-    alone, so larger teams extend smaller ones) in the strip by the start wall as `_place_robots` places them, also
+    """`scene` with a team of `robots`: its first robots kept, further ones placed by
+    `_place_robots` (seeded by `seed` alone, so larger teams extend smaller ones), also
     ROBOT_CLEARANCE_M off every obstacle; every robot must still reach the start region.
     InputError when no such team fits."""
-    kept = list(scene.robots[:robots])
     X, Y = scene.workspace.size
     ax = _short_axis((X, Y))
-    S = Y if ax == 0 else X
+
+    def xy(along: float, across: float) -> tuple[float, float]:
+        return (along, across) if ax == 0 else (across, along)
+
     rng = np.random.default_rng([seed, 17])  # not the team size: a team of 4 is the team of 3 and one more
-    fps = [geo.footprint(o) for o in scene.obstacles]
-    r = spec.robot_radius
-    v = scene.vehicle
-    for i in range(len(kept), robots):
-        for _ in range(2000):
-            a, c = rng.uniform(r + 0.05, 1.6), rng.uniform(r + 0.05, S - r - 0.05)
-            p = np.array((a, c) if ax == 0 else (c, a))
-            if geo.overlapping(math.dist(p, v.start) - v.radius - r - 0.05):
-                continue
-            if any(geo.overlapping(math.dist(p, q.pose[:2]) - 2 * r - 0.1) for q in kept):
-                continue
-            if fps and shapely.distance(Point(p).buffer(r), fps).min() < ROBOT_CLEARANCE_M:
-                continue
-            kept.append(Robot(name=f"r{i}", radius=r, pose=(round(float(p[0]), 4), round(float(p[1]), 4), 0.0),
-                              max_force=spec.robot_max_force))
-            break
-        else:
-            raise InputError(f"{scene.name}: no room for a team of {robots} robots by the start wall")
-    out = replace(scene, robots=tuple(kept))
+    team = _place_robots(spec, rng, scene.vehicle, xy, Y if ax == 0 else X, count=robots,
+                         kept=scene.robots[:robots], fps=[geo.footprint(o) for o in scene.obstacles], tries=2000)
+    if team is None:
+        raise InputError(f"{scene.name}: no room for a team of {robots} robots by the start wall")
+    out = replace(scene, robots=tuple(team))
     if not robots_reach_start(out):
         raise InputError(f"{scene.name}: a team of {robots} robots cannot all reach the start region")
     return parse_scene(scene_to_dict(out), scene.name)
 
 
-def _place_robots(spec: SuiteSpec, rng: np.random.Generator, vehicle: Vehicle, xy, S: float
-                  ) -> list[Robot] | None:
-    """Robots in the strip by the start wall, off the vehicle's start disk and off each other."""
-    out: list[Robot] = []
+def _place_robots(spec: SuiteSpec, rng: np.random.Generator, vehicle: Vehicle, xy, S: float,
+                  count: int | None = None, kept=(), fps=(), tries: int = 200) -> list[Robot] | None:
+    """`count` robots (default the suite's team): those `kept`, then more in the strip by the
+    start wall, off the vehicle's start disk, off each other and ROBOT_CLEARANCE_M off the
+    footprints `fps`; None when one does not fit in `tries` draws."""
+    out: list[Robot] = list(kept)
     r = spec.robot_radius
-    for i in range(spec.robots):
-        for _ in range(200):
+    for i in range(len(out), spec.robots if count is None else count):
+        for _ in range(tries):
             p = np.array(xy(rng.uniform(r + 0.05, 1.6), rng.uniform(r + 0.05, S - r - 0.05)))
             if geo.overlapping(math.dist(p, vehicle.start) - vehicle.radius - r - 0.05):
                 continue
             if any(geo.overlapping(math.dist(p, q.pose[:2]) - 2 * r - 0.1) for q in out):
+                continue
+            if fps and shapely.distance(Point(p).buffer(r), fps).min() < ROBOT_CLEARANCE_M:
                 continue
             out.append(Robot(name=f"r{i}", radius=r, pose=(round(float(p[0]), 4), round(float(p[1]), 4), 0.0),
                              max_force=spec.robot_max_force))
