@@ -41,7 +41,7 @@ from pichs_drake.config import CONTROLLERS_DIR, coerce_setting, read_sections, s
 from pichs_drake.control.push_mpc import PushMpcConfig
 from pichs_drake.errors import InputError, InputFileError
 from pichs_drake.evalsim.rules import EvalSimConfig
-from pichs_drake.execution.supervisor import ExecConfig
+from pichs_drake.execution.config import ExecConfig
 from pichs_drake.files import atomic_write, parse_yaml, parse_yaml_bytes, read_input
 from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.transit import TransitConfig

@@ -43,13 +43,10 @@ from pydrake.systems.primitives import Adder
 from pichs_drake.control.push_mpc import PushController
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import TransitFollower
+from pichs_drake.execution.config import VEHICLE, ExecConfig
+from pichs_drake.execution.drive import with_vehicle
 from pichs_drake.execution.planner_service import PlannerService
-from pichs_drake.execution.supervisor import (
-    VEHICLE,
-    ExecConfig,
-    SupervisorSystem,
-    with_vehicle,
-)
+from pichs_drake.execution.supervisor import SupervisorSystem
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.pichs import Pichs
 from pichs_drake.search.plan import PushTask, SearchResult

@@ -59,7 +59,6 @@ import numpy as np
 import shapely
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
-from scipy import ndimage
 
 from pichs_drake.control.reference import TwistReference
 from pichs_drake.control.transit_follower import paths_done, timed_path
@@ -71,201 +70,23 @@ from pichs_drake.evalsim.rules import (
     reference_delay_s,
 )
 from pichs_drake.execution import reasons as rs
+from pichs_drake.execution.belief import adapt_belief
+from pichs_drake.execution.config import OK_PLANS, VEHICLE, ExecConfig
+from pichs_drake.execution.drive import (
+    drive_corridor,
+    in_the_way,
+    plan_parking,
+    vehicle_touch,
+    with_vehicle,
+)
 from pichs_drake.execution.planner_service import PlannerService
 from pichs_drake.modes import contacts as ct
-from pichs_drake.modes.transit import TransitConfig, TransitPath, TransitPlanner, plan_team_transit
+from pichs_drake.modes.transit import TransitPath, plan_team_transit
 from pichs_drake.scene import geometry as geo
-from pichs_drake.scene.model import Robot, Scene
+from pichs_drake.scene.model import Scene
 from pichs_drake.search.concurrent import push_sweep
 from pichs_drake.search.plan import PushTask, SearchResult
-from pichs_drake.wccg.graph import WCCG
 from pichs_drake.world.lcm_station import EStop
-
-VEHICLE = "vehicle"
-OK_PLANS = ("success", "already_clear")
-
-
-@dataclass
-class ExecConfig:
-    """controllers/execution.yaml"""
-
-    time_step_s: float = 0.005  # [s] world plant step (finer than EvalSim's 10 ms)
-    tick_s: float = 0.05  # [s] the supervisor's update period
-    push_horizon_s: float = 10.0  # [s] longest push
-    transit_timeout_s: float = 60.0  # [s]
-    arrive_tol_m: float = 0.03  # [m] a robot has arrived at its pre-contact pose
-    replan_dist_m: float = 0.3  # [m] deviation from the prediction that triggers a replan
-    replan_angle_rad: float = math.pi / 4  # [rad]
-    gap_tol_m: float = 0.05  # [m] the gap "did not open" when this much short of its prediction
-    max_replans: int = 6  # [-]
-    vehicle_dwell_s: float = 1.0  # [s] the vehicle's reference waits this long at each corner of its corridor
-    drive_timeout_s: float = 120.0  # [s]
-    drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists
-    # (at most the search's corridor_margin_m: the goal guarantees no more),
-    drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
-    park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
-    # (one that stopped within arrive_tol_m of that has parked)
-    park_spots: int = 8  # [-] parking spots tried per robot, nearest first, until one has a collision-free path
-    park_replans: int = 2  # [-] parkings planned again (from where the robots stopped, to other spots) when one is still in the way
-    adapt_stuck_fraction: float = 0.5  # [-] a pushed obstacle that moved less than this fraction of its
-    # predicted displacement is harder to push than the planner believes: ...
-    adapt_mass_factor: float = 1.5  # [-] ... replans assume it this much heavier,
-    adapt_max_factor: float = 3.0  # [-] ... up to this multiple of its modelled mass
-    adapt_global_factor: float = 1.25  # [-] ... and every other movable obstacle this much heavier (floor friction
-    # and the robots' force limit are the same for every box: the world's friction-to-force ratio is the model's
-    # times an unknown factor common to all; 1: learn about the pushed obstacle alone)
-    mismatch: float = 0.0  # [-] relative perturbation of mass, floor friction and force limit
-    seed: int = 0  # [-] draws the perturbation's signs
-    estop_hold_s: float = 0.5  # [s] after an e-stop the robots are held (zero commands) this long before the run ends
-
-
-def with_vehicle(scene: Scene) -> Scene:
-    """The scene plus the vehicle as a drivable disk body, parked outside the room (left of it)."""
-    R = scene.vehicle.radius
-    park = (-R - 1.0, 0.5 * scene.workspace.size[1], 0.0)
-    return replace(scene, robots=scene.robots + (Robot(VEHICLE, R, park, max_speed=1.0, max_force=400.0),))
-
-
-def widest_corridor(scene: Scene, lo_m: float, hi_m: float, tol_m: float = 0.01):
-    """(margin, corridor query) for the widest corridor W + 2 margin with lo_m <= margin <= hi_m
-    (bisection to tol_m over the WCCG's connectivity), or (0, None) when even lo_m has none. A
-    shortest corridor hugs the obstacles it passes; its margin is the vehicle's room at the corners."""
-    def query(m):
-        q = WCCG(scene, scene.vehicle.width + 2 * m).query(corridor=True)
-        return q if q.connected and q.corridor else None
-
-    best = query(lo_m)
-    if best is None:
-        return 0.0, None
-    top = query(hi_m)
-    if top is not None:
-        return hi_m, top
-    a, b = lo_m, hi_m  # connected at a, not at b
-    while b - a > tol_m:
-        m = 0.5 * (a + b)
-        q = query(m)
-        if q is not None:
-            a, best = m, q
-        else:
-            b = m
-    return a, best
-
-
-def adapt_belief(model: Scene, belief: Scene, task: PushTask, before: Scene, after: Scene,
-                 cfg: ExecConfig) -> tuple[Scene, str | None]:
-    """The planner's belief after one push. When its obstacle moved less than adapt_stuck_fraction
-    of the displacement EvalSim predicted, the world resists more than the model: that obstacle is
-    believed adapt_mass_factor heavier, every other movable one adapt_global_factor heavier (what
-    the push shows of the floor's friction and the robots' force holds for every box), each at most
-    adapt_max_factor times its mass in `model`. Returns (belief, why or None)."""
-    name = task.obstacle
-    pred = task.predicted.get("poses", {}).get(name)
-    if pred is None:
-        return belief, None
-    p0, p1 = before.obstacle(name).pose, after.obstacle(name).pose
-    want, got = math.dist(pred[:2], p0[:2]), math.dist(p1[:2], p0[:2])
-    m0, m = model.obstacle(name).mass, belief.obstacle(name).mass
-    if want < 0.05 or got >= cfg.adapt_stuck_fraction * want or m >= cfg.adapt_max_factor * m0 - 1e-9:
-        return belief, None
-
-    def heavier(o):
-        if o.name != name and not o.movable:
-            return o
-        k = cfg.adapt_mass_factor if o.name == name else cfg.adapt_global_factor
-        return replace(o, mass=min(o.mass * k, cfg.adapt_max_factor * model.obstacle(o.name).mass))
-
-    belief = replace(belief, obstacles=tuple(heavier(o) for o in belief.obstacles))
-    m_new = belief.obstacle(name).mass
-    rest = f", the others {cfg.adapt_global_factor:g}x heavier" if cfg.adapt_global_factor != 1.0 else ""
-    return belief, f"{name} moved {got:.2f} m of {want:.2f} m: planning with {m_new / m0:.2g}x its mass{rest}"
-
-
-def drive_corridor(obs: Scene, cfg: ExecConfig, goal_margin_m: float):
-    """(margin [m], corridor query) the vehicle follows in `obs`: the widest corridor W + 2 margin
-    with lo <= margin <= drive_margin_max_m, lo = min(drive_margin_m, goal_margin_m) (the search's
-    goal guarantees a corridor goal_margin_m wider on each side, so the drive never asks for more);
-    when none is that wide, (0, the W-wide corridor query) (connected or not: a clearing that ended
-    closed is recorded, not driven)."""
-    margin, roomy = widest_corridor(obs, min(cfg.drive_margin_m, goal_margin_m), cfg.drive_margin_max_m)
-    if roomy is not None:
-        return margin, roomy
-    return 0.0, WCCG(obs).query(corridor=True)
-
-
-def in_the_way(obs: Scene, corridor: list[tuple[float, float]], margin_m: float) -> dict[str, float]:
-    """The robots of `obs` closer than (vehicle radius + their radius + margin_m) to the corridor's
-    centre line: {name: that distance [m]}, in the scene's robot order."""
-    line = shapely.LineString(corridor)
-    R = obs.vehicle.radius
-    out = {}
-    for r in obs.robots:
-        d = line.distance(shapely.Point(r.pose[:2]))
-        if d < R + r.radius + margin_m:
-            out[r.name] = d
-    return out
-
-
-def vehicle_touch(obs: Scene, c_W) -> str | None:
-    """The first obstacle or robot of `obs` that the vehicle's disk, centred at c_W, touches (its
-    footprint, a robot's disk of its radius), or None."""
-    R = obs.vehicle.radius
-    disk = shapely.Point(c_W).buffer(R, quad_segs=32)
-    for o in obs.obstacles:
-        if disk.distance(geo.footprint(o)) <= 0.0:
-            return o.name
-    for r in obs.robots:
-        if math.dist(c_W, r.pose[:2]) <= R + r.radius:
-            return r.name
-    return None
-
-
-def plan_parking(obs: Scene, corridor: list[tuple[float, float]], movers, clearance_m: float,
-                 transit: TransitConfig, spots: int = 8,
-                 avoid: tuple = ()) -> dict[str, TransitPath]:
-    """Paths that take the robots `movers` (names, in order) off the vehicle's swept corridor: each
-    to a free 10 cm grid cell at least (vehicle radius + robot radius + clearance_m) from its
-    centre line, clear of the other robots (where they stand, and where those before it park).
-    A robot tries the `spots` nearest cells, those in its own free-space component first (a free
-    pocket behind a fixed obstacle is near, but no path reaches it), until one has a collision-free
-    path; cells within 10 cm of an `avoid` entry (name, x, y) of that robot (a spot it did not
-    reach before) are not tried. Raises ParkingError naming the robot that cannot get clear."""
-    planner = TransitPlanner(obs, transit)
-    line = shapely.LineString(corridor)
-    R, m = obs.vehicle.radius, transit.margin_m
-    X, Y = obs.workspace.size
-    gx, gy = np.meshgrid(np.arange(0.1, X, 0.1), np.arange(0.1, Y, 0.1))
-    cells = np.column_stack([gx.ravel(), gy.ravel()])
-    off_line = shapely.distance(shapely.points(cells), line)
-    goals: dict[str, np.ndarray] = {}
-    paths: dict[str, TransitPath] = {}
-    for name in movers:
-        r = obs.robot(name)
-        need = R + r.radius + clearance_m
-        where = {q.name: np.asarray(goals.get(q.name, q.pose[:2]), float) for q in obs.robots if q.name != name}
-        free = planner.clear(cells, r.radius + m, [(c, obs.robot(k).radius + m) for k, c in where.items()])
-        labels, _ = ndimage.label(free.reshape(gx.shape))  # 4-connected free cells
-        labels = labels.ravel()
-        near = np.argsort(np.hypot(*(cells - np.array(r.pose[:2])).T))
-        own = next((labels[k] for k in near[:50] if labels[k]), 0)  # the component the robot stands in
-        ok = free & (off_line >= need)
-        for _, ax, ay in (a for a in avoid if a[0] == name):
-            ok &= np.hypot(cells[:, 0] - ax, cells[:, 1] - ay) > 0.1
-        cand = [k for k in near if ok[k]]
-        cand = sorted(cand, key=lambda k: labels[k] != own)[:spots]  # stable: nearest first within each group
-        others = [(c, obs.robot(k).radius) for k, c in where.items()]
-        for k in cand:
-            try:
-                paths[name] = planner.plan(name, cells[k], others)
-            except UnreachableError:
-                continue
-            goals[name] = cells[k]
-            break
-        else:
-            why = (f"no free spot {need:.2f} m from its centre line" if not cand else
-                   f"no collision-free path to any of the {len(cand)} nearest spots {need:.2f} m from its centre line")
-            raise ParkingError(f"{name} cannot get clear of the vehicle's corridor ({why})")
-    return paths
-
 
 PHASES = {"idle": "idle", "next": "executing", "stage": "executing", "transit": "executing", "push": "executing",
           "settle": "executing", "judge": "executing", "park": "driving", "enter": "driving", "drive": "driving", "estopped": "estopped",

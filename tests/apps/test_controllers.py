@@ -21,7 +21,7 @@ from pichs_drake.control.push_mpc import PushMpcConfig
 from pichs_drake.control.transit_follower import TransitFollower
 from pichs_drake.errors import InputError
 from pichs_drake.evalsim.rules import EvalSimConfig
-from pichs_drake.execution.supervisor import ExecConfig
+from pichs_drake.execution.config import ExecConfig
 from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.transit import TransitConfig
 from pichs_drake.search.pichs import SearchConfig

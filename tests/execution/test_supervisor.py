@@ -3,7 +3,6 @@ import itertools
 import math
 
 import pytest
-
 from conftest import TEST_SCENES
 from pydrake.systems.analysis import Simulator
 
@@ -63,7 +62,7 @@ def test_parking_goals_keep_clear_of_the_corridor_and_of_the_other_robots():
     import numpy as np
     import shapely
 
-    from pichs_drake.execution.supervisor import in_the_way, plan_parking
+    from pichs_drake.execution.drive import in_the_way, plan_parking
     from pichs_drake.modes.transit import TransitConfig
     from pichs_drake.scene.model import Robot
 

@@ -125,7 +125,7 @@ def test_a_parking_spot_that_no_path_reaches_is_passed_over():
     """The free cells nearest to r0 off the corridor lie in a pocket closed by fixed walls (and the
     room's wall): no path reaches them. plan_parking sends r0 to a reachable spot instead (outside
     the pocket), off the line by R + r + clearance, though it tries only three spots."""
-    from pichs_drake.execution.supervisor import in_the_way, plan_parking
+    from pichs_drake.execution.drive import in_the_way, plan_parking
     from pichs_drake.modes.transit import TransitConfig
 
     s = _hall(0.8, (3.0, 1.75), left=([0.2, 1.05], [2.5, 2.475]), right=([0.2, 1.05], [3.5, 2.475]),
@@ -153,7 +153,7 @@ def test_the_drive_asks_for_no_more_margin_than_the_goal_guaranteed():
     """A doorway 1.0 m wide for a 0.9 m vehicle: margin 0.05 m. The search's goal (margin 0.02)
     holds. With drive_margin_m 0.08 (more than the goal guaranteed) the drive still follows a
     corridor with at least the goal's margin, never the W-wide one that hugs the door posts."""
-    from pichs_drake.execution.supervisor import drive_corridor
+    from pichs_drake.execution.drive import drive_corridor
 
     s = _hall(0.9, (0.4, 0.4), lo=([0.2, 1.0], [3.0, 0.5]), hi=([0.2, 1.0], [3.0, 2.5]))
     goal_margin = SearchConfig().corridor_margin_m

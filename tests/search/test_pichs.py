@@ -163,7 +163,8 @@ def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     a push that moved half its prediction or more, or one predicted to move under 5 cm, changes nothing."""
     from dataclasses import replace
 
-    from pichs_drake.execution.supervisor import ExecConfig, adapt_belief
+    from pichs_drake.execution.belief import adapt_belief
+    from pichs_drake.execution.config import ExecConfig
     from pichs_drake.search.plan import PushTask
 
     model = load_scene(SCENES / "one_box.yaml")
@@ -195,7 +196,8 @@ def test_a_short_push_makes_every_other_movable_obstacle_a_little_heavier():
     adapt_global_factor 1 only the pushed one changes."""
     from dataclasses import replace
 
-    from pichs_drake.execution.supervisor import ExecConfig, adapt_belief
+    from pichs_drake.execution.belief import adapt_belief
+    from pichs_drake.execution.config import ExecConfig
     from pichs_drake.search.plan import PushTask
 
     model = load_scene(SCENES / "two_doors.yaml")
@@ -219,7 +221,7 @@ def test_a_short_push_makes_every_other_movable_obstacle_a_little_heavier():
 def test_the_vehicle_drives_the_widest_corridor_there_is():
     """widest_corridor's margin agrees with a brute force over a 5 mm grid of margins to the
     bisection's 1 cm; the upper bound when even that is connected; nothing when the lower bound is closed."""
-    from pichs_drake.execution.supervisor import widest_corridor
+    from pichs_drake.execution.drive import widest_corridor
     from pichs_drake.wccg.graph import WCCG
 
     s = load_scene(SCENES / "already_clear.yaml")

@@ -2,7 +2,8 @@
 from conftest import base_scene_dict
 from pydrake.multibody.tree import ModelInstanceIndex
 
-from pichs_drake.execution.supervisor import VEHICLE, with_vehicle
+from pichs_drake.execution.config import VEHICLE
+from pichs_drake.execution.drive import with_vehicle
 from pichs_drake.scene.format import RESERVED_NAMES, parse_scene
 from pichs_drake.world.station import make_station
 
