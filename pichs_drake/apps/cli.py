@@ -7,21 +7,23 @@ with one line on stderr; 3 a valid request the method cannot satisfy (its reason
 Before its work, every command checks its options (`apps.options`: finite numbers in range, the
 same rule everywhere) and its outputs (`files.check_outputs`: writable, not a directory or device,
 not one of its inputs); every file is written atomically. Library warnings and log records go to
-a debug log (`route_library_output`), not to stderr.
+a debug log (`console.route_library_output`), not to stderr.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import logging
-import os
 import sys
-import traceback
 from pathlib import Path
 
 from pichs_drake.apps import bench
 from pichs_drake.apps.bench_report import save_plots, table_md
-from pichs_drake.apps.teams_report import save_team_plot, team_sizes, teams_md
+from pichs_drake.apps.console import (
+    internal_error,
+    one_line,
+    print_json,
+    route_library_output,
+)
 from pichs_drake.apps.generate import generate
 from pichs_drake.apps.import_map import MapOptions, import_map
 from pichs_drake.apps.import_svg import SvgOptions, import_svg
@@ -36,6 +38,7 @@ from pichs_drake.apps.options import (
     lcm_url,
     number,
 )
+from pichs_drake.apps.teams_report import save_team_plot, team_sizes, teams_md
 from pichs_drake.config import SCENARIOS_DIR
 from pichs_drake.errors import (
     InputError,
@@ -713,64 +716,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _NoDeformableHalfSpaceNotice(logging.Filter):
-    """Drops Drake's notice that rigid half spaces do not take part in deformable contact: this
-    world has no deformable bodies, and the notice was printed once per process, on every command."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return "half spaces are not currently supported for deformable contact" not in record.getMessage()
-
-
-def install_log_filters() -> None:
-    """Drop the library notices that say nothing about this project's worlds (once per process)."""
-    drake_log = logging.getLogger("drake")
-    if not any(isinstance(f, _NoDeformableHalfSpaceNotice) for f in drake_log.filters):
-        drake_log.addFilter(_NoDeformableHalfSpaceNotice())
-
-
-class DebugLog(logging.Handler):
-    """Where library warnings and log records go in the command line instead of stderr: nowhere by
-    default, appended to the file $PICHS_LOG when set, and stderr with PICHS_DEBUG=1. Numpy,
-    shapely, matplotlib and Drake warnings are for debugging, not for the user's one line."""
-
-    def __init__(self):
-        super().__init__(level=logging.DEBUG)
-        self.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s: %(message)s"))
-
-    def emit(self, record: logging.LogRecord) -> None:
-        try:
-            if os.environ.get("PICHS_DEBUG"):
-                print(self.format(record), file=sys.stderr)
-            elif os.environ.get("PICHS_LOG"):
-                with open(os.environ["PICHS_LOG"], "a", encoding="utf-8") as fh:
-                    fh.write(self.format(record) + "\n")
-        except Exception:  # a log that cannot be written must not end the command
-            pass
-
-
-def route_library_output() -> None:
-    """Send Python warnings, library log records (numpy, shapely, matplotlib, Drake, dask) and
-    exceptions ignored in destructors to the DebugLog, not to stderr (idempotent)."""
-    install_log_filters()
-    logging.captureWarnings(True)
-    root = logging.getLogger()
-    if not any(isinstance(h, DebugLog) for h in root.handlers):
-        root.addHandler(DebugLog())
-    sys.unraisablehook = _log_unraisable
-
-
-def _log_unraisable(u) -> None:
-    """An exception raised where nobody can catch it (a destructor): logged at debug level."""
-    logging.getLogger("pichs").debug("ignored in %r: %s: %s", u.object, getattr(u.exc_type, "__name__", u.exc_type),
-                                     u.exc_value)
-
-
-def one_line(text: str) -> str:
-    """`text` on one line: line breaks and other control characters shown escaped, so an error is
-    always exactly one line on stderr (a file name or a value may contain a newline)."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the `pichs` command on `argv`; returns the exit status (0 ok, 2 bad input, 3 unsatisfiable, 1 internal)."""
     route_library_output()
@@ -794,24 +739,9 @@ def main(argv: list[str] | None = None) -> int:
         if not isinstance(e.code, str):  # --help, or an exit on purpose
             raise
         # pydrake turns a failed Drake assertion into SystemExit(message): an internal error too
-        return _internal_error(e)
+        return internal_error(e)
     except Exception as e:  # a bug, not bad input: still one line unless debugging
-        return _internal_error(e)
-
-
-def _internal_error(e: BaseException) -> int:
-    """Report a bug in one line (the traceback with PICHS_DEBUG=1); exit status 1."""
-    if os.environ.get("PICHS_DEBUG"):
-        traceback.print_exc()
-    else:
-        print(one_line(f"internal error: {type(e).__name__}: {e} (set PICHS_DEBUG=1 for the traceback)"),
-              file=sys.stderr)
-    return 1
-
-
-def print_json(obj) -> None:
-    """Print `obj` as one line of JSON on stdout."""
-    print(json.dumps(obj, indent=None, separators=(", ", ": ")))
+        return internal_error(e)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@ import pytest
 from conftest import SCENARIOS, TEST_SCENES, base_scene_dict
 from matplotlib.image import imread
 
-from pichs_drake.apps.cli import install_log_filters, main
+from pichs_drake.apps.cli import main
+from pichs_drake.apps.console import install_log_filters
 from pichs_drake.scene.format import parse_scene
 
 
