@@ -69,8 +69,7 @@ def push_sweep(before: Scene, after: Scene, task: PushTask) -> Sweep:
         r = before.robot(name)
         pts = [tuple(q) for q in task.transit.get(name, [])] or [tuple(r.pose[:2])]
         parts += [shapely.Point(pts[-1]).buffer(r.radius), shapely.Point(after.robot(name).pose[:2]).buffer(r.radius)]
-        line = shapely.LineString([r.pose[:2], *pts]) if len(pts) >= 1 else shapely.Point(r.pose[:2])
-        paths.append(line.buffer(r.radius))
+        paths.append(shapely.LineString([r.pose[:2], *pts]).buffer(r.radius))  # pts has one point at least
     region = shapely.unary_union([shapely.unary_union(parts).convex_hull, *paths])
     return Sweep(region, frozenset(moved), frozenset(task.robots))
 
