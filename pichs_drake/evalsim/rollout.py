@@ -69,6 +69,7 @@ class EvalResult:
     wall_ms: float
     simulated: bool = True
     transit: dict[str, np.ndarray] = field(default_factory=dict)  # robot -> (k, 2) waypoints [m]
+    transit_s: float = 0.0  # [s] the part of dT spent in transit (to the team's last arrival)
 
     def to_json(self) -> dict:
         """The `pichs evalsim --json` object."""
@@ -342,7 +343,7 @@ class EvalSim:
             ok, reason = verdict(reached[i], why[i], held_end[i], before[i], after, target, inside, is_open, cfg)
             took = arrive[i] + (t_end[i] - offset[i]) + (t - t_stop)  # its transit, its push, the settling
             out.append(EvalResult(ok, reason, p.gap, before[i], after, took, effort[i], final.poses(), ms,
-                                  transit={k: paths[k].points for k in contacts[i]}))
+                                  transit={k: paths[k].points for k in contacts[i]}, transit_s=arrive[i]))
         return out
 
     def _transit(self, sc: Scene, obstacle: str, mode: Mode, robots: list[str]):
@@ -399,7 +400,7 @@ class EvalSim:
         success, reason = verdict(success, reason, held, before, after, target, inside, is_open, cfg)
         return EvalResult(success, reason, gap, before, after, transit_s + t, effort,
                           final.poses(), 0.0,  # wall_ms: set by rollout
-                          transit={k: p.points for k, p in paths.items()})
+                          transit={k: p.points for k, p in paths.items()}, transit_s=transit_s)
 
 
 def push_phase(live: "_Live", monitor: PushMonitor, cfg: EvalSimConfig, on_check=None

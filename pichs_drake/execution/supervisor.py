@@ -24,14 +24,16 @@ Phases (`Progress.phase`):
   push    - the same controller and stop rules as EvalSim (evalsim.rules.PushMonitor every chunk_s, up to
             push_horizon_s), then settle (settle_s);
   stage   - a stage of concurrent pushes (consecutive plan entries with the same `stage`,
-            search/concurrent.py; at most `push_slots`): the union of their robots transits as one
+            search/concurrent.py; at most `push_slots`), or a single push while the next stage's
+            robots travel ahead (`concurrent.waits_clear`): the union of their robots transits as one
             team from the observed poses (plan_team_transit: robots apart by radii + margin on the
             team schedule); each sub-team's push starts when its own robots have arrived, on its
             own push controller (output slot `push_mode_<j>`, `reference_params_<j>`; slot 0 the
             ports above) with its own PushMonitor, and settles; robots of no push stay where they
             are, or, when the next stage needs them on an obstacle this one does not move, transit
             meanwhile to their pre-contact poses for it (in the same team schedule; their goals and
-            paths concurrent_margin_m clear of this stage's swept regions). When every push has settled, each is judged in plan order as at `judge` (a
+            paths concurrent_margin_m clear of this stage's swept regions). When every push has
+            settled, each is judged in plan order as at `judge` (a
             stage whose joint transit cannot be planned runs its pushes one after another);
   judge   - snapshot; belief update (adapt_belief); when the world departs from the prediction
             (`deviated`) and the corridor is closed, the queue is dropped: replan at `next`;
@@ -84,7 +86,7 @@ from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.transit import TransitPath, plan_team_transit
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
-from pichs_drake.search.concurrent import push_sweep
+from pichs_drake.search.concurrent import push_sweep, waits_clear
 from pichs_drake.search.plan import PushTask, SearchResult
 from pichs_drake.world.lcm_station import EStop
 
@@ -322,11 +324,13 @@ class SupervisorSystem(LeafSystem):
             p.replans += 1
             return self._request(p, obs, "replan")
         task = p.queue.pop(0)
-        if task.stage is not None and self.push_slots > 1 and p.queue and p.queue[0].stage == task.stage:
-            members = [task]
-            while p.queue and p.queue[0].stage == task.stage and len(members) < self.push_slots:
-                members.append(p.queue.pop(0))
-            if self._start_stage(p, t, obs, members):
+        members = [task]
+        while task.stage is not None and self.push_slots > 1 and p.queue and p.queue[0].stage == task.stage \
+                and len(members) < self.push_slots:
+            members.append(p.queue.pop(0))
+        ahead = self._ahead(obs, members, p.queue) if self._planner.cfg.concurrent_pushes else ({}, None)
+        if len(members) > 1 or ahead[0]:  # concurrent pushes, or robots that travel ahead meanwhile
+            if self._start_stage(p, t, obs, members, ahead):
                 return
             task = p.queue.pop(0)  # the stage's transit could not be planned: its pushes one after another
         p.task, p.before = task, obs
@@ -342,9 +346,10 @@ class SupervisorSystem(LeafSystem):
         p.until_s = max([t] + [x.end_time_s for x in p.paths.values()]) + cfg.transit_timeout_s
         p.phase = "transit"
 
-    def _start_stage(self, p: Progress, t: float, obs: Scene, members: list[PushTask]) -> bool:
-        """Start a stage of concurrent pushes (phase `stage`): one team transit of every member's
-        robots to their pre-contact poses, planned from `obs`. False when that transit cannot be
+    def _start_stage(self, p: Progress, t: float, obs: Scene, members: list[PushTask], ahead) -> bool:
+        """Start a stage of concurrent pushes (phase `stage`; a single push whose idle robots travel
+        ahead is a stage of one): one team transit of every member's robots to their pre-contact
+        poses, planned from `obs`, with `ahead` (`_ahead`'s answer). False when that transit cannot be
         planned: the members go back to the queue's front without a stage (one after another)."""
         goals, stage = {}, []
         for task in members:
@@ -354,7 +359,7 @@ class SupervisorSystem(LeafSystem):
             goals.update(pre)
             stage.append(StagePush(task, contacts, tuple(self._index[k] for k in contacts)))
         paths = None
-        ahead, region = self._ahead(obs, members, p.queue)
+        ahead, region = ahead
         if ahead:  # idle robots go to their next pushes' pre-contact poses meanwhile, clear of this stage
             try:
                 paths = plan_team_transit(obs, {**goals, **ahead}, self.push_cfg.transit)
@@ -377,11 +382,11 @@ class SupervisorSystem(LeafSystem):
         return True
 
     def _ahead(self, obs: Scene, members: list[PushTask], queue: list[PushTask]):
-        """({robot: pre-contact centre} for robots of no push of the stage that the next stage in
-        `queue` needs, the union of the members' swept regions (`concurrent.push_sweep`, from their
-        predicted poses)). A next push counts when none of its robots pushes in this stage, no member
-        moves its obstacle or a side of its gap, and each of its robots' pre-contact disks stays
-        concurrent_margin_m clear of the members' regions (so it waits out of their way)."""
+        """({robot: pre-contact centre} for the robots of the next stage in `queue` that can travel
+        to their pushes while `members` run, the union of the members' swept regions
+        (`concurrent.push_sweep`, from their predicted poses)). A next push counts when
+        `concurrent.waits_clear` (none of its robots pushes now, no member moves its obstacle, its
+        robots' pre-contact disks stay concurrent_margin_m clear of the members' regions)."""
         if not queue:
             return {}, None
         nxt = [queue[0]]
@@ -390,20 +395,15 @@ class SupervisorSystem(LeafSystem):
         sweeps = [push_sweep(obs, obs.with_poses(m.predicted["poses"]), m) for m in members if m.predicted.get("poses")]
         if len(sweeps) < len(members):
             return {}, None
-        busy = {k for m in members for k in m.robots}
-        moved = set().union(*(w.moved for w in sweeps))
-        region = shapely.unary_union([w.region for w in sweeps])
         margin = self._planner.cfg.concurrent_margin_m
         out = {}
         for task in nxt:
-            if busy & set(task.robots) or moved & {task.obstacle, *task.gap}:
-                continue
             pre, _ = ct.team_precontact_W(obs, obs.obstacle(task.obstacle), task.robots,
                                           [c[0] for c in task.contacts_B], [c[1] for c in task.contacts_B],
                                           self.push_cfg.standoff_m)
-            if all(region.distance(shapely.Point(c)) >= obs.robot(k).radius + margin for k, c in pre.items()):
+            if waits_clear(obs, sweeps, task.obstacle, pre, margin):
                 out.update(pre)
-        return out, region
+        return out, (shapely.unary_union([w.region for w in sweeps]) if out else None)
 
     def _push_monitor(self, obs: Scene, task: PushTask, contacts: dict) -> PushMonitor:
         """The push's stop rules (EvalSim's), from the observed state at its start."""

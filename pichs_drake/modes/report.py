@@ -16,9 +16,15 @@ from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Obstacle, Scene
 
 
-def assign_robots(scene: Scene, centres_W: np.ndarray, robots: Sequence[str] | None = None) -> list[str]:
+def assign_robots(scene: Scene, centres_W: np.ndarray, robots: Sequence[str] | None = None,
+                  prefer: Sequence[str] = (), slack_m: float = 0.0) -> list[str]:
     """Robots for the pre-contact centres (one each, in centre order), from `robots` (default: the
     whole team; those left out stay where they stand).
+
+    `prefer` (robots that did not push last: they can travel while the last push runs) and
+    `slack_m` [m]: the best assignment of preferred robots only is taken when its longest transit
+    (a sub-team travels at once: its robots are ready when the farthest arrives) is at most slack_m
+    longer than that of the best of all.
 
     Of every assignment of distinct robots (n!/(n-k)! of them: 24 for 4 robots on 4 contacts) the
     one of least total transit length (the team moves one robot after another, so that is its
@@ -48,18 +54,25 @@ def assign_robots(scene: Scene, centres_W: np.ndarray, robots: Sequence[str] | N
         legs = gap[perms, np.arange(k)]
         total = legs.sum(axis=1)
     best = int(np.lexsort((np.arange(len(perms)), legs.max(axis=1, initial=0.0), total))[0])
+    if prefer and slack_m >= 0 and np.isfinite(total[best]):
+        only = np.isin(perms, [i for i, r in enumerate(team) if r.name in set(prefer)]).all(axis=1)
+        alt = np.where(only, total, np.inf)
+        b2 = int(np.lexsort((np.arange(len(perms)), legs.max(axis=1, initial=0.0), alt))[0])
+        longest = legs.max(axis=1, initial=0.0)
+        if np.isfinite(alt[b2]) and longest[b2] <= longest[best] + slack_m:
+            best = b2
     return [team[i].name for i in perms[best]]
 
 
-def mode_robots(scene: Scene, o: Obstacle, mode: Mode, standoff_m: float, robots: Sequence[str] | None = None
-                ) -> list[str]:
+def mode_robots(scene: Scene, o: Obstacle, mode: Mode, standoff_m: float, robots: Sequence[str] | None = None,
+                prefer: Sequence[str] = (), slack_m: float = 0.0) -> list[str]:
     """The robots that take a mode's contacts (in contact order), from `robots` (default: the
     whole team; the others are left free): `assign_robots` to its pre-contact centres (for the
-    largest radius among them)."""
+    largest radius among them; `prefer`, `slack_m`: see there)."""
     team = [scene.robot(n) for n in robots] if robots is not None else list(scene.robots)
     c_W = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B),
                                   max(r.radius for r in team), standoff_m)
-    return assign_robots(scene, c_W, [r.name for r in team])
+    return assign_robots(scene, c_W, [r.name for r in team], prefer, slack_m)
 
 
 def mode_report(scene: Scene, name: str, twist_W: np.ndarray, cfg: ModeConfig | None = None):

@@ -266,19 +266,26 @@ def plan_team_transit(scene: Scene, goals: dict[str, tuple[float, float]], cfg: 
     after another is always collision-free. The robots go in the order of `goals`; when one cannot
     pass (a robot already at its goal in a narrow doorway blocks the next), in the other orders of
     `team_orders`. Then each starts as early as its timed path stays clear of the robots scheduled
-    before it (`schedule_team`): robots whose ways do not cross move at the same time. The
-    result's order is the planning order. Raises UnreachableError (the first order's) when no
-    order works."""
+    before it (`schedule_team`): robots whose ways do not cross move at the same time. When in
+    that schedule a robot waits for another, the other orders are scheduled too and the one whose
+    last robot arrives first is kept (ties: the earlier order). The result's order is the planning
+    order. Raises UnreachableError (the first order's) when no order works."""
     planner = planner or TransitPlanner(scene, cfg)
     first: UnreachableError | None = None
+    best: dict[str, TransitPath] | None = None
     for order in team_orders(list(goals)):
         try:
-            paths = _team_in_order(scene, goals, order, planner)
+            paths = schedule_team(scene, _team_in_order(scene, goals, order, planner), planner.cfg)
         except UnreachableError as e:
             first = first or e
             continue
-        return schedule_team(scene, paths, planner.cfg)
-    raise first  # type: ignore[misc]
+        if best is None or team_time_s(paths) < team_time_s(best) - 1e-9:
+            best = paths
+        if all(p.start_s == 0.0 for p in best.values()):
+            break  # nobody waits: no order can do better with these paths
+    if best is None:
+        raise first  # type: ignore[misc]
+    return best
 
 
 def schedule_team(scene: Scene, paths: dict[str, TransitPath], cfg: TransitConfig) -> dict[str, TransitPath]:

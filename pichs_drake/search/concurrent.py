@@ -19,7 +19,13 @@ already in that stage,
   its own controller, in one simulation) reproduces every member's success (`joint_ok`), else k
   starts a new stage.
 
-A stage's time is its longest member's (transit + push + settle: `plan.plan_time_s`). The
+Robots that wait need not wait idle: a push whose robots push nothing in the stage before it, whose
+obstacle that stage does not move, and whose robots' pre-contact disks stay `concurrent_margin_m`
+clear of that stage's swept regions (`waits_clear`) is marked `ahead`: its robots travel to their
+pre-contact poses while the stage before runs (the execution sends them), so its transit overlaps it.
+
+A stage's time is its longest member's (transit + push + settle, less an `ahead` push's transit
+that overlapped the stage before: `plan.plan_time_s`). The
 predicted poses of the stage's last push are the state after the whole stage (the members do not
 touch each other's bodies), so the plan's end state is unchanged.
 """
@@ -84,6 +90,21 @@ def independent(a: PushTask, sa: Sweep, b: PushTask, sb: Sweep) -> bool:
     return not (sa.moved & touches_b or sb.moved & touches_a)
 
 
+def waits_clear(scene: Scene, sweeps: list[Sweep], obstacle: str, pre_W: dict, margin_m: float) -> bool:
+    """Whether the robots of a push of `obstacle` can travel to their pre-contact centres `pre_W`
+    ({robot: (x, y)} [m]) and wait there while the pushes of `sweeps` run: none of them pushes in
+    those, none of those moves `obstacle` (so its pre-contact poses stay where they are), and every
+    waiting disk stays `margin_m` clear of their swept regions."""
+    if not sweeps or not pre_W:
+        return False
+    busy = frozenset().union(*(w.robots for w in sweeps))
+    moved = frozenset().union(*(w.moved for w in sweeps))
+    if busy & set(pre_W) or obstacle in moved:
+        return False
+    region = shapely.unary_union([w.region for w in sweeps])
+    return all(region.distance(shapely.Point(c)) >= scene.robot(k).radius + margin_m for k, c in pre_W.items())
+
+
 def passage_dependent(task: PushTask, target_m: float) -> bool:
     """Whether the push's validated success may rest on its passage test (the face beyond its gap
     joined the start's face: a test of the whole scene) rather than on its own bodies: it has that
@@ -107,6 +128,7 @@ def stage_plan(root: Scene, plan: list[PushTask], margin_m: float, joint_m: floa
               for k, t in enumerate(plan)]
     out: list[PushTask] = []
     members: list[int] = []
+    before: list[int] = []  # the stage before the current one
     stage, joints = -1, 0
     for k, t in enumerate(plan):
         join = bool(members) and sweeps[k] is not None and all(sweeps[m] is not None for m in members)
@@ -123,6 +145,14 @@ def stage_plan(root: Scene, plan: list[PushTask], margin_m: float, joint_m: floa
         if join:
             members.append(k)
         else:
-            stage, members = stage + 1, [k]
-        out.append(replace(t, stage=stage))
+            stage, members, before = stage + 1, [k], members
+        ahead = bool(before) and sweeps[k] is not None and all(sweeps[m] is not None for m in before) and \
+            waits_clear(states[k], [sweeps[m] for m in before], t.obstacle, _precontact_W(t), margin_m)
+        out.append(replace(t, stage=stage, ahead=ahead))
     return out, joints
+
+
+def _precontact_W(task: PushTask) -> dict:
+    """{robot: pre-contact centre [m]} of `task`: its transit's last waypoint (the
+    transit planner ends each robot's path there)."""
+    return {k: tuple(v[-1]) for k, v in task.transit.items() if len(v)}

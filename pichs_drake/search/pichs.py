@@ -33,6 +33,7 @@ from pichs_drake.errors import PichsError
 from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.evalsim.rollout import EvalResult, EvalSim, JointPush
 from pichs_drake.evalsim.rules import EvalSimConfig
+from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
 from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
 from pichs_drake.modes.report import mode_robots
@@ -41,7 +42,7 @@ from pichs_drake.modes.table import ModeTable
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
-from pichs_drake.search.concurrent import stage_plan
+from pichs_drake.search.concurrent import Sweep, push_sweep, stage_plan, waits_clear
 from pichs_drake.search.corridor_gaps import CorridorGap, corridor_gaps
 from pichs_drake.search.cost_to_go import CostToGo
 from pichs_drake.search.escape import Escape, escape_for
@@ -95,6 +96,9 @@ class SearchConfig:
     # the robots' transits and pushing poses) at least this far apart
     concurrent_joint_m: float = 1.0  # [m] ... and when they come closer than this, one EvalSim rollout of the
     # stage's pushes together must reproduce each push's success (else they run one after another)
+    idle_slack_m: float = 0.5  # [m] a push of an obstacle the last push did not move takes robots that did not
+    # push last when their transit is no longer in all than the nearest robots' plus what they cover while
+    # the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
 
 
 @dataclass
@@ -121,6 +125,9 @@ class _Node:
     gaps: list | None = field(compare=False)  # ranked (gap, C, C_pre); None: the corridor is open
     k: int = field(default=0, compare=False)  # the next gap of `gaps` to expand
     nid: int = field(default=0, compare=False)  # the state's id (the same when it re-enters the queue)
+    sweep: Sweep | None = field(default=None, compare=False)  # what the push that led here swept (its robots, the
+    # bodies it moved: concurrent.push_sweep)
+    last_s: float = field(default=0.0, compare=False)  # [s] that push's time (dT)
 
 
 def fixed_only_blocked(scene: Scene, width_m: float | None = None) -> bool:
@@ -262,14 +269,16 @@ class Pichs:
                 if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
                     _, c, p = node.gaps[node.k + 1]
                     heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
-                                               node.state, node.plan, node.gaps, node.k + 1, node.nid))
+                                               node.state, node.plan, node.gaps, node.k + 1, node.nid, node.sweep,
+                                               node.last_s))
                 expansions += 1
                 if progress is not None:
                     progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
                               "elapsed_s": time.perf_counter() - t0})
                 samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
                 route = list(g.route) if isinstance(g, CorridorGap) else None
-                lanes = [_Lane(name, self._candidates(node.state, name, g, samples)) for name in g.movable]
+                lanes = [_Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
+                         for name in g.movable]
                 sims_left = budget.sim_calls - sims
                 used, stopped = self._roll_lanes(pool, node, lanes, samples, route, trace,
                                                  lambda n: budget.out_of_time() or n >= sims_left, sims_left)
@@ -289,17 +298,18 @@ class Pichs:
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
                         plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side,
                                                       route, escape)]
+                        last = (push_sweep(node.state, child, plan[-1]), res.time_s)
                         cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
                             trace[i_trace]["child"] = cid
                             if cq.connected:
-                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid))
+                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid, *last))
                             else:
                                 ranked = self.gaps_to_open(child, cq)
                                 if ranked:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
-                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid))
+                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, *last))
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)
@@ -479,13 +489,39 @@ class Pichs:
             return None
         return tests[0] if len(tests) == 1 else (lambda s: any(t(s) for t in tests))
 
-    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None):
+    def _idle(self, node: _Node, name: str) -> tuple[tuple[str, ...], float, Sweep | None]:
+        """(the robots a push of `name` from `node` prefers, the slack [m]: `assign_robots`, the last
+        push's sweep): those that did not push last, when that push did not move `name` (they could
+        travel to it while it ran: with concurrent_pushes on, the execution sends them), and
+        idle_slack_m plus the distance they cover meanwhile; else none."""
+        w = node.sweep
+        if not self.cfg.concurrent_pushes or self.cfg.idle_slack_m < 0 or w is None or name in w.moved:
+            return (), 0.0, None
+        slack = self.cfg.idle_slack_m + self.evalsim.cfg.transit.speed_mps * node.last_s
+        return tuple(r.name for r in node.state.robots if r.name not in w.robots), slack, w
+
+    def _mode_robots(self, state: Scene, o, mode, prefer: tuple) -> list[str]:
+        """The robots of `mode` (`mode_robots`): from `prefer` (`_idle`) when they are near enough and
+        can wait clear of the last push's sweep, else the nearest."""
+        robots, slack, sweep = prefer
+        if robots:
+            chosen = mode_robots(state, o, mode, self.mode_cfg.standoff_m, prefer=robots, slack_m=slack)
+            if set(chosen) <= set(robots):
+                pre, _ = ct.team_precontact_W(state, o, chosen, mode.points_B, mode.normals_B, self.mode_cfg.standoff_m)
+                if waits_clear(state, [sweep], o.name, pre, self.cfg.concurrent_margin_m):
+                    return chosen
+        return mode_robots(state, o, mode, self.mode_cfg.standoff_m)
+
+    def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
+                    prefer: tuple = ((), 0.0, None)):
         """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: modes for every
         intent (modes/; a corridor gap's intents turn about its `away` direction), ordered: modes
         that balance the friction first, then by the kinematic look-ahead (shortest travel that
         opens the gap at W + margin; for an obstacle boxed in by fixed geometry, a translation
         along the passage takes its escape distance instead, with that `Escape` as its goal), then
-        J_MF; the first `modes_per_obstacle` of them."""
+        J_MF; the first `modes_per_obstacle` of them. Robots from `prefer` = (robots, slack [m], the
+        last push's sweep: `_idle`) where they are not more than the slack farther and can wait at
+        their pre-contact poses clear of that sweep (`concurrent.waits_clear`)."""
         o = state.obstacle(name)
         other = g.other(name)
         away = g.away if isinstance(g, CorridorGap) else None
@@ -510,5 +546,5 @@ class Pichs:
             it, mode = best[i]
             if len(mode.contacts) > len(state.robots):
                 continue
-            out.append((it, mode, mode_robots(state, o, mode, self.mode_cfg.standoff_m), other, escapes[i]))
+            out.append((it, mode, self._mode_robots(state, o, mode, prefer), other, escapes[i]))
         return out

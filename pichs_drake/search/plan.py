@@ -60,6 +60,8 @@ class PushTask:
     escape: Escape | None = None  # a push along a passage: the distance the obstacle must travel
     stage: int | None = None  # the plan's stage it runs in (search/concurrent.py: the pushes of one stage run
     # at the same time, each with its own sub-team); None: one after another, as planned
+    ahead: bool = False  # its robots can travel to their pre-contact poses while the stage before runs
+    # (search/concurrent.py `waits_clear`): its transit overlaps that stage
 
     def to_json(self) -> dict:
         """JSON-ready dict (the `plan` entries of `pichs plan --json`)."""
@@ -71,7 +73,7 @@ class PushTask:
                 "beyond_side": None if self.beyond_side is None else list(map(float, self.beyond_side)),
                 "route": None if self.route is None else [list(map(float, q)) for q in self.route],
                 "escape": None if self.escape is None else self.escape.to_json(),
-                "stage": self.stage}
+                "stage": self.stage, "ahead": self.ahead}
 
 
 @dataclass
@@ -109,14 +111,14 @@ class SearchResult:
 def plan_time_s(plan: list[PushTask]) -> float:
     """The predicted time [s] of `plan`: pushes of one stage (the same `stage`, consecutive) run at
     the same time and take the longest of them; the stages and the pushes without one, one after
-    another. Pushes not simulated (no predicted time) count 0."""
-    total, k = 0.0, 0
-    while k < len(plan):
-        j = k + 1
-        while plan[k].stage is not None and j < len(plan) and plan[j].stage == plan[k].stage:
-            j += 1
-        total += max(float(t.predicted.get("time_s") or 0.0) for t in plan[k:j])
-        k = j
+    another. A push marked `ahead` travels while the stage before runs: its transit (up to that
+    stage's time) is not counted again. Pushes not simulated (no predicted time) count 0."""
+    total, prev = 0.0, 0.0
+    for group in stages(plan):
+        took = [float(t.predicted.get("time_s") or 0.0)
+                - (min(float(t.predicted.get("transit_s") or 0.0), prev) if t.ahead else 0.0) for t in group]
+        prev = max(took)
+        total += prev
     return total
 
 
@@ -161,6 +163,6 @@ def make_task(name: str, gap: tuple[str, str], intent, mode, robots: list[str], 
         transit={k: [tuple(map(float, q)) for q in v] for k, v in res.transit.items()} if res is not None else {},
         predicted=({} if res is None else
                    {"gap_width_before": round(res.gap_width_before, 4), "gap_width_after": round(res.gap_width_after, 4),
-                    "time_s": round(res.time_s, 3), "effort": round(res.effort, 3),
+                    "time_s": round(res.time_s, 3), "transit_s": round(res.transit_s, 3), "effort": round(res.effort, 3),
                     "poses": {k: [round(float(x), 4) for x in v] for k, v in res.final_poses.items()}}),
         beyond_side=None if beyond is None else tuple(map(float, beyond)), route=route, escape=escape)

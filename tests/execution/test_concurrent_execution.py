@@ -151,3 +151,47 @@ def test_an_idle_robot_goes_to_its_next_pushs_precontact_pose_during_the_stage()
     assert math.dist(r1_start[:2], pre["r1"]) > 1.0
     assert math.dist(r1_at_end[:2], pre["r1"]) < ExecConfig().arrive_tol_m
     assert worst >= TransitConfig().margin_m
+
+
+def test_a_robot_travels_ahead_to_the_next_push_while_the_one_before_runs():
+    """The two gates' pushes forced one after another (stages 0 and 1): r3, which pushes b2 next,
+    travels to its pre-contact pose while r2 pushes b1 (it is there, within the arrival tolerance,
+    when the first push has ended), so the clearing takes the two pushes less r3's transit (the
+    plan's time with the second push `ahead`, within 1.5 s), not their sum; no two robots come
+    closer than radii + margin."""
+    from dataclasses import replace
+
+    from pichs_drake.search.concurrent import stage_plan
+    from pichs_drake.search.plan import plan_time_s
+
+    s = load_scene(TEST_SCENES / "two_gates_four_robots.yaml")
+    planner = Pichs(s)
+    a, b = planner.plan().plan
+    assert a.robots == ["r2"] and b.robots == ["r3"]
+    seq, _ = stage_plan(s, [replace(a, stage=None), replace(b, stage=None)], planner.cfg.concurrent_margin_m,
+                        100.0, None)  # every pair "near", and no joint rollout: two stages
+    assert [t.stage for t in seq] == [0, 1] and [t.ahead for t in seq] == [False, True]
+    transit_b = seq[1].predicted["transit_s"]
+    assert transit_b > 2.0
+    want = plan_time_s(seq)
+    assert want == pytest.approx(a.predicted["time_s"] + b.predicted["time_s"] - transit_b)
+    pre, _ = ct.team_precontact_W(s, s.obstacle("b2"), ["r3"], [b.contacts_B[0][0]], [b.contacts_B[0][1]], 0.03)
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    sup = ex.supervisor
+    sup.start(ex.ctx, seq)
+    names = [r.name for r in s.robots]
+    worst, r3_when_b1_done = math.inf, None
+    while sup.progress(ex.ctx).phase not in ("park", "enter", "done") and ex.ctx.get_time() < 60.0:
+        p = sup.progress(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.02, 9))
+        q = ex.station.scene_at(ex.ctx).poses()
+        if r3_when_b1_done is None and [t.obstacle for t in sup.progress(ex.ctx).executed] == ["b1"]:
+            r3_when_b1_done = q["r3"]
+        worst = min(worst, min(math.dist(q[i][:2], q[j][:2]) - s.robot(i).radius - s.robot(j).radius
+                               for i, j in itertools.combinations(names, 2)))
+    p = sup.progress(ex.ctx)
+    assert p.status == "success" and [t.obstacle for t in p.executed] == ["b1", "b2"]
+    assert math.dist(r3_when_b1_done[:2], pre["r3"]) < ExecConfig().arrive_tol_m
+    assert p.clearing_time_s < a.predicted["time_s"] + b.predicted["time_s"] - 0.8 * transit_b
+    assert abs(p.clearing_time_s - want) < 1.5
+    assert worst >= TransitConfig().margin_m

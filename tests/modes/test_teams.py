@@ -68,3 +68,24 @@ def test_a_light_box_takes_one_robot_whatever_the_team(robots):
     assert mode.feasible and mode.J_F < 1e-6
     assert len(mode.contacts) == 1
     np.testing.assert_allclose(mode.points_B, [[-0.25, 0.0]], atol=1e-9)
+
+
+def test_robots_that_did_not_push_last_are_taken_when_they_are_ready_no_later():
+    """The light box's one contact (back face centre, pre-contact centre (2.54, 2.0)) and four
+    robots at x = 0.5: r2 straight behind it (2.04 m), r3 0.8 m off that line (2.19 m), r0 and r1
+    1.5 m off it (2.53 m). The nearest is r2; with r2 busy (prefer the others) r3 is taken when the
+    slack covers its 0.15 m more, r2 when it does not; with only r0, r1 preferred (0.49 m more) a
+    0.3 m slack keeps r2 and a 0.6 m one takes r0 (r0 and r1 tie: the team's order)."""
+    s = slot_scene(8.0, robots=4)
+    o = s.obstacle("b")
+    mode = solve_mode(s, o, np.array([0.3, 0.0, 0.0]))
+    c = ct.precontact_centres_W(o, ct.Candidates(mode.points_B, mode.normals_B), 0.18, 0.03)
+    np.testing.assert_allclose(c, [[2.54, 2.0]], atol=1e-9)
+    straight = {r.name: float(np.hypot(*(np.array(r.pose[:2]) - c[0]))) for r in s.robots}
+    assert straight["r3"] - straight["r2"] == pytest.approx(0.147, abs=0.005)
+    assert straight["r0"] - straight["r2"] == pytest.approx(0.49, abs=0.005)
+    assert assign_robots(s, c) == ["r2"]
+    assert assign_robots(s, c, prefer=["r0", "r1", "r3"], slack_m=0.0) == ["r2"]
+    assert assign_robots(s, c, prefer=["r0", "r1", "r3"], slack_m=0.3) == ["r3"]
+    assert assign_robots(s, c, prefer=["r0", "r1"], slack_m=0.3) == ["r2"]
+    assert assign_robots(s, c, prefer=["r0", "r1"], slack_m=0.6) == ["r0"]

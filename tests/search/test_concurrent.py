@@ -102,7 +102,12 @@ def test_a_joint_rollout_that_fails_keeps_the_pushes_apart():
     assert joints == 1 and [t.stage for t in out] == [0, 0]
     out, joints = stage_plan(s, plan, 0.3, 1.0, None)
     assert joints == 0 and [t.stage for t in out] == [0, 1]
-    assert plan_time_s(out) == pytest.approx(sum(t.predicted["time_s"] for t in plan))
+    # one after another, but r2 travels to b2 while r0 pushes b1 (its disk is 0.3 m clear of b1's
+    # sweep): the second push's transit overlaps the first push
+    a, b = out
+    assert not a.ahead and b.ahead and 0 < b.predicted["transit_s"] < a.predicted["time_s"]
+    assert plan_time_s(out) == pytest.approx(a.predicted["time_s"] + b.predicted["time_s"]
+                                             - b.predicted["transit_s"])
 
 
 def test_the_joint_rollout_reproduces_each_push(gates):
@@ -148,3 +153,25 @@ def test_a_push_whose_success_may_rest_on_the_passage_test_needs_the_joint_rollo
     assert joints == 1 and asked == [1] and [t.stage for t in out] == [0, 1]
     out, joints = stage_plan(s, [plan[0], short], 0.3, 1.0, planner.joint_ok, target)
     assert joints == 1 and [t.stage for t in out] == [0, 0]  # the joint rollout reproduces both
+
+
+def test_the_next_push_takes_a_robot_that_can_travel_while_the_last_one_pushes():
+    """Three robots before the first gate, r3 nearest to b1. After r3 has pushed b1, r3 is also
+    nearest to b2, but r0 (idle) gets there no later when it sets off while r3 pushes: the search
+    gives b2 to r0, the plan marks that push `ahead` and its time (b1's push, then b2's push less
+    the part of r0's transit that overlaps b1's) is less than with the nearest robot (r3, one
+    after another: idle_slack_m < 0)."""
+    d = yaml.safe_load((TEST_SCENES / "two_gates_four_robots.yaml").read_text())
+    d["robots"] = [{"name": "r0", "radius": 0.18, "pose": [1.5, 0.5, 0.0]},
+                   {"name": "r1", "radius": 0.18, "pose": [1.5, 3.5, 0.0]},
+                   {"name": "r3", "radius": 0.18, "pose": [2.0, 2.0, 0.0]}]
+    s = parse_scene(d)
+    ahead = Pichs(s).plan()
+    nearest = Pichs(s, SearchConfig(idle_slack_m=-1.0)).plan()
+    assert [(t.obstacle, t.robots) for t in nearest.plan] == [("b1", ["r3"]), ("b2", ["r3"])]
+    assert [(t.obstacle, t.robots, t.ahead) for t in ahead.plan] == [("b1", ["r3"], False), ("b2", ["r0"], True)]
+    a, b = ahead.plan
+    assert ahead.plan_time_s == pytest.approx(a.predicted["time_s"] + b.predicted["time_s"]
+                                              - min(b.predicted["transit_s"], a.predicted["time_s"]))
+    assert ahead.plan_time_s < nearest.plan_time_s
+    assert nearest.plan_time_s == pytest.approx(sum(t.predicted["time_s"] for t in nearest.plan))
