@@ -44,7 +44,10 @@ METHODS = {
     "dfs-wccg": {"method": "dfs-wccg"},
     "sl-push": {"method": "sl-push"},
     "rec-namo": {"method": "rec-namo"},
+    "pichs-oracle": {"oracle": True},  # plans with the world's perturbed physics (mismatch suite: the best any
+    # method could do); not in `all` (without a mismatch it is pichs)
 }
+NOT_IN_ALL = ("pichs-oracle",)
 # The files a sweep writes into its --out folder.
 OUTPUT_NAMES = ("results.csv", "table.md", "journal.jsonl", "success_vs_obstacles.png", "planning_time.png",
                 "table.png", "counts.png", "clearing_vs_team.png")
@@ -98,7 +101,8 @@ def jobs_for(suite: str, scenes: int, seed: int, methods: list[str], time_limit_
 
 def parse_methods(text: str) -> list[str]:
     """`all` or a comma list -> method names (InputError for unknown ones)."""
-    names = list(METHODS) if text == "all" else [m.strip() for m in text.split(",") if m.strip()]
+    names = [m for m in METHODS if m not in NOT_IN_ALL] if text == "all" else \
+        [m.strip() for m in text.split(",") if m.strip()]
     bad = [m for m in names if m not in METHODS]
     if bad or not names:
         raise InputError(f"unknown method(s) {', '.join(bad) or text!r} (choose from {', '.join(METHODS)} or all)")

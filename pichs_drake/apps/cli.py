@@ -233,8 +233,8 @@ def cmd_plan(args) -> int:
     scene = load_scene(args.scene)
     opt = RunOptions(method=args.method, presearch=False if args.no_presearch else None,
                      mode_table=False if args.no_mode_table else None, time_limit_s=args.time_limit, seed=args.seed,
-                     execute=not args.no_execute, mismatch=args.mismatch, html=args.html, figures=args.figures,
-                     controllers=controllers(args))
+                     execute=not args.no_execute, mismatch=args.mismatch, oracle=args.oracle, html=args.html,
+                     figures=args.figures, controllers=controllers(args))
     rep, written = _run_with_progress(scene, opt, args.quiet)
     print(_summary(scene, rep))
     return _write_report(scene, rep, args.json, written)
@@ -590,6 +590,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--mismatch", type=number(0.0, 1.0, hi_open=True), default=None, metavar="F",
                     help="perturb mass, floor friction and force limit by +-F in the world "
                          "(default: execution.yaml's mismatch, 0)")
+    pl.add_argument("--oracle", action="store_true",
+                    help="plan with the perturbed world's physics (a planner that knew the world: the best "
+                         "any method could do under --mismatch)")
     pl.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     pl.add_argument("--html", default=None, metavar="FILE", help="save the execution as a Meshcat recording")
     pl.add_argument("--figures", default=None, metavar="DIR", help="write ranked-gap and snapshot figures")

@@ -20,7 +20,7 @@ from pathlib import Path
 from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.errors import InputError
 from pichs_drake.evalsim.pool import available_cores
-from pichs_drake.execution.runner import ExecResult, ExecutionRunner
+from pichs_drake.execution.runner import ExecResult, ExecutionRunner, perturbed
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.baselines import PLANNERS
 from pichs_drake.search.plan import SearchResult, plan_cost
@@ -43,6 +43,8 @@ class RunOptions:
     seed: int | None = None
     execute: bool = True
     mismatch: float | None = None  # [-]
+    oracle: bool = False  # plan with the execution world's (perturbed) physics, as a planner that knew the
+    # world would: what any method could do under the mismatch at best (the world stays the same)
     html: str | None = None
     figures: str | None = None
     controllers: ControllerSet = field(default_factory=ControllerSet.load)  # every parameter (default: the shipped set)
@@ -123,6 +125,10 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
     if opt.method not in PLANNERS:
         raise InputError(f"unknown method {opt.method!r} (choose from {', '.join(PLANNERS)})")
     cs = opt.controllers
+    exec_cfg = opt.execution()
+    if opt.oracle and exec_cfg.mismatch:  # the planner's model is the world: nothing left to mismatch
+        scene = perturbed(scene, exec_cfg.mismatch, exec_cfg.seed)
+        exec_cfg = replace(exec_cfg, mismatch=0.0)
     planner = PLANNERS[opt.method](scene, opt.search(), eval_cfg=cs.evalsim)
     say = progress or (lambda d: None)
     say({"phase": "planning"})
@@ -138,7 +144,6 @@ def _run_plan(scene: Scene, opt: RunOptions, progress, written: list) -> dict:
         return plan_report(res, final_poses={o.name: o.pose for o in scene.obstacles}, controllers=cs,
                            alpha_s_per_J=alpha)
     say({"phase": "executing"})
-    exec_cfg = opt.execution()
     rec = Recording(opt.html, scene.workspace.size)
     runner = ExecutionRunner(scene, planner, exec_cfg, meshcat=rec.meshcat)
     rec.start(runner.station.visualizer)

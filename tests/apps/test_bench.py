@@ -87,7 +87,8 @@ def test_nominal_two_scenes_every_method_end_to_end(tmp_path):
                  "--out", str(tmp_path), "--quiet"]) == 0
     with open(tmp_path / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert {(r["scene"], r["method"]) for r in rows} == {(f"nominal-00{i}", m) for i in range(2) for m in bench.METHODS}
+    want = {(f"nominal-00{i}", m) for i in range(2) for m in bench.parse_methods("all")}
+    assert {(r["scene"], r["method"]) for r in rows} == want
     ok = {"success", "already_clear", "infeasible", "budget_exhausted", "execution_failed"}
     for r in rows:
         assert r["status"] in ok, r

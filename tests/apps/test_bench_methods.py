@@ -13,7 +13,8 @@ from pichs_drake.search.plan import PushTask, plan_cost
 
 
 def test_pichs_w1_is_a_listed_variant_of_pichs():
-    assert "pichs-w1" in bench.parse_methods("all") and len(bench.parse_methods("all")) == len(bench.METHODS)
+    assert "pichs-w1" in bench.parse_methods("all")
+    assert len(bench.parse_methods("all")) == len(bench.METHODS) - len(bench.NOT_IN_ALL)
     assert bench.METHODS["pichs-w1"] == {"heuristic_weight": 1.0}  # the same planner, one setting changed
     w1 = RunOptions(**bench.METHODS["pichs-w1"])
     assert w1.method == "pichs" and w1.search().heuristic_weight == 1.0
