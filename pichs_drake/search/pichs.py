@@ -51,10 +51,16 @@ from pichs_drake.search.lookahead import (
     far_side_samples,
     opening_distances,
 )
-from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task, plan_cost, state_key
+from pichs_drake.search.plan import (
+    Budget,
+    PushTask,
+    SearchResult,
+    make_task,
+    plan_cost,
+    state_key,
+)
 from pichs_drake.search.push_out import push_out
 from pichs_drake.wccg.graph import WCCG, FrontierGap
-
 
 SKIPPED = "skipped: it failed before from the same local situation"  # a failure memo hit (not simulated)
 
