@@ -51,7 +51,7 @@ DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
 MIS = "mismatch40_683d148.csv"
 ROB = "robots10_683d148.csv"
-OLD = "nominal40_all_methods_0556673.csv"
+TAB = "nominal40_all_methods_2e6c8a3.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
     ("**{} of 40**", "{:d}", lambda: n_success(NOM)),
@@ -71,13 +71,15 @@ CLAIMS = [
     ("4 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="4")),
     ("(median clearing {} s", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="4")),
     ("against {} s)", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="2")),
-    ("PICHS had {} of 40", "{:d}", lambda: n_success(OLD, method="pichs")),
-    ("no-ModeTable {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-mode-table")),
-    ("dfs-wccg {} %", "{:.1f}", lambda: pct(OLD, method="dfs-wccg")),
-    ("no-presearch {} %", "{:.1f}", lambda: pct(OLD, method="pichs-no-presearch")),
-    ("sl-push {} %", "{:.1f}", lambda: pct(OLD, method="sl-push")),
-    ("rec-namo {} %", "{:.1f}", lambda: pct(OLD, method="rec-namo")),
-    ("sl-push alone reached {} %", "{:.1f}", lambda: pct("nominal40_sl-push_4b645da.csv")),
+    ("PICHS succeeded on **{} of 40** scenes", "{:d}", lambda: n_success(TAB, method="pichs")),
+    ("pichs-w1 (the paper's weight 1) {} of 40", "{:d}", lambda: n_success(TAB, method="pichs-w1")),
+    ("no-ModeTable {} of 40", "{:d}", lambda: n_success(TAB, method="pichs-no-mode-table")),
+    ("no-presearch {} %, sl-push", "{:.1f}", lambda: pct(TAB, method="pichs-no-presearch")),
+    ("sl-push {} %, dfs-wccg", "{:.1f}", lambda: pct(TAB, method="sl-push")),
+    ("dfs-wccg {} %, rec-namo", "{:.1f}", lambda: pct(TAB, method="dfs-wccg")),
+    ("rec-namo {} %; PICHS", "{:.1f}", lambda: pct(TAB, method="rec-namo")),
+    ("PICHS's median plan cost {} s (successes)", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs")),
+    ("against pichs-w1's {} s", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs-w1")),
     ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
                                                                                      "nominal")),
     ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
