@@ -46,11 +46,11 @@ def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
 
-NOM = "nominal40_pichs_d4f46cb.csv"
+NOM = "nominal40_pichs_51d4084.csv"
 DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
 MIS = "mismatch40_683d148.csv"
-ROB = "robots10_683d148.csv"
+ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
