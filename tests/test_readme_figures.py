@@ -49,7 +49,7 @@ def rollout_median_ms(name, suite):
 NOM = "nominal40_pichs_51d4084.csv"
 DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
-MIS = "mismatch40_683d148.csv"
+MIS = "mismatch40_51d4084.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 # (phrase with {} for the figure, printed format, the figure)
@@ -63,7 +63,7 @@ CLAIMS = [
     ("at 15 obstacles **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="15")),
     ("at 30 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="30")),
     ("at 45 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="45")),
-    ("hardware suite **{} of 10**", "{:d}", lambda: n_success("hardware10_81fba85.csv")),
+    ("hardware suite **{} of 10**", "{:d}", lambda: n_success("hardware10_51d4084.csv")),
     ("by +-20 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.2")),
     ("by +-40 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.4")),
     ("2 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="2")),
