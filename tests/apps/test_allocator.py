@@ -51,7 +51,7 @@ def test_rollouts_are_the_same_with_mimalloc_as_without():
     runs = []
     for preload in ("", LIB):
         env = {**os.environ, "LD_PRELOAD": preload}
-        p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+        p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600, check=False)
         assert p.returncode == 0, p.stderr[-2000:]
         runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
     assert [r["mimalloc"] for r in runs] == [False, True]
@@ -66,5 +66,5 @@ def test_the_pichs_command_runs_under_its_allocator(tmp_path):
         pytest.skip("the pichs console script is not installed next to this interpreter")
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", allocator.ENV, "PICHS_ALLOCATOR_EXEC")}
     p = subprocess.run([str(script), "validate", str(SCENARIOS_DIR / "nominal.yaml")], env=env,
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=300, check=False)
     assert p.returncode == 0, p.stderr[-2000:]
