@@ -80,9 +80,9 @@ CLAIMS = [
     ("rec-namo {} %; PICHS", "{:.1f}", lambda: pct(TAB, method="rec-namo")),
     ("PICHS's median plan cost {} s (successes)", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs")),
     ("against pichs-w1's {} s", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs-w1")),
-    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
+    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_434d9b1_mimalloc.json",
                                                                                      "nominal")),
-    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_860934c.json",
+    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_434d9b1_mimalloc.json",
                                                                             "dense30")),
 ]
 
