@@ -23,7 +23,7 @@ escape_reach_m: 6.0            # [m] how far along a passage its way out is look
 concurrent_pushes: true        # [-] consecutive pushes with disjoint sub-teams and swept regions run at the same time (stages)
 concurrent_margin_m: 0.3       # [m] the swept regions (moved obstacles, transits, pushing poses) of one stage's pushes stay this far apart
 concurrent_joint_m: 1.0        # [m] closer than this, one EvalSim rollout of the stage's pushes together must reproduce each success
-idle_slack_m: 0.5              # [m] a push takes robots that did not push last if their transit is no longer than the nearest's + what they cover while the last push runs + this (< 0: nearest)
+idle_slack_m: 0.5              # [m] a push takes robots that did not push last if their longest transit is no longer than the nearest's + what they cover while the last push runs + this (< 0: nearest)
 evalsim:
   time_step_s: 0.01            # [s] plant step of rollouts
   horizon_s: 8.0               # [s] longest push

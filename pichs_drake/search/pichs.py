@@ -103,8 +103,8 @@ class SearchConfig:
     concurrent_joint_m: float = 1.0  # [m] ... and when they come closer than this, one EvalSim rollout of the
     # stage's pushes together must reproduce each push's success (else they run one after another)
     idle_slack_m: float = 0.5  # [m] a push of an obstacle the last push did not move takes robots that did not
-    # push last when their transit is no longer in all than the nearest robots' plus what they cover while
-    # the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
+    # push last when their longest transit is no longer than the nearest robots' longest plus what they cover
+    # while the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
 
 
 @dataclass
