@@ -46,7 +46,7 @@ def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
 
-NOM = "nominal40_pichs_51d4084.csv"
+NOM = "nominal40_pichs_bc19cd7.csv"
 DENSE = "dense30_20_852a7b7.csv"
 D8 = "density8x8_10_81fba85.csv"
 MIS = "mismatch40_51d4084.csv"
