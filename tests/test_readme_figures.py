@@ -47,7 +47,7 @@ def rollout_median_ms(name, suite):
 
 
 NOM = "nominal40_pichs_bc19cd7.csv"
-DENSE = "dense30_20_852a7b7.csv"
+DENSE = "dense30_20_bc19cd7.csv"
 D8 = "density8x8_10_81fba85.csv"
 MIS = "mismatch40_51d4084.csv"
 ROB = "robots10_51d4084.csv"
@@ -58,8 +58,8 @@ CLAIMS = [
     ("median planning **{} s** (all 40 runs)", "{:.2f}", lambda: median(NOM, "planning_time_s")),
     ("**{}** simulation calls (median, all runs)", "{:g}", lambda: median(NOM, "sim_calls")),
     ("median **{} s** simulated (successes)", "{:.1f}", lambda: median(NOM, "clearing_time_s", True)),
-    ("dense30 (30 obstacles in 8 x 5 m) **{} of 20**", "{:d}", lambda: n_success(DENSE)),
-    ("median planning **{} s** (all 20 runs", "{:.2f}", lambda: median(DENSE, "planning_time_s")),
+    ("dense30 (30 obstacles in 8 x 5 m) **{} of 20**", "{:d}", lambda: n_success(DENSE, method="pichs")),
+    ("median planning **{} s** (all 20 runs", "{:.2f}", lambda: median(DENSE, "planning_time_s", method="pichs")),
     ("at 15 obstacles **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="15")),
     ("at 30 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="30")),
     ("at 45 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="45")),
