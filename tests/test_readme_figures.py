@@ -48,7 +48,7 @@ def rollout_median_ms(name, suite):
 
 NOM = "nominal40_pichs_bc19cd7.csv"
 DENSE = "dense30_20_bc19cd7.csv"
-D8 = "density8x8_10_81fba85.csv"
+D8 = "density8x8_10_bc19cd7.csv"
 MIS = "mismatch40_51d4084.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
