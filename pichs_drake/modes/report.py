@@ -53,12 +53,12 @@ def assign_robots(scene: Scene, centres_W: np.ndarray, robots: Sequence[str] | N
     if not np.isfinite(total).any():
         legs = gap[perms, np.arange(k)]
         total = legs.sum(axis=1)
-    best = int(np.lexsort((np.arange(len(perms)), legs.max(axis=1, initial=0.0), total))[0])
+    longest = legs.max(axis=1, initial=0.0)
+    best = int(np.lexsort((np.arange(len(perms)), longest, total))[0])
     if prefer and slack_m >= 0 and np.isfinite(total[best]):
-        only = np.isin(perms, [i for i, r in enumerate(team) if r.name in set(prefer)]).all(axis=1)
-        alt = np.where(only, total, np.inf)
-        b2 = int(np.lexsort((np.arange(len(perms)), legs.max(axis=1, initial=0.0), alt))[0])
-        longest = legs.max(axis=1, initial=0.0)
+        liked = [i for i, r in enumerate(team) if r.name in set(prefer)]
+        alt = np.where(np.isin(perms, liked).all(axis=1), total, np.inf)  # preferred robots only
+        b2 = int(np.lexsort((np.arange(len(perms)), longest, alt))[0])
         if np.isfinite(alt[b2]) and longest[b2] <= longest[best] + slack_m:
             best = b2
     return [team[i].name for i in perms[best]]

@@ -132,8 +132,7 @@ class _Node:
     k: int = field(default=0, compare=False)  # the next gap of `gaps` to expand
     nid: int = field(default=0, compare=False)  # the state's id (the same when it re-enters the queue)
     sweep: Sweep | None = field(default=None, compare=False)  # what the push that led here swept (its robots, the
-    # bodies it moved: concurrent.push_sweep)
-    last_s: float = field(default=0.0, compare=False)  # [s] that push's time (dT)
+    # bodies it moved: concurrent.push_sweep); None when no robot could be idle for the next push
 
 
 def fixed_only_blocked(scene: Scene, width_m: float | None = None) -> bool:
@@ -275,8 +274,7 @@ class Pichs:
                 if node.k + 1 < min(len(node.gaps), cfg.gaps_per_node):
                     _, c, p = node.gaps[node.k + 1]
                     heapq.heappush(heap, _Node(node.chi + cfg.heuristic_weight * (c + p), next(tie), node.chi,
-                                               node.state, node.plan, node.gaps, node.k + 1, node.nid, node.sweep,
-                                               node.last_s))
+                                               node.state, node.plan, node.gaps, node.k + 1, node.nid, node.sweep))
                 expansions += 1
                 if progress is not None:
                     progress({"expansions": expansions, "sim_calls": sims, "depth": len(node.plan),
@@ -304,18 +302,18 @@ class Pichs:
                         chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
                         plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side,
                                                       route, escape)]
-                        last = (push_sweep(node.state, child, plan[-1]), res.time_s)
+                        sweep = push_sweep(node.state, child, plan[-1]) if self._idle_robots_possible(robots) else None
                         cq = self.goal_wccg(child).query(corridor=False)
                         if cq.start_free and cq.goal_free:  # else the push parked something on them
                             cid = next(tie)
                             trace[i_trace]["child"] = cid
                             if cq.connected:
-                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid, *last))
+                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid, sweep))
                             else:
                                 ranked = self.gaps_to_open(child, cq)
                                 if ranked:
                                     h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
-                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, *last))
+                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, sweep))
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)
@@ -495,15 +493,19 @@ class Pichs:
             return None
         return tests[0] if len(tests) == 1 else (lambda s: any(t(s) for t in tests))
 
+    def _idle_robots_possible(self, robots) -> bool:
+        """Whether, after a push by `robots`, the next push could prefer idle robots (`_idle`)."""
+        return self.cfg.concurrent_pushes and self.cfg.idle_slack_m >= 0 and len(robots) < len(self.scene.robots)
+
     def _idle(self, node: _Node, name: str) -> tuple[tuple[str, ...], float, Sweep | None]:
         """(the robots a push of `name` from `node` prefers, the slack [m]: `assign_robots`, the last
         push's sweep): those that did not push last, when that push did not move `name` (they could
         travel to it while it ran: with concurrent_pushes on, the execution sends them), and
         idle_slack_m plus the distance they cover meanwhile; else none."""
-        w = node.sweep
-        if not self.cfg.concurrent_pushes or self.cfg.idle_slack_m < 0 or w is None or name in w.moved:
+        w = node.sweep  # set only when `_idle_robots_possible`
+        if w is None or name in w.moved:
             return (), 0.0, None
-        slack = self.cfg.idle_slack_m + self.evalsim.cfg.transit.speed_mps * node.last_s
+        slack = self.cfg.idle_slack_m + self.evalsim.cfg.transit.speed_mps * node.plan[-1].predicted["time_s"]
         return tuple(r.name for r in node.state.robots if r.name not in w.robots), slack, w
 
     def _mode_robots(self, state: Scene, o, mode, prefer: tuple) -> list[str]:
