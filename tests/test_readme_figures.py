@@ -50,11 +50,12 @@ NOM = "nominal40_pichs_bc19cd7.csv"
 DENSE = "dense30_20_bc19cd7.csv"
 D8 = "density8x8_10_bc19cd7.csv"
 MIS = "mismatch40_51d4084.csv"
+HW = "hardware10_51d4084.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
-    ("**{} of 40**", "{:d}", lambda: n_success(NOM)),
+    ("PICHS succeeded on **{} of 40**, median planning", "{:d}", lambda: n_success(NOM)),
     ("median planning **{} s** (all 40 runs)", "{:.2f}", lambda: median(NOM, "planning_time_s")),
     ("**{}** simulation calls (median, all runs)", "{:g}", lambda: median(NOM, "sim_calls")),
     ("median **{} s** simulated (successes)", "{:.1f}", lambda: median(NOM, "clearing_time_s", True)),
@@ -63,14 +64,14 @@ CLAIMS = [
     ("at 15 obstacles **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="15")),
     ("at 30 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="30")),
     ("at 45 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="45")),
-    ("hardware suite **{} of 10**", "{:d}", lambda: n_success("hardware10_51d4084.csv")),
+    ("hardware suite **{} of 10**", "{:d}", lambda: n_success(HW)),
     ("by +-20 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.2")),
     ("by +-40 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.4")),
     ("2 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="2")),
     ("3 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="3")),
     ("4 robots **{} of 10**", "{:d}", lambda: n_success(ROB, robots="4")),
-    ("(median clearing {} s", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="4")),
-    ("against {} s)", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="2")),
+    ("(median clearing {} s against", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="4")),
+    ("s against {} s), not the 0.75x", "{:.1f}", lambda: median(ROB, "clearing_time_s", True, robots="2")),
     ("PICHS succeeded on **{} of 40** scenes", "{:d}", lambda: n_success(TAB, method="pichs")),
     ("pichs-w1 (the paper's weight 1) {} of 40", "{:d}", lambda: n_success(TAB, method="pichs-w1")),
     ("no-ModeTable {} of 40", "{:d}", lambda: n_success(TAB, method="pichs-no-mode-table")),
