@@ -60,11 +60,29 @@ def test_rollouts_are_the_same_with_mimalloc_as_without():
 
 @needs_lib
 def test_the_pichs_command_runs_under_its_allocator(tmp_path):
-    """The console script re-executes itself with mimalloc and does its work (a validation here)."""
+    """The console script re-executes itself with mimalloc and does its work (a validation here):
+    a sitecustomize on PYTHONPATH records, at the exit of the process that ran the command, whether
+    mimalloc was mapped in it and whether it was the re-executed one (the first process never
+    exits: execve replaces it)."""
     script = Path(sys.executable).with_name("pichs")
     if not script.is_file():
         pytest.skip("the pichs console script is not installed next to this interpreter")
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", allocator.ENV, "PICHS_ALLOCATOR_EXEC")}
-    p = subprocess.run([str(script), "validate", str(SCENARIOS_DIR / "nominal.yaml")], env=env,
-                       capture_output=True, text=True, timeout=300, check=False)
+    seen = tmp_path / "seen.json"
+    (tmp_path / "sitecustomize.py").write_text(
+        "import atexit, json, os\n"
+        "def _record():\n"
+        "    maps = open('/proc/self/maps').read()\n"
+        f"    json.dump({{'mimalloc': 'libmimalloc' in maps, 'reexec': bool(os.environ.get({allocator._DONE!r}))}},"
+        f" open({str(seen)!r}, 'w'))\n"
+        "atexit.register(_record)\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", allocator.ENV, allocator._DONE)}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    args = [str(script), "validate", str(SCENARIOS_DIR / "nominal.yaml")]
+    p = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300, check=False)
     assert p.returncode == 0, p.stderr[-2000:]
+    assert json.loads(seen.read_text()) == {"mimalloc": True, "reexec": True}
+    seen.unlink()
+    p = subprocess.run(args, env={**env, allocator.ENV: "system"}, capture_output=True, text=True, timeout=300,
+                       check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert json.loads(seen.read_text()) == {"mimalloc": False, "reexec": False}  # PICHS_ALLOCATOR=system
