@@ -24,9 +24,9 @@ sys.path.insert(0, str(ROOT))
 
 
 def analyse(scene, res, margin_m: float) -> dict:
-    import shapely
+    from dataclasses import replace
 
-    from pichs_drake.search.concurrent import push_sweep
+    from pichs_drake.search.concurrent import push_sweep, task_precontact_W, waits_clear
     from pichs_drake.search.plan import plan_time_s
 
     states = [scene]
@@ -39,8 +39,8 @@ def analyse(scene, res, margin_m: float) -> dict:
         if b.obstacle in w.moved:
             moved += 1
             continue
-        r = max(x.radius for x in scene.robots)
-        if all(w.region.distance(shapely.Point(v[-1])) >= r + margin_m for v in b.transit.values() if len(v)):
+        anyone = replace(w, robots=frozenset())  # whatever robots pushed: only the bodies and the sweep count
+        if waits_clear(states[k + 1], [anyone], b.obstacle, task_precontact_W(b), margin_m):
             free += 1
         else:
             blocked += 1

@@ -124,6 +124,16 @@ def candidates(seeds: list[int], dense: bool):
     return out
 
 
+def roll(planner, scene, c):
+    """One candidate `c` (obstacle, other side, intent, mode, robots, gap) of `candidates` rolled out
+    as the search rolls it out, with its passage test."""
+    from pichs_drake.search.lookahead import far_side_samples
+
+    name, other, it, mode, robots, g = c
+    samples = far_side_samples(scene, g.beyond_side, planner.goal_width(scene))
+    return planner.rollout_job(scene, name, it.twist_W, mode, robots, other, samples)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", default="0-9", help="nominal seeds, e.g. 0-9 or 0,3,5")
@@ -143,25 +153,19 @@ def main() -> None:
     else:
         seeds = [int(x) for x in a.seeds.split(",")]
     instrument()
-    from pichs_drake.search.lookahead import far_side_samples
     from pichs_drake.search.pichs import Pichs
 
     rows = []
     for suite, scene, cands in candidates(seeds, a.dense):
         planner = Pichs(scene)
 
-        def job(c):
-            name, other, it, mode, robots, g = c
-            samples = far_side_samples(scene, g.beyond_side, planner.goal_width(scene))
-            return planner.rollout_job(scene, name, it.twist_W, mode, robots, other, samples)
-
         if cands:  # warm-up: builds the reduced diagrams, compiles kernels
-            job(cands[0])
+            roll(planner, scene, cands[0])
         for c in cands:
             name, it = c[0], c[2]
             ACC.clear()
             t0, c0, k0 = time.perf_counter(), time.process_time(), CLOCK()
-            res = job(c)
+            res = roll(planner, scene, c)
             wall, cpu, own = time.perf_counter() - t0, time.process_time() - c0, CLOCK() - k0
             if not res.simulated:
                 continue

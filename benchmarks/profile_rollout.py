@@ -18,16 +18,13 @@ import bench_rollout as br
 
 
 def main() -> None:
-    from pichs_drake.search.lookahead import far_side_samples
     from pichs_drake.search.pichs import Pichs
 
     reps = int(sys.argv[1]) if len(sys.argv) > 1 else 2
     jobs = [(Pichs(scene), scene, c) for _, scene, cands in br.candidates([0, 1, 2, 3], False) for c in cands]
 
     def run(job):
-        planner, scene, (name, other, it, mode, robots, g) = job
-        samples = far_side_samples(scene, g.beyond_side, planner.goal_width(scene))
-        return planner.rollout_job(scene, name, it.twist_W, mode, robots, other, samples)
+        return br.roll(*job)
 
     for job in jobs:  # warm-up: diagrams, kernels
         run(job)

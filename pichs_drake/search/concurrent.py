@@ -147,12 +147,12 @@ def stage_plan(root: Scene, plan: list[PushTask], margin_m: float, joint_m: floa
         else:
             stage, members, before = stage + 1, [k], members
         ahead = bool(before) and sweeps[k] is not None and all(sweeps[m] is not None for m in before) and \
-            waits_clear(states[k], [sweeps[m] for m in before], t.obstacle, _precontact_W(t), margin_m)
+            waits_clear(states[k], [sweeps[m] for m in before], t.obstacle, task_precontact_W(t), margin_m)
         out.append(replace(t, stage=stage, ahead=ahead))
     return out, joints
 
 
-def _precontact_W(task: PushTask) -> dict:
+def task_precontact_W(task: PushTask) -> dict:
     """{robot: pre-contact centre [m]} of `task`: its transit's last waypoint (the
     transit planner ends each robot's path there)."""
     return {k: tuple(v[-1]) for k, v in task.transit.items() if len(v)}
