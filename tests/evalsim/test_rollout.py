@@ -179,7 +179,7 @@ def test_the_guard_trips_exactly_when_an_exhaustive_clearance_check_does():
 
     import shapely
 
-    from pichs_drake.evalsim.rollout import _Guard
+    from pichs_drake.evalsim.guard import Guard
     from pichs_drake.scene import geometry as geo
     from pichs_drake.scene.model import Obstacle
 
@@ -198,7 +198,7 @@ def test_the_guard_trips_exactly_when_an_exhaustive_clearance_check_does():
     margin = 0.05
     trips = 0
     for walk in range(12):
-        guard = _Guard(s, simulated, margin)
+        guard = Guard(s, simulated, margin)
         movers = {o.name: np.array(o.pose, float) for o in s.obstacles if o.name in simulated}
         movers.update({r.name: np.array(r.pose, float) for r in s.robots})
         start = {k: v.copy() for k, v in movers.items()}
