@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import daqp
 import numpy as np
@@ -35,6 +34,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pichs_drake.modes import mechanics as mech
 from pichs_drake.modes.contacts import face_extent_B
 from pichs_drake.scene import geometry as geo
+from pichs_drake.scene import kernels as kn
 from pichs_drake.scene.model import Obstacle, Scene
 
 
@@ -122,6 +122,8 @@ class PushController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("robot_cmd_W", self._state)
         self._local = threading.local()  # per-thread caches of mode terms (rollouts may run in threads)
+        self._qw = np.array([self.cfg.q_position, self.cfg.q_position, self.cfg.q_heading], float)  # pose-error weights
+        self._rw = np.asarray(self.cfg.r_twist, float)  # twist-deviation weights
 
     # ------------------------------------------------------------------------------------------
 
@@ -259,32 +261,15 @@ class PushController(LeafSystem):
         cfg = self.cfg
         G = np.hstack(gens)  # (3, m)
         S, f, nu_ref = self.prediction(x, ref, G, t)
-        H, m = cfg.horizon, G.shape[1]
-        n = H * m
-        SQ = S.T * self._q_weights(H)
-        Hm = 2 * SQ @ S
-        # twist tracking sum_k |G mu_k - nu_ref,k|_R^2: the same block on the diagonal at every step
-        GtR = G.T * np.asarray(cfg.r_twist, float)
-        Hm.reshape(H, m, H, m)[np.arange(H), :, np.arange(H), :] += 2 * GtR @ G
-        Hm[np.diag_indices(n)] += 1e-6  # G's null space (4 generators, 3 twist coordinates)
-        gv = 2 * SQ @ f - 2 * (nu_ref.reshape(H, 3) @ GtR.T).ravel()
-        # speed rows: each contact point's velocity (2 per contact) bounded at every step
-        P = np.asarray(points, float)
-        C = np.empty((len(P), 2, m))  # contact point velocity rows: (vx - w py, vy + w px) of G mu
-        C[:, 0] = G[0][None] - P[:, 1:2] * G[2][None]
-        C[:, 1] = G[1][None] + P[:, 0:1] * G[2][None]
-        r = 2 * len(P)
-        Ac = np.zeros((H, r, H, m))
-        Ac[np.arange(H), :, np.arange(H), :] = C.reshape(r, m)
-        Ac = Ac.reshape(H * r, n)
-        upper = np.full(n + H * r, cfg.max_speed_mps)
-        upper[:n] = np.inf
-        lower = np.full(n + H * r, -cfg.max_speed_mps)
-        lower[:n] = 0.0
+        # the dense QP (kernels.mpc_qp): Hm = 2 S'QS + 2 blockdiag(G'RG) (twist tracking
+        # sum_k |G mu_k - nu_ref,k|_R^2) + 1e-6 I (G's null space: 4 generators, 3 twist coordinates),
+        # and each contact point's velocity (2 rows per contact) bounded at every step
+        Hm, gv, Ac, upper, lower = kn.mpc_qp(S, f, nu_ref, G, np.asarray(points, float), self._qw, self._rw,
+                                            float(cfg.max_speed_mps))
         mu, _, flag, _ = daqp.solve(Hm, gv, Ac, upper, lower)
         if flag != 1:  # not solved to optimality: no push this period
             return np.zeros(3)
-        return G @ mu[:m]
+        return G @ mu[:G.shape[1]]
 
     def prediction(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
         """Linearised pose errors over the horizon: e = f + S mu (e_1..e_H stacked), and the
@@ -301,31 +286,8 @@ class PushController(LeafSystem):
         with the heading, its world image does not), the step is v dt, and
             e_k[2] = e_0[2] - k w dt,   e_{k+1}[0:2] = e_k[0:2] + a e_k[2] - v_xy dt,
             S[k, 0:2, block j] = R_j G_xy dt + (k - j) a G_w dt,   S[k, 2, block j] = G_w dt   (j <= k)."""
-        H, dt = self.cfg.horizon, self.cfg.step_s
-        m = G.shape[1]
-        k, low, lag_dt = self._horizon_terms(H, dt)
-        vx, vy, w = float(ref[3]), float(ref[4]), float(ref[5])
-        e0 = x - ref[:3]
-        e0[2] = geo.wrap_angle(e0[2])
-        a0, a1 = -vy * dt, vx * dt
-        th = ref[2] + w * dt * k  # reference headings r_0 .. r_{H-1}
-        c, sn = np.cos(th), np.sin(th)
-        e2 = e0[2] - geo.wrap_angle(w * dt) * np.arange(H + 1)  # e_0[2] .. e_H[2]
-        f = np.empty((H, 3))
-        f[:, 0] = e0[0] + np.cumsum(a0 * e2[:H] - vx * dt)  # e_1 .. e_H
-        f[:, 1] = e0[1] + np.cumsum(a1 * e2[:H] - vy * dt)
-        f[:, 2] = e2[1:]
-        nu_ref = np.empty((H, 3))
-        nu_ref[:, 0] = c * vx + sn * vy
-        nu_ref[:, 1] = -sn * vx + c * vy
-        nu_ref[:, 2] = w
-        Gx, Gy, Gw = G
-        S = np.zeros((H, 3, H, m))
-        S[:, 0] = low[:, :, None] * (dt * (np.outer(c, Gx) - np.outer(sn, Gy)))[None] + lag_dt[:, :, None] * (a0 * Gw)
-        S[:, 1] = low[:, :, None] * (dt * (np.outer(sn, Gx) + np.outer(c, Gy)))[None] + lag_dt[:, :, None] * (a1 * Gw)
-        S[:, 2] = low[:, :, None] * (dt * Gw)
-        f, nu_ref = f.ravel(), nu_ref.ravel()
-        return S.reshape(3 * H, H * m), f, nu_ref
+        return kn.mpc_prediction_const(np.asarray(x, float), np.asarray(ref, float), np.ascontiguousarray(G, float),
+                                       int(self.cfg.horizon), float(self.cfg.step_s))
 
     def _prediction_loop(self, x: np.ndarray, ref: np.ndarray, G: np.ndarray, t: float = 0.0):
         cfg = self.cfg
@@ -357,19 +319,6 @@ class PushController(LeafSystem):
             nu_ref[3 * k:3 * k + 3] = nu_r
             r_pose, r_twist = r_next, tw_next
         return S, f, nu_ref
-
-    @staticmethod
-    @lru_cache(maxsize=8)
-    def _horizon_terms(H: int, dt: float):
-        """Step indices k (H,), the lower-triangular mask j <= k (H, H) and (k - j) dt on it."""
-        k = np.arange(H)
-        lag = (k[:, None] - k[None, :]).astype(float)
-        low = (lag >= 0).astype(float)
-        return k, low, lag * dt * low
-
-    def _q_weights(self, H: int) -> np.ndarray:
-        """The pose-error weights (q_position, q_position, q_heading) at every step of the horizon."""
-        return np.tile([self.cfg.q_position, self.cfg.q_position, self.cfg.q_heading], H)
 
     def _preview(self, ref: np.ndarray, t: float, dt_ahead: float) -> tuple[np.ndarray, np.ndarray]:
         if self._reference is not None:

@@ -504,11 +504,8 @@ class _Live:
         """sum_i |F_i . v_i| now: the drive's (capped) forces times the robots' velocities [W]."""
         if x is None:
             x = self.state()
-        drive = self.rig.station.drive
         cmd = self.rig.controller.command(self._ctrl_ctx)
-        F = drive.forces(x, cmd.reshape(-1, 3))
-        v = x[drive.velocity_indices]
-        return float(np.abs((F[:, :2] * v[:, :2]).sum(1)).sum())
+        return self.rig.station.drive.power_W(x, cmd.reshape(-1, 3))
 
     def at_rest(self, speed: float) -> bool:
         """Every joint of the rig's plant slower than `speed` [m/s or rad/s]."""

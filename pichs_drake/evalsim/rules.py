@@ -2,6 +2,7 @@
 running push (PushMonitor) and the verdict on how it ended."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,6 +146,10 @@ def contact_offset(obstacle_pose, robot_pose, p_B, n_B, radius_m: float) -> tupl
     """Where a robot is against its contact (p_B, inward normal n_B, body frame): the offset [m] of
     its centre from the touching pose, along the normal (< 0: off the face) and along the face
     (the slip from the planned point)."""
-    x = obstacle_pose
-    d_B = geo.rot2(x[2]).T @ (np.array(robot_pose[:2]) - np.array(x[:2])) - (p_B - n_B * radius_m)
-    return float(d_B @ n_B), float(d_B @ [-n_B[1], n_B[0]])
+    x, y, th = (float(v) for v in obstacle_pose[:3])
+    c, s = math.cos(th), math.sin(th)
+    nx, ny = float(n_B[0]), float(n_B[1])
+    dx, dy = float(robot_pose[0]) - x, float(robot_pose[1]) - y  # plain floats: this runs at every check
+    bx = c * dx + s * dy - (float(p_B[0]) - nx * radius_m)
+    by = -s * dx + c * dy - (float(p_B[1]) - ny * radius_m)
+    return bx * nx + by * ny, -bx * ny + by * nx

@@ -89,11 +89,38 @@ class TransitPlanner:
             ok &= np.hypot(P[:, 0] - c[0], P[:, 1] - c[1]) >= radius + r
         return ok
 
-    def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, others=()) -> bool:
-        """Whether a disk of `radius` [m] fits at every check point (check_step_m apart) on segment a-b."""
+    def segment_points(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The check points of segment a-b: evenly spaced, at most check_step_m apart, ends included."""
         n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / self.cfg.check_step_m)) + 1)
         t = np.linspace(0.0, 1.0, n)[:, None]
-        return bool(self.clear(a + t * (b - a), radius, others).all())
+        return a + t * (b - a)
+
+    def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, others=()) -> bool:
+        """Whether a disk of `radius` [m] fits at every check point (check_step_m apart) on segment a-b."""
+        return bool(self.clear(self.segment_points(a, b), radius, others).all())
+
+    def farthest_visible(self, pts: np.ndarray, i: int, radius: float, others=()) -> int:
+        """The largest j > i whose segment pts[i]-pts[j] is clear (segment_clear), i + 1 if none
+        further is. The candidates are tested from the far end in batches of doubling size (one
+        disk test per batch, with every segment's check points as segment_points makes them)."""
+        last = len(pts) - 1
+        if last <= i + 1 or self.segment_clear(pts[i], pts[last], radius, others):
+            return last  # the usual case: straight to the end
+        a, hi, size = pts[i], last, 4
+        while hi > i + 2:
+            lo = max(i + 2, hi - size)
+            B = pts[lo:hi]  # candidate ends lo .. hi - 1
+            n = np.maximum(2, np.ceil(np.linalg.norm(B - a, axis=1) / self.cfg.check_step_m).astype(int) + 1)
+            seg = np.repeat(np.arange(len(B)), n)
+            first = np.cumsum(n) - n
+            t = (np.arange(len(seg)) - first[seg]) * (1.0 / (n - 1))[seg]  # numpy's linspace: k / (n - 1) ...
+            t[first + n - 1] = 1.0  # ... and exactly 1 at the end
+            ok = self.clear(a + t[:, None] * (B[seg] - a), radius, others)
+            clear = np.flatnonzero(np.logical_and.reduceat(ok, first))
+            if len(clear):
+                return lo + int(clear[-1])
+            hi, size = lo, 2 * size
+        return i + 1
 
     def plan(self, robot: str, goal_xy, others: list[tuple[np.ndarray, float]] = (),
              start_xy=None) -> TransitPath:
@@ -245,17 +272,16 @@ class TransitPlanner:
         while cells[-1] != ends[0]:
             cells.append(int(pred[cells[-1]]))
         cells.reverse()
-        pts = [a] + [np.array([gx.flat[c], gy.flat[c]]) for c in cells] + [b]
+        cells = np.asarray(cells)
+        pts = np.vstack([a, np.column_stack([gx.flat[cells], gy.flat[cells]]), b])
         return self._shortcut(pts, r, others)
 
-    def _shortcut(self, pts: list[np.ndarray], r: float, others) -> np.ndarray:
+    def _shortcut(self, pts: np.ndarray, r: float, others) -> np.ndarray:
+        """Greedy shortcut of a grid path: from each kept point straight to the farthest visible one."""
         out, i = [pts[0]], 0
         while i < len(pts) - 1:
-            j = len(pts) - 1
-            while j > i + 1 and not self.segment_clear(pts[i], pts[j], r, others):
-                j -= 1
-            out.append(pts[j])
-            i = j
+            i = self.farthest_visible(pts, i, r, others)
+            out.append(pts[i])
         return np.array(out)
 
 

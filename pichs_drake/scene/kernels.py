@@ -635,3 +635,105 @@ def friction_wrench(px, py, f_point, V):
                 tau += px[i] * gy - py[i] * gx
         out[t, 0], out[t, 1], out[t, 2] = fx, fy, tau
     return out
+
+
+
+@_helper(inline="always")
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@_kernel("Tuple((f8[:, :], f8[:], f8[:]))(f8[:], f8[:], f8[:, :], i8, f8)")
+def mpc_prediction_const(x, ref, G, H, dt):
+    """The push MPC's linearised pose errors e = f + S mu over H steps of dt, and the reference body
+    twists nu_ref, for a reference moving at the constant world twist ref[3:] (ref: x, y, theta,
+    vx, vy, w) from obstacle pose x, with twist generators G (3, m): the closed form of
+    control.push_mpc.PushController._prediction_const (see there). Returns S (3H, H m), f (3H,),
+    nu_ref (3H,)."""
+    m = G.shape[1]
+    vx, vy, w = ref[3], ref[4], ref[5]
+    a0, a1 = -vy * dt, vx * dt
+    e02 = _wrap(x[2] - ref[2])
+    dw = _wrap(w * dt)
+    f = np.empty(3 * H)
+    nu = np.empty(3 * H)
+    S = np.zeros((3 * H, H * m))
+    acc0, acc1 = x[0] - ref[0], x[1] - ref[1]
+    for k in range(H):
+        e2k = e02 - dw * k
+        acc0 += a0 * e2k - vx * dt
+        acc1 += a1 * e2k - vy * dt
+        f[3 * k], f[3 * k + 1], f[3 * k + 2] = acc0, acc1, e02 - dw * (k + 1)
+        th = ref[2] + w * dt * k
+        c, s = math.cos(th), math.sin(th)
+        nu[3 * k], nu[3 * k + 1], nu[3 * k + 2] = c * vx + s * vy, -s * vx + c * vy, w
+        for col in range(m):  # block k of every row kk >= k
+            gx, gy, gw = G[0, col], G[1, col], G[2, col]
+            r0, r1 = dt * (c * gx - s * gy), dt * (s * gx + c * gy)
+            for kk in range(k, H):
+                lag = (kk - k) * dt
+                S[3 * kk, k * m + col] = r0 + lag * a0 * gw
+                S[3 * kk + 1, k * m + col] = r1 + lag * a1 * gw
+                S[3 * kk + 2, k * m + col] = dt * gw
+    return S, f, nu
+
+
+@_kernel("Tuple((f8[:, :], f8[:], f8[:, :], f8[:], f8[:]))(f8[:, :], f8[:], f8[:], f8[:, :], f8[:, :], f8[:], f8[:], f8)")
+def mpc_qp(S, f, nu, G, P, qw, rw, vmax):
+    """The push MPC's dense QP (control.push_mpc.PushController.solve) from its prediction
+    e = f + S mu (S (3H, n) lower block-triangular: the error at step k depends on the twists up to
+    k), the reference body twists nu (3H,), generators G (3, m), contact points P (c, 2, body frame),
+    pose-error weights qw (3,), twist-deviation weights rw (3,) and the contact points' speed limit:
+        min 0.5 mu' Hm mu + gv' mu,  lower <= [mu; Ac mu] <= upper,  n = H m,
+    Hm = 2 S' Q S + 2 blockdiag(G' R G) + 1e-6 I, gv = 2 S' Q f - 2 (G' R nu_k)_k; Ac's rows bound
+    each contact point's velocity (vx - w py, vy + w px) at every step; mu >= 0.
+    Returns Hm (n, n), gv (n,), Ac (2 c H, n), upper and lower (n + 2 c H,)."""
+    m = G.shape[1]
+    n = S.shape[1]
+    H = n // m
+    R3 = 3 * H
+    St = np.empty((n, R3))  # S transposed (a column's rows contiguous) and Q S transposed
+    QSt = np.empty((n, R3))
+    for row in range(R3):
+        wq = qw[row % 3]
+        for A in range(n):
+            St[A, row] = S[row, A]
+            QSt[A, row] = wq * S[row, A]
+    GRG = np.empty((m, m))
+    for p in range(m):
+        for q in range(m):
+            GRG[p, q] = G[0, p] * rw[0] * G[0, q] + G[1, p] * rw[1] * G[1, q] + G[2, p] * rw[2] * G[2, q]
+    Hm = np.empty((n, n))
+    gv = np.empty(n)
+    for A in range(n):
+        jA, cA = A // m, A % m
+        g = 0.0
+        for row in range(3 * jA, R3):
+            g += QSt[A, row] * f[row]
+        for d in range(3):
+            g -= nu[3 * jA + d] * rw[d] * G[d, cA]
+        gv[A] = 2.0 * g
+        for B in range(A, n):
+            jB = B // m
+            h = 0.0
+            for row in range(3 * max(jA, jB), R3):
+                h += QSt[A, row] * St[B, row]
+            h *= 2.0
+            if jA == jB:
+                h += 2.0 * GRG[cA, B % m]
+            Hm[A, B] = h
+            Hm[B, A] = h
+        Hm[A, A] += 1e-6
+    c_pts = P.shape[0]
+    r = 2 * c_pts
+    Ac = np.zeros((H * r, n))
+    for k in range(H):
+        for p in range(c_pts):
+            for col in range(m):
+                Ac[k * r + 2 * p, k * m + col] = G[0, col] - P[p, 1] * G[2, col]
+                Ac[k * r + 2 * p + 1, k * m + col] = G[1, col] + P[p, 0] * G[2, col]
+    upper = np.full(n + H * r, vmax)
+    lower = np.full(n + H * r, -vmax)
+    upper[:n] = np.inf
+    lower[:n] = 0.0
+    return Hm, gv, Ac, upper, lower

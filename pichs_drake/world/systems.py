@@ -67,6 +67,12 @@ class RobotDrive(LeafSystem):
             out[i] = fx, fy, tau
         return out
 
+    def power_W(self, x: np.ndarray, cmd: np.ndarray) -> float:
+        """sum_i |F_i . v_i| [W]: the robots' planar drive forces (`forces`) times their velocities,
+        for plant state x and commands cmd (n x 3)."""
+        F, v = self.forces(x, cmd), x[self._v_idx]
+        return float(sum(abs(float(f[0]) * float(u[0]) + float(f[1]) * float(u[1])) for f, u in zip(F, v)))
+
     def _calc(self, context, output: BasicVector) -> None:
         x = self._state_port.Eval(context)
         n = len(self._max_force)

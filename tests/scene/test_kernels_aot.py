@@ -43,7 +43,8 @@ needs_aot = pytest.mark.skipif(AOT is None, reason="the compiled kernels (kernel
 
 def _workload() -> None:
     """Clearance graphs (build, query with robot access, faces, free points, moves), distances,
-    transit and contact clearance, floor friction, on every scene of the repository."""
+    transit and contact clearance, floor friction, the push MPC's QP, on every scene of the repository."""
+    from pichs_drake.control.push_mpc import PushController
     from pichs_drake.modes import contacts, mechanics
     from pichs_drake.modes.transit import TransitPlanner
     from pichs_drake.scene import geometry as geo
@@ -70,6 +71,10 @@ def _workload() -> None:
         for o in movable:
             contacts.reachable_mask(s, o, contacts.boundary_candidates(o), 0.18, 0.05)
             mechanics.friction_wrench_B(mechanics.cached_patch(o, 0.5), rng.normal(size=(6, 3)))
+        ctrl = PushController(s)
+        for c in (1, 2, 3):
+            ctrl.solve(rng.normal(size=3), 0.3 * rng.normal(size=6), [rng.normal(size=(3, 2)) for _ in range(c)],
+                       list(0.3 * rng.normal(size=(c, 2))))
 
 
 @pytest.fixture(scope="module")
