@@ -44,41 +44,47 @@ class RobotDrive(LeafSystem):
         self._kyaw = cfg.drive_yaw_gain_Nm_per_radps
         self._tau_max = cfg.max_yaw_torque_Nm
         self._nu = plant.num_actuated_dofs()
+        self._v_list = [tuple(int(k) for k in row) for row in self._v_idx]  # the same as plain ints
+        self._u_flat = self._u_idx.ravel()
+        self._u_zero = np.zeros(self._nu)
+        self._no_cmd = [0.0] * (3 * n)
         self._state_port = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self._cmd_port = self.DeclareVectorInputPort("robot_cmd_W", 3 * n)
         self.DeclareVectorOutputPort("actuation", self._nu, self._calc)
 
     def forces(self, x: np.ndarray, cmd: np.ndarray) -> np.ndarray:
-        """Per-robot (Fx, Fy, tau) for plant state x and commands cmd (n x 3). Plain floats per
-        robot: this runs every plant step, and numpy's overhead on 2-4 rows was most of its cost."""
-        v = x[self._v_idx]
-        out = np.empty((len(self._max_force), 3))
+        """Per-robot (Fx, Fy, tau) (n x 3) for plant state x and commands cmd (n x 3)."""
+        return np.array(self._forces(x.tolist(), np.asarray(cmd, float).ravel().tolist())).reshape(-1, 3)
+
+    def _forces(self, xl: list, cl: list) -> list:
+        """`forces` on plain lists (the state, the commands flattened): this runs every plant step,
+        and numpy's overhead on 2-4 rows was most of its cost. Returns [Fx, Fy, tau] per robot, flat."""
+        out = []
         kd, kyaw, tau_max = self._kd, self._kyaw, self._tau_max
-        for i, (vmax, fmax) in enumerate(zip(self._max_speed, self._max_force)):
-            cx, cy, cw = float(cmd[i, 0]), float(cmd[i, 1]), float(cmd[i, 2])
+        for i, (vmax, fmax, (ix, iy, iw)) in enumerate(zip(self._max_speed, self._max_force, self._v_list)):
+            cx, cy, cw = cl[3 * i], cl[3 * i + 1], cl[3 * i + 2]
             sp = math.hypot(cx, cy)
             if sp > vmax:
                 cx, cy = cx * vmax / sp, cy * vmax / sp
-            fx, fy = kd * (cx - float(v[i, 0])), kd * (cy - float(v[i, 1]))
+            fx, fy = kd * (cx - xl[ix]), kd * (cy - xl[iy])
             fn = math.hypot(fx, fy)
             if fn > fmax:
                 fx, fy = fx * fmax / fn, fy * fmax / fn
-            tau = min(max(kyaw * (cw - float(v[i, 2])), -tau_max), tau_max)
-            out[i] = fx, fy, tau
+            out += (fx, fy, min(max(kyaw * (cw - xl[iw]), -tau_max), tau_max))
         return out
 
     def power_W(self, x: np.ndarray, cmd: np.ndarray) -> float:
         """sum_i |F_i . v_i| [W]: the robots' planar drive forces (`forces`) times their velocities,
         for plant state x and commands cmd (n x 3)."""
-        F, v = self.forces(x, cmd), x[self._v_idx]
-        return float(sum(abs(float(f[0]) * float(u[0]) + float(f[1]) * float(u[1])) for f, u in zip(F, v)))
+        xl = x.tolist()
+        F = self._forces(xl, np.asarray(cmd, float).ravel().tolist())
+        return float(sum(abs(F[3 * i] * xl[ix] + F[3 * i + 1] * xl[iy]) for i, (ix, iy, _) in enumerate(self._v_list)))
 
     def _calc(self, context, output: BasicVector) -> None:
         x = self._state_port.Eval(context)
-        n = len(self._max_force)
-        cmd = self._cmd_port.Eval(context).reshape(n, 3) if self._cmd_port.HasValue(context) else np.zeros((n, 3))
-        u = np.zeros(self._nu)
-        u[self._u_idx.ravel()] = self.forces(x, cmd).ravel()
+        cmd = self._cmd_port.Eval(context).tolist() if self._cmd_port.HasValue(context) else self._no_cmd
+        u = self._u_zero.copy()
+        u[self._u_flat] = self._forces(x.tolist(), cmd)
         output.SetFromVector(u)
 
 
