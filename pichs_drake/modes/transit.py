@@ -18,6 +18,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from pichs_drake.errors import UnreachableError
+from pichs_drake.scene import geometry as geo
+from pichs_drake.scene import kernels as kn
 from pichs_drake.scene.batch import disks_free, scene_arrays
 from pichs_drake.scene.model import Scene
 
@@ -89,38 +91,34 @@ class TransitPlanner:
             ok &= np.hypot(P[:, 0] - c[0], P[:, 1] - c[1]) >= radius + r
         return ok
 
-    def segment_points(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """The check points of segment a-b: evenly spaced, at most check_step_m apart, ends included."""
-        n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / self.cfg.check_step_m)) + 1)
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        return a + t * (b - a)
+    def segments_clear(self, a: np.ndarray, B: np.ndarray, radius: float, others=()) -> np.ndarray:
+        """Which segments a-B[j] a disk of `radius` [m] fits along: at every check point, at most
+        check_step_m apart, the test of `clear` (kernels.segments_clear: each stops at its first
+        blocked point)."""
+        if self._arrays is None:
+            V = E = np.zeros((0, 1, 2))
+            rho, k, cen, bound = np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0)
+        else:
+            sa, cen, bound = self._arrays[:3]
+            V, E, rho, k = sa.V, sa.E, sa.rho, sa.k
+        OC = np.array([c[:2] for c, _ in others], dtype=float).reshape(-1, 2)
+        OR = np.array([r for _, r in others], dtype=float)
+        X, Y = self.scene.workspace.size
+        return kn.segments_clear(V, E, rho, k, cen, bound, np.asarray(a, float)[:2].copy(),
+                                 np.ascontiguousarray(np.atleast_2d(B), dtype=float), float(self.cfg.check_step_m),
+                                 float(radius), float(radius) - geo.OVERLAP_TOL, float(X), float(Y), OC, OR)
 
     def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, others=()) -> bool:
         """Whether a disk of `radius` [m] fits at every check point (check_step_m apart) on segment a-b."""
-        return bool(self.clear(self.segment_points(a, b), radius, others).all())
+        return bool(self.segments_clear(a, b, radius, others)[0])
 
     def farthest_visible(self, pts: np.ndarray, i: int, radius: float, others=()) -> int:
         """The largest j > i whose segment pts[i]-pts[j] is clear (segment_clear), i + 1 if none
-        further is. The candidates are tested from the far end in batches of doubling size (one
-        disk test per batch, with every segment's check points as segment_points makes them)."""
-        last = len(pts) - 1
-        if last <= i + 1 or self.segment_clear(pts[i], pts[last], radius, others):
-            return last  # the usual case: straight to the end
-        a, hi, size = pts[i], last, 4
-        while hi > i + 2:
-            lo = max(i + 2, hi - size)
-            B = pts[lo:hi]  # candidate ends lo .. hi - 1
-            n = np.maximum(2, np.ceil(np.linalg.norm(B - a, axis=1) / self.cfg.check_step_m).astype(int) + 1)
-            seg = np.repeat(np.arange(len(B)), n)
-            first = np.cumsum(n) - n
-            t = (np.arange(len(seg)) - first[seg]) * (1.0 / (n - 1))[seg]  # numpy's linspace: k / (n - 1) ...
-            t[first + n - 1] = 1.0  # ... and exactly 1 at the end
-            ok = self.clear(a + t[:, None] * (B[seg] - a), radius, others)
-            clear = np.flatnonzero(np.logical_and.reduceat(ok, first))
-            if len(clear):
-                return lo + int(clear[-1])
-            hi, size = lo, 2 * size
-        return i + 1
+        further is."""
+        if len(pts) - 1 <= i + 1:
+            return len(pts) - 1
+        clear = np.flatnonzero(self.segments_clear(pts[i], pts[i + 2:], radius, others))
+        return i + 2 + int(clear[-1]) if len(clear) else i + 1
 
     def plan(self, robot: str, goal_xy, others: list[tuple[np.ndarray, float]] = (),
              start_xy=None) -> TransitPath:

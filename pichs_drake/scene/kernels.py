@@ -361,6 +361,28 @@ def probes(V, E, rho, k, a, b, pa, pb, d, n, r, eps):
     return out
 
 
+@_helper
+def _covering(V, E, rho, k, cen, bound, px, py, r, skip, q):
+    """The first obstacle closer than r to point (px, py) (or containing it), -1 for none,
+    ignoring those in row q of skip (-1 = none)."""
+    for j in range(len(rho)):
+        sk = False
+        for c in range(skip.shape[1]):
+            if skip[q, c] == j:
+                sk = True
+        if sk:
+            continue
+        lim = bound[j] + r
+        if (px - cen[j, 0]) ** 2 + (py - cen[j, 1]) ** 2 >= lim * lim:
+            continue
+        if _inside_core(V, E, k, j, px, py):
+            return j
+        d, _, _ = _core_closest(V, E, k, j, px, py)
+        if d - rho[j] < r:
+            return j
+    return -1
+
+
 @_kernel(f"i8[:]({_CORES}, f8[:, :], f8[:], f8[:, :], i8[:, :], f8)")
 def first_covering(V, E, rho, k, cen, bound, P, skip, r):
     """For each point (p, 2), the first obstacle closer than r to it (or containing it), -1 for
@@ -368,24 +390,40 @@ def first_covering(V, E, rho, k, cen, bound, P, skip, r):
     p = len(P)
     out = np.full(p, -1, dtype=np.int64)
     for q in range(p):
-        px, py = P[q, 0], P[q, 1]
-        for j in range(len(rho)):
-            sk = False
-            for c in range(skip.shape[1]):
-                if skip[q, c] == j:
-                    sk = True
-            if sk:
-                continue
-            lim = bound[j] + r
-            if (px - cen[j, 0]) ** 2 + (py - cen[j, 1]) ** 2 >= lim * lim:
-                continue
-            if _inside_core(V, E, k, j, px, py):
-                out[q] = j
+        out[q] = _covering(V, E, rho, k, cen, bound, P[q, 0], P[q, 1], r, skip, q)
+    return out
+
+
+@_kernel(f"b1[:]({_CORES}, f8[:, :], f8[:], f8[:], f8[:, :], f8, f8, f8, f8, f8, f8[:, :], f8[:])")
+def segments_clear(V, E, rho, k, cen, bound, a, B, step, r, r_in, X, Y, OC, OR):
+    """Which segments a-B[j] a disk of radius r fits along (the transit planner's shortcut test):
+    at every check point, n = max(2, ceil(|B[j] - a| / step) + 1) of them evenly spaced (numpy's
+    linspace: k / (n - 1), the last exactly 1), the disk is inside the room [0, X] x [0, Y] and no
+    obstacle is closer than r_in (first_covering), nor any other disk (centres OC, radii OR) closer
+    than r + its radius. A segment's test stops at its first blocked point."""
+    out = np.zeros(len(B), dtype=np.bool_)
+    skip = np.full((1, 1), -1, dtype=np.int64)
+    for j in range(len(B)):
+        dx, dy = B[j, 0] - a[0], B[j, 1] - a[1]
+        n = max(2, int(math.ceil(math.sqrt(dx * dx + dy * dy) / step)) + 1)
+        inv = 1.0 / (n - 1)
+        ok = True
+        for q in range(n):
+            t = q * inv if q < n - 1 else 1.0
+            px, py = a[0] + t * dx, a[1] + t * dy
+            if not (px >= r_in and py >= r_in and px <= X - r_in and py <= Y - r_in):
+                ok = False
                 break
-            d, _, _ = _core_closest(V, E, k, j, px, py)
-            if d - rho[j] < r:
-                out[q] = j
+            for o in range(len(OR)):
+                if math.hypot(px - OC[o, 0], py - OC[o, 1]) < r + OR[o]:
+                    ok = False
+                    break
+            if not ok:
                 break
+            if len(rho) and _covering(V, E, rho, k, cen, bound, px, py, r_in, skip, 0) >= 0:
+                ok = False
+                break
+        out[j] = ok
     return out
 
 

@@ -209,3 +209,26 @@ def test_robots_whose_ways_cross_wait_their_turn_and_stay_apart():
         concurrent += any(min(a[1], b[1]) - max(a[0], b[0]) > 0.1 for i, a in enumerate(spans) for b in spans[i + 1:])
         assert _closest_while_moving(s, paths) >= cfg.margin_m - 1e-9, trial
     assert checked >= 15 and concurrent >= 5
+
+
+def test_segment_test_is_the_point_test_at_every_check_point():
+    """segments_clear (compiled, stopping at the first blocked point) against `clear` on the
+    segment's check points (check_step_m apart, ends included), with another robot's disk as an
+    obstacle: the same answer on 400 random segments of the curated scene, blocked and clear."""
+    s = load_scene(SCENARIOS / "nominal.yaml")
+    pl = TransitPlanner(s)
+    rng = np.random.default_rng(3)
+    X, Y = s.workspace.size
+    other = [(np.array([0.5 * X, 0.5 * Y]), 0.25)]
+    verdicts = []
+    for _ in range(40):
+        a = rng.uniform((0, 0), (X, Y))
+        B = rng.uniform((0, 0), (X, Y), (10, 2))
+        got = pl.segments_clear(a, B, 0.2, other)
+        for b, g in zip(B, got):
+            n = max(2, int(np.ceil(np.linalg.norm(b - a) / pl.cfg.check_step_m)) + 1)
+            pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+            want = bool(pl.clear(pts, 0.2, other).all())
+            assert bool(g) == want
+            verdicts.append(want)
+    assert 20 < sum(verdicts) < 380  # both kinds were tested

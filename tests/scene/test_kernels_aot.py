@@ -68,6 +68,7 @@ def _workload() -> None:
             for b in shapes:
                 geo.distance(a, b)
         TransitPlanner(s).clear(pts, 0.2)
+        TransitPlanner(s).segments_clear(pts[0], pts[1:60], 0.2, [(pts[60], 0.2)])
         for o in movable:
             contacts.reachable_mask(s, o, contacts.boundary_candidates(o), 0.18, 0.05)
             mechanics.friction_wrench_B(mechanics.cached_patch(o, 0.5), rng.normal(size=(6, 3)))
