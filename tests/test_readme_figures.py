@@ -42,6 +42,13 @@ def pct(name, **where):
     return 100.0 * n_success(name, **where) / n_runs(name, **where)
 
 
+def agreement(name):
+    """The agreeing candidates of a bench_evalsim_agreement.py log (its summary line)."""
+    m = re.search(r"(\d+) simulated candidates: (\d+) agree", (DATA / name).read_text())
+    assert m and m.group(1) == "100"
+    return int(m.group(2))
+
+
 def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
@@ -81,10 +88,11 @@ CLAIMS = [
     ("rec-namo {} %; PICHS", "{:.1f}", lambda: pct(TAB, method="rec-namo")),
     ("PICHS's median plan cost {} s (successes)", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs")),
     ("against pichs-w1's {} s", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs-w1")),
-    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_434d9b1_mimalloc.json",
+    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_c571fb6.json",
                                                                                      "nominal")),
-    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_434d9b1_mimalloc.json",
+    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_c571fb6.json",
                                                                             "dense30")),
+    ("simulation {} of 100", "{:d}", lambda: agreement("agreement_10ms_7470c16.txt")),
 ]
 
 

@@ -105,6 +105,8 @@ class SearchConfig:
     idle_slack_m: float = 0.5  # [m] a push of an obstacle the last push did not move takes robots that did not
     # push last when their longest transit is no longer than the nearest robots' longest plus what they cover
     # while the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
+    widen: bool = True  # [-] when the queue runs dry, lanes that stopped at their first validated push go on to their
+    # next one (best node first), so a first success that leads nowhere does not end the search (false: infeasible)
 
 
 @dataclass
@@ -258,9 +260,55 @@ class Pichs:
             return done("infeasible", [], root, "no movable obstacle borders a frontier gap or lies in the corridor "
                                                 "the fixed obstacles leave")
         heap = [_Node(cfg.heuristic_weight * (ranked0[0][1] + ranked0[0][2]), next(tie), 0.0, root, [], ranked0)]
+        # widening: a lane stops at its first validated push; (priority, tie, node, gap, lane, samples, route) of
+        # lanes with candidates left, continued (next success, a new child) only once the queue runs dry
+        reserve: list = []
         deep = False  # a node was left unexpanded at max_depth
+
+        def add_children(node: _Node, g, lanes: list[_Lane], samples, route) -> None:
+            for ln in lanes:  # children in lane order: one validated push per obstacle and gap
+                if ln.hit is None:
+                    continue
+                (it, mode, robots, other, escape), res, i_trace = ln.hit
+                if cfg.widen and ln.k < len(ln.cands):
+                    heapq.heappush(reserve, (node.f, next(tie), node, g, _Lane(ln.name, ln.cands, ln.k), samples, route))
+                child = node.state.with_poses(res.final_poses)
+                key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
+                if key in seen:
+                    continue
+                seen.add(key)
+                chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
+                plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side,
+                                              route, escape)]
+                sweep = push_sweep(node.state, child, plan[-1]) if self._idle_robots_possible(robots) else None
+                cq = self.goal_wccg(child).query(corridor=False)
+                if cq.start_free and cq.goal_free:  # else the push parked something on them
+                    cid = next(tie)
+                    trace[i_trace]["child"] = cid
+                    if cq.connected:
+                        heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid, sweep))
+                    else:
+                        ranked = self.gaps_to_open(child, cq)
+                        if ranked:
+                            h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
+                            heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, sweep))
+
+        def out_of_budget():
+            why = "cancelled" if budget.cancelled() else "time limit" if sims < budget.sim_calls else "simulation budget"
+            return done("budget_exhausted", [], root, why, ranked0)
+
         with RolloutPool(self, cfg.workers or available_cores()) as pool:
-            while heap:
+            while heap or reserve:
+                if not heap:  # the queue ran dry: the best lane with candidates left looks for its next success
+                    _, _, node, g, ln, samples, route = heapq.heappop(reserve)
+                    sims_left = budget.sim_calls - sims
+                    used, stopped = self._roll_lanes(pool, node, [ln], samples, route, trace,
+                                                     lambda n: budget.out_of_time() or n >= sims_left, sims_left)
+                    sims += used
+                    if stopped:
+                        return out_of_budget()
+                    add_children(node, g, [ln], samples, route)
+                    continue
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
                     staged, joints = self.staged(root, node.plan)
@@ -288,32 +336,8 @@ class Pichs:
                                                  lambda n: budget.out_of_time() or n >= sims_left, sims_left)
                 sims += used
                 if stopped:
-                    why = "cancelled" if budget.cancelled() else \
-                        "time limit" if sims < budget.sim_calls else "simulation budget"
-                    return done("budget_exhausted", [], root, why, ranked0)
-                for ln in lanes:  # children in lane order: one validated push per obstacle and gap
-                    if ln.hit is None:
-                        continue
-                    (it, mode, robots, other, escape), res, i_trace = ln.hit
-                    child = node.state.with_poses(res.final_poses)
-                    key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
-                    if key not in seen:
-                        seen.add(key)
-                        chi = node.chi + res.time_s + cfg.alpha_s_per_J * res.effort
-                        plan = node.plan + [make_task(ln.name, (ln.name, other), it, mode, robots, res, g.beyond_side,
-                                                      route, escape)]
-                        sweep = push_sweep(node.state, child, plan[-1]) if self._idle_robots_possible(robots) else None
-                        cq = self.goal_wccg(child).query(corridor=False)
-                        if cq.start_free and cq.goal_free:  # else the push parked something on them
-                            cid = next(tie)
-                            trace[i_trace]["child"] = cid
-                            if cq.connected:
-                                heapq.heappush(heap, _Node(chi, cid, chi, child, plan, None, 0, cid, sweep))
-                            else:
-                                ranked = self.gaps_to_open(child, cq)
-                                if ranked:
-                                    h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
-                                    heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, sweep))
+                    return out_of_budget()
+                add_children(node, g, lanes, samples, route)
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)

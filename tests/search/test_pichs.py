@@ -402,3 +402,33 @@ def test_a_gap_plugged_behind_by_a_second_box_is_cleared_in_two_pushes_in_order(
     rep = run_plan(s, RunOptions())
     assert rep["status"] == "success" and rep["vehicle_reached_goal"] and not rep["vehicle_touched"]
     assert raster_ref.connected(s.with_poses(rep["final_poses"]), s.vehicle.width)
+
+
+class _FirstSuccessLeadsNowhere(Pichs):
+    """A stand-in for the physics (the search's logic only): from the start, the first candidate
+    pushed "succeeds" but moves the door 10 cm (still blocked), every later one opens the doorway;
+    from anywhere else nothing succeeds."""
+
+    def rollout_job(self, state, name, twist_W, mode, robots, other, samples, escape=None, route=None):
+        from pichs_drake.evalsim.rollout import EvalResult
+
+        door = state.obstacle("door")
+        at_start = door.pose == self.scene.obstacle("door").pose
+        first = self.__dict__.setdefault("_first", tuple(np.round(twist_W, 9)))
+        if not at_start:
+            return EvalResult(False, "fake: stalled", (name, other), 0.5, 0.5, 3.0, 10.0, {}, 0.0)
+        pose = (4.0, 3.2, 0.0) if tuple(np.round(twist_W, 9)) == first else (5.5, 3.3, 0.0)
+        return EvalResult(True, "fake", (name, other), 0.5, 0.6, 3.0, 10.0, {"door": pose}, 0.0)
+
+
+def test_a_first_success_that_leads_nowhere_does_not_end_the_search():
+    """Widening: when the queue runs dry, a lane that stopped at its first validated push goes on
+    to its next one. Without it the search is infeasible; with it, the plan is the lane's second
+    validated push, and the state it predicts has the corridor (independent raster)."""
+    s = load_scene(SCENES / "one_box.yaml")
+    narrow = _FirstSuccessLeadsNowhere(s, SearchConfig(workers=1, widen=False)).plan()
+    assert narrow.status == "infeasible" and "search space exhausted" in narrow.reason
+    wide = _FirstSuccessLeadsNowhere(s, SearchConfig(workers=1)).plan()
+    assert wide.status == "success" and [t.obstacle for t in wide.plan] == ["door"]
+    assert wide.plan[0].predicted["poses"]["door"] == [5.5, 3.3, 0.0]
+    assert not raster_ref.connected(s, s.vehicle.width) and raster_ref.connected(wide.state, s.vehicle.width)
