@@ -53,9 +53,9 @@ def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
 
-NOM = "nominal40_pichs_bc19cd7.csv"
-DENSE = "dense30_20_bc19cd7.csv"
-D8 = "density8x8_10_bc19cd7.csv"
+NOM = "nominal40_pichs_c571fb6.csv"
+DENSE = "dense30_20_c571fb6.csv"
+D8 = "density8x8_10_ade8c9b.csv"
 MIS = "mismatch40_51d4084.csv"
 HW = "hardware10_51d4084.csv"
 ROB = "robots10_51d4084.csv"

@@ -19,7 +19,9 @@ Measured (tests/control/test_push_mpc.py): a straight 1.2 m reference is tracked
 two robots recover from a 0.6 m/s, 0.9 rad/s kick to within 2 cm. Known limitation: contacts are
 held (sticking) and the model is linearised per solve, so a curved reference (radius 2.5 m, 1.5 m
 long) lags about 20 cm laterally even with two robots; sliding-contact modes are not modelled yet.
-The QP terms fixed by the mode (generators, contact points) are computed once per mode and thread.
+The QP terms fixed by the mode (generators, contact points) are computed once per mode and thread; the
+prediction and the dense QP are assembled by compiled kernels (scene/kernels.py: mpc_prediction_const,
+mpc_qp; about 40 us a period, DAQP's solve 60-90 us).
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """Compiled inner loops: exact planar distances between convex cores (clearance graph),
-ray exits from grown cores, lens corners, coverage and ray-crossing tests, and the floor friction
-of a sample patch (mechanics).
+ray exits from grown cores, lens corners, coverage and ray-crossing tests, the floor friction
+of a sample patch (mechanics), the transit planner's segment test and the push MPC's prediction
+and QP (control.push_mpc).
 
 Shapes come as ShapeArrays fields: V (n, K, 2) padded CCW core vertices, E (n, K, 2) edge vectors,
 rho (n,) sweep radii, k (n,) vertex counts (1 = a point core). Only the first k[j] vertices and
