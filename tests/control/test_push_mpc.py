@@ -73,3 +73,35 @@ def test_closed_form_prediction_equals_the_recursion():
         ref = np.concatenate([rng.normal(size=3) * [1.0, 1.0, 3.0], rng.normal(size=3) * [0.3, 0.3, 0.5]])
         for a, b in zip(c._prediction_const(x, ref, G), c._prediction_loop(x, ref, G)):
             np.testing.assert_allclose(a, b, atol=1e-12)
+
+
+def test_compiled_qp_is_the_dense_qp_of_its_definition():
+    """kernels.mpc_qp (which sums S'QS only over the later block's rows) against the QP written out
+    with dense numpy from its definition: Hm = 2 S'QS + 2 blockdiag(G'RG) + 1e-6 I,
+    gv = 2 S'Qf - 2 (G'R nu_k)_k, the contact points' velocity rows at every step and the bounds;
+    random predictions from the recursion, 1 to 3 contacts."""
+    from pichs_drake.control.push_mpc import PushController, PushMpcConfig
+    from pichs_drake.scene import kernels as kn
+
+    cfg = PushMpcConfig()
+    c = PushController(tuning.box_scene((0.6, 1.0), robots=2), cfg)
+    H = cfg.horizon
+    Q = np.tile([cfg.q_position, cfg.q_position, cfg.q_heading], H)
+    R = np.asarray(cfg.r_twist, float)
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        k = int(rng.integers(1, 4))
+        G, P = rng.normal(size=(3, 2 * k)), 0.3 * rng.normal(size=(k, 2))
+        m, n = G.shape[1], H * G.shape[1]
+        x = rng.normal(size=3)
+        ref = np.concatenate([rng.normal(size=3), 0.3 * rng.normal(size=3)])
+        S, f, nu = c._prediction_loop(x, ref, G)
+        Hm, gv, Ac, up, lo = kn.mpc_qp(S, f, nu, G, P, c._qw, c._rw, float(cfg.max_speed_mps))
+        blk = np.kron(np.eye(H), G.T @ np.diag(R) @ G)
+        np.testing.assert_allclose(Hm, 2 * S.T @ np.diag(Q) @ S + 2 * blk + 1e-6 * np.eye(n), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(gv, 2 * S.T @ (Q * f) - 2 * np.concatenate([G.T @ (R * nu[3 * j:3 * j + 3])
+                                                                               for j in range(H)]), atol=1e-9)
+        rows = np.vstack([np.vstack([G[0] - p[1] * G[2], G[1] + p[0] * G[2]]) for p in P])  # (2k, m)
+        np.testing.assert_array_equal(Ac, np.kron(np.eye(H), rows))
+        assert np.all(up[:n] == np.inf) and np.all(lo[:n] == 0.0)
+        assert np.all(up[n:] == cfg.max_speed_mps) and np.all(lo[n:] == -cfg.max_speed_mps)
