@@ -24,6 +24,7 @@ concurrent_pushes: true        # [-] consecutive pushes with disjoint sub-teams 
 concurrent_margin_m: 0.3       # [m] the swept regions (moved obstacles, transits, pushing poses) of one stage's pushes stay this far apart
 concurrent_joint_m: 1.0        # [m] closer than this, one EvalSim rollout of the stage's pushes together must reproduce each success
 idle_slack_m: 0.5              # [m] a push takes robots that did not push last if their longest transit is no longer than the nearest's + what they cover while the last push runs + this (< 0: nearest)
+repair: true                   # [-] a replan first rolls out the rest of the plan again from the observed state and keeps it if it still opens the corridor
 widen: true                    # [-] when the queue runs dry, lanes stopped at their first validated push go on to their next (false: infeasible then)
 evalsim:
   time_step_s: 0.01            # [s] plant step of rollouts

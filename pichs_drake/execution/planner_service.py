@@ -24,6 +24,7 @@ Requests are served one at a time, in order. `cancel(rid)` (the e-stop) makes th
 its next budget check (`Budget.cancel`, between rollouts)."""
 from __future__ import annotations
 
+import inspect
 import itertools
 import multiprocessing as mp
 import multiprocessing.util
@@ -83,12 +84,13 @@ class PlannerService:
         if self._worker is None:
             self._worker = _Worker(self)
 
-    def submit(self, state: Scene, belief: Scene, kind: str = "replan") -> int:
-        """Queue a search from `state` with the planner for `belief`; returns the request's id."""
+    def submit(self, state: Scene, belief: Scene, kind: str = "replan", hint: list | None = None) -> int:
+        """Queue a search from `state` with the planner for `belief` (`hint`: the rest of the plan the
+        world departed from, tried again first: Pichs.plan); returns the request's id."""
         self.start()
         rid = next(self._ids)
         self._requests[rid] = PlanRequest(rid, kind, time.perf_counter())
-        self._worker.conn.send((rid, state, belief))
+        self._worker.conn.send((rid, state, belief, list(hint or [])))
         return rid
 
     def request(self, rid: int) -> PlanRequest:
@@ -236,7 +238,7 @@ def _stop(conn, proc, cancel_upto) -> None:
 
 
 def _serve(service: PlannerService, conn, cancel_upto, parent_end) -> None:
-    """The worker's loop: (rid, state, belief) requests until None or the pipe closes. In a process,
+    """The worker's loop: (rid, state, belief, hint) requests until None or the pipe closes. In a process,
     `parent_end` is this process's copy of the other end (closed, so that the pipe closes when the
     loop's process ends)."""
     if parent_end is not None:
@@ -249,7 +251,7 @@ def _serve(service: PlannerService, conn, cancel_upto, parent_end) -> None:
             return
         if msg is None:
             return
-        rid, state, belief = msg
+        rid, state, belief, hint = msg
 
         def cancelled(rid=rid) -> bool:
             return cancel_upto.value >= rid
@@ -257,8 +259,9 @@ def _serve(service: PlannerService, conn, cancel_upto, parent_end) -> None:
         try:
             planner = service.planner_for(belief)
             budget = replace(planner.budget(), cancel=cancelled)
+            kw = {"hint": hint} if hint and "hint" in inspect.signature(planner.plan).parameters else {}
             out = ("done", rid, planner.plan(state=state, budget=budget,
-                                             progress=lambda d, rid=rid: conn.send(("progress", rid, dict(d)))))
+                                             progress=lambda d, rid=rid: conn.send(("progress", rid, dict(d))), **kw))
         except Exception as e:  # handed to the caller, raised where it asks for the result
             out = ("error", rid, e)
         try:

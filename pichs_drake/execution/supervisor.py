@@ -143,6 +143,7 @@ class Progress:
 
     phase: str = "idle"  # idle | next | planning | stage | transit | push | settle | judge | park | enter | drive | estopped | done
     queue: list = field(default_factory=list)  # PushTasks still to run
+    dropped: list = field(default_factory=list)  # the queue the world departed from: the next replan's hint
     planned: bool = False  # a plan was loaded or made (else `next` asks for the first one)
     request: int | None = None  # the planner service's request the supervisor waits for (phase planning)
     request_kind: str = ""  # plan (the first) | replan
@@ -182,7 +183,7 @@ class Progress:
 
     def __deepcopy__(self, memo):
         out = copy.copy(self)
-        for k in ("queue", "executed", "snapshots", "reasons"):
+        for k in ("queue", "dropped", "executed", "snapshots", "reasons"):
             setattr(out, k, list(getattr(self, k)))
         out.paths, out.contacts, out.monitor = dict(self.paths), dict(self.contacts), copy.copy(self.monitor)
         out.stage = [copy.copy(m) for m in self.stage]
@@ -457,14 +458,15 @@ class SupervisorSystem(LeafSystem):
             why = why or (m.reason if transit_failed else self._gap_deviation(m.task, obs))
         why = why or self._pose_deviation(p.stage[-1].task, obs)
         if why is not None and not self._planner.goal_wccg(obs).query(corridor=False).connected:
-            p.queue = []
+            p.queue, p.dropped = [], list(p.queue)
             names = ", ".join(m.task.obstacle for m in p.stage)
             p.reasons.append(f"after {names}: {why}" + "".join(f"; {x}" for x in learned))
         p.task, p.stage, p.paths, p.phase = None, [], {}, "next"
 
     def _request(self, p: Progress, obs: Scene, kind: str) -> None:
         """Ask the planner service for a plan from `obs` with the belief; hold the robots meanwhile."""
-        p.request, p.request_kind = self.service.submit(obs, p.belief, kind), kind
+        hint, p.dropped = (p.dropped if kind == "replan" else []), []
+        p.request, p.request_kind = self.service.submit(obs, p.belief, kind, hint), kind
         p.mode, p.paths, p.phase = None, {}, "planning"
 
     def _planning(self, p: Progress, t: float, poses: dict, q_rob) -> None:

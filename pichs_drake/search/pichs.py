@@ -60,6 +60,7 @@ from pichs_drake.search.plan import (
     state_key,
 )
 from pichs_drake.search.push_out import push_out
+from pichs_drake.search.repair import repair
 from pichs_drake.wccg.graph import WCCG, FrontierGap
 
 SKIPPED = "skipped: it failed before from the same local situation"  # a failure memo hit (not simulated)
@@ -105,6 +106,8 @@ class SearchConfig:
     idle_slack_m: float = 0.5  # [m] a push of an obstacle the last push did not move takes robots that did not
     # push last when their longest transit is no longer than the nearest robots' longest plus what they cover
     # while the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
+    repair: bool = True  # [-] a replan first rolls out the rest of the plan again from the observed state, and keeps
+    # it when it still opens the corridor (false: always search afresh)
     widen: bool = True  # [-] when the queue runs dry, lanes that stopped at their first validated push go on to their
     # next one (best node first), so a first success that leads nowhere does not end the search (false: infeasible)
 
@@ -227,14 +230,21 @@ class Pichs:
         """A fresh budget from the configuration: time_limit_s from now, max_sim_calls rollouts."""
         return Budget.starting_now(self.cfg.time_limit_s, self.cfg.max_sim_calls)
 
-    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None) -> SearchResult:
+    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None,
+             hint: list[PushTask] | None = None) -> SearchResult:
         """Algorithm 1 from `state` (the scene by default), within `budget` (default: a fresh one,
-        `budget()`). `progress(dict)` is called per expansion."""
+        `budget()`). `progress(dict)` is called per expansion. `hint`: the rest of a plan that the
+        world departed from (a replan): validated again from `state` first (search/repair.py); when it
+        still opens the corridor, that is the plan, else the search runs (with what is left)."""
         cfg = self.cfg
         t0 = time.perf_counter()
         budget = budget or self.budget()
         root = state or self.scene
         sims = expansions = 0
+        if hint and cfg.repair:
+            fixed, sims = repair(self, root, hint, budget)  # its rollouts count in the search's budget
+            if fixed is not None:
+                return fixed
         self._mode_solves = 0
         self._failed: dict = {}  # _local_key -> trace index of the simulated failure
         hits0 = self.table.hits if self.table is not None else 0

@@ -432,3 +432,32 @@ def test_a_first_success_that_leads_nowhere_does_not_end_the_search():
     assert wide.status == "success" and [t.obstacle for t in wide.plan] == ["door"]
     assert wide.plan[0].predicted["poses"]["door"] == [5.5, 3.3, 0.0]
     assert not raster_ref.connected(s, s.vehicle.width) and raster_ref.connected(wide.state, s.vehicle.width)
+
+
+def test_a_replan_keeps_the_rest_of_the_plan_when_it_still_opens_the_corridor():
+    """Repair (search/repair.py): with the rest of a plan as its hint, a replan rolls those pushes
+    out again from the state it is given and keeps them when they still open the corridor: no
+    expansion, one rollout per push, the same end state as the search's (independent raster). A
+    hint that leaves the corridor closed (the second door alone) is not kept: the search runs, from
+    the hint's rollouts on, and finds both doors. Through the planner service (the execution's
+    replans) the hint arrives in the worker process."""
+    from pichs_drake.execution.planner_service import PlannerService
+
+    s = load_scene(SCENES / "two_doors.yaml")
+    first = Pichs(s).plan()
+    assert first.status == "success" and len(first.plan) == 2
+    kept = Pichs(s).plan(hint=first.plan)
+    assert kept.status == "success" and kept.expansions == 0 and "validated again" in kept.reason
+    assert [t.obstacle for t in kept.plan] == ["door_a", "door_b"] and kept.sim_calls >= 2
+    assert raster_ref.connected(kept.state, s.vehicle.width)
+    part = Pichs(s).plan(hint=first.plan[1:])
+    assert part.status == "success" and part.expansions > 0 and "validated again" not in part.reason
+    assert {t.obstacle for t in part.plan} == {"door_a", "door_b"}
+    off = Pichs(s, SearchConfig(repair=False)).plan(hint=first.plan)
+    assert off.expansions > 0
+    svc = PlannerService(Pichs(s), wait=True)
+    try:
+        got = svc.result(svc.submit(s, s, "replan", first.plan))
+        assert got.status == "success" and got.expansions == 0 and "validated again" in got.reason
+    finally:
+        svc.close()
