@@ -57,7 +57,7 @@ NOM = "nominal40_pichs_c571fb6.csv"
 DENSE = "dense30_20_c571fb6.csv"
 D8 = "density8x8_10_ade8c9b.csv"
 MIS = "mismatch40_ade8c9b.csv"
-HW = "hardware10_51d4084.csv"
+HW = "hardware10_f7a2f5b.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 # (phrase with {} for the figure, printed format, the figure)
