@@ -58,13 +58,13 @@ def slow_planner(scene, spin_s: float):
     from pichs_drake.search.plan import SearchResult
 
     class SlowPichs(Pichs):
-        def plan(self, state=None, progress=None, budget=None):
+        def plan(self, state=None, progress=None, budget=None, hint=None):
             budget, t0 = budget or self.budget(), time.perf_counter()
             while time.perf_counter() < t0 + spin_s:
                 if budget.out_of_time():
                     return SearchResult("budget_exhausted", [], state or self.scene, time.perf_counter() - t0,
                                         0, 0, 0, reason="cancelled")
                 sum(range(10_000))
-            return super().plan(state, progress, budget)
+            return super().plan(state, progress, budget, hint)
 
     return SlowPichs(scene)

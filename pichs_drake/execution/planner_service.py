@@ -24,7 +24,6 @@ Requests are served one at a time, in order. `cancel(rid)` (the e-stop) makes th
 its next budget check (`Budget.cancel`, between rollouts)."""
 from __future__ import annotations
 
-import inspect
 import itertools
 import multiprocessing as mp
 import multiprocessing.util
@@ -259,9 +258,8 @@ def _serve(service: PlannerService, conn, cancel_upto, parent_end) -> None:
         try:
             planner = service.planner_for(belief)
             budget = replace(planner.budget(), cancel=cancelled)
-            kw = {"hint": hint} if hint and "hint" in inspect.signature(planner.plan).parameters else {}
-            out = ("done", rid, planner.plan(state=state, budget=budget,
-                                             progress=lambda d, rid=rid: conn.send(("progress", rid, dict(d))), **kw))
+            out = ("done", rid, planner.plan(state=state, budget=budget, hint=hint,
+                                             progress=lambda d, rid=rid: conn.send(("progress", rid, dict(d)))))
         except Exception as e:  # handed to the caller, raised where it asks for the result
             out = ("error", rid, e)
         try:

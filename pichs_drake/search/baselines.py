@@ -62,7 +62,8 @@ def centred_mode(scene: Scene, o: Obstacle, d_W: np.ndarray, standoff_m: float) 
 
 
 class _Baseline(Pichs):
-    """Shares EvalSim, the success tests and the budgets with PICHS; overrides `plan`."""
+    """Shares EvalSim, the success tests and the budgets with PICHS; overrides `plan`. A replan's
+    `hint` (the rest of the plan, PICHS's repair) is ignored: a baseline always plans afresh."""
 
     def _result(self, status, plan, state, t0, sims, expansions, visited, reason="") -> SearchResult:
         return SearchResult(status, plan, state, time.perf_counter() - t0, sims, expansions, visited, reason=reason)
@@ -90,7 +91,8 @@ class DfsWccg(_Baseline):
 
     DIRECTIONS_DEG = (0.0, 90.0, -90.0, 180.0)  # relative to "away from the gap's other side"
 
-    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None) -> SearchResult:
+    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None,
+             hint=None) -> SearchResult:
         """Depth-first search from `state` (the scene by default) within `budget`."""
         t0, root, budget, done = self._begin(state, budget)
         if done is not None:
@@ -173,7 +175,8 @@ class SlPush(_Baseline):
     #: then the other side. An intruder none of them clears waits for a later pass.
     SIDE_ANGLES_DEG = (0.0, 45.0, -45.0)
 
-    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None) -> SearchResult:
+    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None,
+             hint=None) -> SearchResult:
         """Push each intruding obstacle out of the band (validated by EvalSim), in route order; one
         that cannot be pushed out now is retried after the others moved; infeasible when a whole
         pass clears none."""
@@ -230,7 +233,8 @@ class RecNamo(_Baseline):
         return self._result("infeasible", [], root, time.perf_counter(), 0, 0, 1,
                             "an obstacle sits on the vehicle's start or goal disk")
 
-    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None) -> SearchResult:
+    def plan(self, state: Scene | None = None, progress=None, budget: Budget | None = None,
+             hint=None) -> SearchResult:
         """Displace obstacles geometrically until the WCCG connects (0 simulation calls)."""
         t0, root, budget, done = self._begin(state, budget)
         if done is not None:
