@@ -302,9 +302,7 @@ class EvalSim:
             x = st.plant.GetPositionsAndVelocities(pc)
             poses = st.scene_at(ctx).poses()
             cmd = sum(c.command(c.GetMyContextFromRoot(ctx)) for c in rig.controllers)
-            F = st.drive.forces(x, np.asarray(cmd).reshape(-1, 3))
-            v = x[st.drive.velocity_indices]
-            power = np.abs((F[:, :2] * v[:, :2]).sum(1))
+            power = np.array(st.drive.robot_power_W(x, np.asarray(cmd).reshape(-1, 3)))
             for i in range(n):
                 if phase[i] != "push":
                     continue
@@ -505,7 +503,7 @@ class _Live:
         if x is None:
             x = self.state()
         cmd = self.rig.controller.command(self._ctrl_ctx)
-        return self.rig.station.drive.power_W(x, cmd.reshape(-1, 3))
+        return float(sum(self.rig.station.drive.robot_power_W(x, cmd.reshape(-1, 3))))
 
     def at_rest(self, speed: float) -> bool:
         """Every joint of the rig's plant slower than `speed` [m/s or rad/s]."""

@@ -75,6 +75,12 @@ class TransitPlanner:
         self.scene = scene
         self.cfg = cfg or TransitConfig()
         self._arrays = scene_arrays(scene) if scene.obstacles else None
+        if self._arrays is None:  # the kernels' (V, E, rho, k, centres, bounds) of the obstacles
+            self._cores = (np.zeros((0, 1, 2)), np.zeros((0, 1, 2)), np.zeros(0), np.zeros(0, dtype=np.int64),
+                           np.zeros((0, 2)), np.zeros(0))
+        else:
+            sa, cen, bound = self._arrays[:3]
+            self._cores = (sa.V, sa.E, sa.rho, sa.k, cen, bound)
         X, Y = scene.workspace.size
         h = self.cfg.cell_m
         nx, ny = int(X / h), int(Y / h)
@@ -95,16 +101,10 @@ class TransitPlanner:
         """Which segments a-B[j] a disk of `radius` [m] fits along: at every check point, at most
         check_step_m apart, the test of `clear` (kernels.segments_clear: each stops at its first
         blocked point)."""
-        if self._arrays is None:
-            V = E = np.zeros((0, 1, 2))
-            rho, k, cen, bound = np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0)
-        else:
-            sa, cen, bound = self._arrays[:3]
-            V, E, rho, k = sa.V, sa.E, sa.rho, sa.k
         OC = np.array([c[:2] for c, _ in others], dtype=float).reshape(-1, 2)
         OR = np.array([r for _, r in others], dtype=float)
         X, Y = self.scene.workspace.size
-        return kn.segments_clear(V, E, rho, k, cen, bound, np.asarray(a, float)[:2].copy(),
+        return kn.segments_clear(*self._cores, np.asarray(a, float)[:2].copy(),
                                  np.ascontiguousarray(np.atleast_2d(B), dtype=float), float(self.cfg.check_step_m),
                                  float(radius), float(radius) - geo.OVERLAP_TOL, float(X), float(Y), OC, OR)
 

@@ -37,14 +37,13 @@ class RobotDrive(LeafSystem):
             for k, jn in enumerate(("x", "y", "yaw")):
                 self._v_idx[i, k] = nq + plant.GetJointByName(jn, m).velocity_start()
                 self._u_idx[i, k] = plant.GetJointActuatorByName(jn, m).input_start()
-        self.velocity_indices = self._v_idx  # (n, 3): each robot's (vx, vy, wz) in the plant state vector
         self._max_force = [float(r.max_force) for r in scene.robots]  # plain floats: see `forces`
         self._max_speed = [float(r.max_speed) for r in scene.robots]
         self._kd = cfg.drive_gain_N_per_mps
         self._kyaw = cfg.drive_yaw_gain_Nm_per_radps
         self._tau_max = cfg.max_yaw_torque_Nm
         self._nu = plant.num_actuated_dofs()
-        self._v_list = [tuple(int(k) for k in row) for row in self._v_idx]  # the same as plain ints
+        self._v_list = [tuple(int(k) for k in row) for row in self._v_idx]  # each robot's (vx, vy, wz) in the state
         self._u_flat = self._u_idx.ravel()
         self._u_zero = np.zeros(self._nu)
         self._no_cmd = [0.0] * (3 * n)
@@ -73,12 +72,12 @@ class RobotDrive(LeafSystem):
             out += (fx, fy, min(max(kyaw * (cw - xl[iw]), -tau_max), tau_max))
         return out
 
-    def power_W(self, x: np.ndarray, cmd: np.ndarray) -> float:
-        """sum_i |F_i . v_i| [W]: the robots' planar drive forces (`forces`) times their velocities,
-        for plant state x and commands cmd (n x 3)."""
+    def robot_power_W(self, x: np.ndarray, cmd: np.ndarray) -> list[float]:
+        """|F_i . v_i| [W] per robot: its planar drive force (`forces`) times its velocity, for plant
+        state x and commands cmd (n x 3)."""
         xl = x.tolist()
         F = self._forces(xl, np.asarray(cmd, float).ravel().tolist())
-        return float(sum(abs(F[3 * i] * xl[ix] + F[3 * i + 1] * xl[iy]) for i, (ix, iy, _) in enumerate(self._v_list)))
+        return [abs(F[3 * i] * xl[ix] + F[3 * i + 1] * xl[iy]) for i, (ix, iy, _) in enumerate(self._v_list)]
 
     def _calc(self, context, output: BasicVector) -> None:
         x = self._state_port.Eval(context)
