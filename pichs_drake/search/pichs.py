@@ -60,10 +60,10 @@ from pichs_drake.search.plan import (
     state_key,
 )
 from pichs_drake.search.push_out import push_out
+from pichs_drake.search.lanes import Lane, roll_lanes
 from pichs_drake.search.repair import repair
 from pichs_drake.wccg.graph import WCCG, FrontierGap
 
-SKIPPED = "skipped: it failed before from the same local situation"  # a failure memo hit (not simulated)
 
 
 @dataclass
@@ -110,20 +110,6 @@ class SearchConfig:
     # it when it still opens the corridor (false: always search afresh)
     widen: bool = True  # [-] when the queue runs dry, lanes that stopped at their first validated push go on to their
     # next one (best node first), so a first success that leads nowhere does not end the search (false: infeasible)
-
-
-@dataclass
-class _Lane:
-    """One movable obstacle's candidates during an expansion: the next to try, and the first success."""
-
-    name: str
-    cands: list
-    k: int = 0
-    hit: tuple | None = None  # (candidate, EvalResult, trace index)
-
-    @property
-    def done(self) -> bool:
-        return self.hit is not None or self.k >= len(self.cands)
 
 
 @dataclass(order=True)
@@ -241,10 +227,6 @@ class Pichs:
         budget = budget or self.budget()
         root = state or self.scene
         sims = expansions = 0
-        if hint and cfg.repair:
-            fixed, sims = repair(self, root, hint, budget)  # its rollouts count in the search's budget
-            if fixed is not None:
-                return fixed
         self._mode_solves = 0
         self._failed: dict = {}  # _local_key -> trace index of the simulated failure
         hits0 = self.table.hits if self.table is not None else 0
@@ -264,6 +246,10 @@ class Pichs:
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
         if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
             return self.clear_ends(root, budget, progress)
+        if hint and cfg.repair:
+            fixed, sims = repair(self, root, hint, budget)  # its rollouts count in the search's budget
+            if fixed is not None:
+                return fixed
         tie = itertools.count()
         ranked0 = self.gaps_to_open(root, q)
         if not ranked0:
@@ -275,13 +261,14 @@ class Pichs:
         reserve: list = []
         deep = False  # a node was left unexpanded at max_depth
 
-        def add_children(node: _Node, g, lanes: list[_Lane], samples, route) -> None:
+        def add_children(node: _Node, g, lanes: list[Lane], samples, route) -> None:
             for ln in lanes:  # children in lane order: one validated push per obstacle and gap
                 if ln.hit is None:
                     continue
                 (it, mode, robots, other, escape), res, i_trace = ln.hit
                 if cfg.widen and ln.k < len(ln.cands):
-                    heapq.heappush(reserve, (node.f, next(tie), node, g, _Lane(ln.name, ln.cands, ln.k), samples, route))
+                    heapq.heappush(reserve, (node.f, next(tie), node, g, Lane(ln.name, ln.cands, ln.k, spare=ln.spare),
+                                             samples, route))
                 child = node.state.with_poses(res.final_poses)
                 key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                 if key in seen:
@@ -312,7 +299,7 @@ class Pichs:
                 if not heap:  # the queue ran dry: the best lane with candidates left looks for its next success
                     _, _, node, g, ln, samples, route = heapq.heappop(reserve)
                     sims_left = budget.sim_calls - sims
-                    used, stopped = self._roll_lanes(pool, node, [ln], samples, route, trace,
+                    used, stopped = roll_lanes(self, pool, node, [ln], samples, route, trace,
                                                      lambda n: budget.out_of_time() or n >= sims_left, sims_left)
                     sims += used
                     if stopped:
@@ -339,10 +326,10 @@ class Pichs:
                               "elapsed_s": time.perf_counter() - t0})
                 samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
                 route = list(g.route) if isinstance(g, CorridorGap) else None
-                lanes = [_Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
+                lanes = [Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
                          for name in g.movable]
                 sims_left = budget.sim_calls - sims
-                used, stopped = self._roll_lanes(pool, node, lanes, samples, route, trace,
+                used, stopped = roll_lanes(self, pool, node, lanes, samples, route, trace,
                                                  lambda n: budget.out_of_time() or n >= sims_left, sims_left)
                 sims += used
                 if stopped:
@@ -351,50 +338,6 @@ class Pichs:
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)
-
-    def _roll_lanes(self, pool: RolloutPool, node: _Node, lanes: list[_Lane], samples, route, trace: list,
-                    over_budget, sims_left: int | None = None) -> tuple[int, bool]:
-        """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
-        or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
-        at a time (a lone lane takes every slot; no more than `sims_left` in all), read in order; every
-        rollout goes into `trace`. Returns the simulation calls used and whether `over_budget(calls used
-        so far)` stopped it."""
-        used = 0
-        while True:
-            per_round = self.cfg.rollouts_per_round
-            for ln in lanes:  # a lane's next candidates that failed before from the same local situation: skipped
-                while not ln.done and (before := self._failed.get(self._local_key(node.state, ln.name, ln.cands[ln.k]),
-                                                                  None)) is not None:
-                    it, _, robots, other, _ = ln.cands[ln.k]
-                    trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
-                                  "obstacle": ln.name, "intent": it.label, "robots": list(robots),
-                                  "success": False, "reason": f"{SKIPPED} (trace {before})",
-                                  "simulated": False, "child": None, "spare": False})
-                    ln.k += 1
-            jobs = [(ln, ln.cands[ln.k + j]) for j in range(per_round) for ln in lanes
-                    if not ln.done and ln.k + j < len(ln.cands)]
-            jobs = jobs[:per_round if sims_left is None else max(1, min(per_round, sims_left - used))]
-            if not jobs:
-                return used, False
-            if over_budget(used):
-                return used, True
-            results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples, c[4], route)
-                                for ln, c in jobs])
-            used += sum(r.simulated for r in results)
-            for (ln, c), r in zip(jobs, results):
-                it, _, robots, other, _ = c
-                spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
-                trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
-                              "obstacle": ln.name, "intent": it.label, "robots": list(robots),
-                              "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
-                              "spare": spare})
-                key = self._local_key(node.state, ln.name, c) if r.simulated and not r.success else None
-                if key is not None:
-                    self._failed.setdefault(key, len(trace) - 1)
-                if not spare:
-                    ln.k += 1
-                    if r.success:
-                        ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
 
     def _local_key(self, state: Scene, name: str, cand) -> tuple | None:
         """What a rollout of candidate `cand` for obstacle `name` depends on near it (the failure

@@ -15,17 +15,15 @@ from pichs_drake.search.plan import Budget, PushTask, SearchResult, make_task
 
 def repair(planner, root: Scene, hint: list[PushTask], budget: Budget) -> tuple[SearchResult | None, int]:
     """The pushes of `hint` (the rest of a plan), in order, each rolled out again from the state
-    the one before leaves, as the search validates a candidate (its contacts, twist, robots,
+    the one before leaves (`root`: the corridor closed, the vehicle's ends free: Pichs.plan's tests), as the search validates a candidate (its contacts, twist, robots,
     gap and success tests), stopping once the corridor is open. (SearchResult, rollouts) when
     every push needed succeeds, leaves the vehicle's ends free and the corridor opens; else
     (None, rollouts). Pushes along a passage are not repaired (their escape is measured from
     where the obstacle was planned to be): a hint with one is declined."""
-    t0, s, tasks, sims, chi = time.perf_counter(), root, [], 0, 0.0
+    t0, s, tasks, sims, chi, opened = time.perf_counter(), root, [], 0, 0.0, False
     if any(t.escape is not None for t in hint):
         return None, 0
     for t in hint:
-        if planner.goal_wccg(s).query(corridor=False).connected:
-            break
         if budget.out_of_time() or sims >= budget.sim_calls:
             return None, sims
         mode = SimpleNamespace(points_B=np.array([p for p, _ in t.contacts_B], float),
@@ -42,8 +40,10 @@ def repair(planner, root: Scene, hint: list[PushTask], budget: Budget) -> tuple[
         tasks.append(make_task(t.obstacle, t.gap, SimpleNamespace(label=t.intent, twist_W=t.twist_W), mode,
                                list(t.robots), res, t.beyond_side, t.route))
         chi += res.time_s + planner.cfg.alpha_s_per_J * res.effort
-        s = child
-    if not tasks or not planner.goal_wccg(s).query(corridor=False).connected:
+        s, opened = child, q.connected
+        if opened:
+            break
+    if not opened:
         return None, sims
     staged, joints = planner.staged(root, tasks)
     return SearchResult("success", staged, s, time.perf_counter() - t0, sims + joints, 0, len(tasks) + 1,

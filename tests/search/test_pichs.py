@@ -413,6 +413,7 @@ class _FirstSuccessLeadsNowhere(Pichs):
         from pichs_drake.evalsim.rollout import EvalResult
 
         door = state.obstacle("door")
+        self.__dict__.setdefault("calls", []).append((door.pose, tuple(np.round(twist_W, 9)), tuple(mode.points_B.ravel())))
         at_start = door.pose == self.scene.obstacle("door").pose
         first = self.__dict__.setdefault("_first", tuple(np.round(twist_W, 9)))
         if not at_start:
@@ -432,6 +433,9 @@ def test_a_first_success_that_leads_nowhere_does_not_end_the_search():
     assert wide.status == "success" and [t.obstacle for t in wide.plan] == ["door"]
     assert wide.plan[0].predicted["poses"]["door"] == [5.5, 3.3, 0.0]
     assert not raster_ref.connected(s, s.vehicle.width) and raster_ref.connected(wide.state, s.vehicle.width)
+    planner = _FirstSuccessLeadsNowhere(s, SearchConfig(workers=1))
+    planner.plan()
+    assert len(planner.calls) == len(set(planner.calls))  # no candidate rolled out twice from one state
 
 
 def test_a_replan_keeps_the_rest_of_the_plan_when_it_still_opens_the_corridor():

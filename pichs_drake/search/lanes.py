@@ -1,0 +1,81 @@
+"""The rollout rounds of one expansion (Pichs.plan): a lane per movable obstacle of the expanded
+gap, its candidates rolled out in order until one succeeds, the lanes side by side, the failure
+memo skipping what failed before from the same local situation."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+SKIPPED = "skipped: it failed before from the same local situation"  # a failure memo hit (not simulated)
+
+
+@dataclass
+class Lane:
+    """One movable obstacle's candidates during an expansion: the next to try, and the first success."""
+
+    name: str
+    cands: list
+    k: int = 0
+    hit: tuple | None = None  # (candidate, EvalResult, trace index)
+    spare: dict = field(default_factory=dict)  # candidate index -> (EvalResult, trace index): rolled out in the
+    # round of the hit, after it; a widening's continuation of the lane takes them instead of rolling out again
+
+    @property
+    def done(self) -> bool:
+        return self.hit is not None or self.k >= len(self.cands)
+
+
+def roll_lanes(planner, pool, node, lanes: list[Lane], samples, route, trace: list, over_budget,
+               sims_left: int | None = None) -> tuple[int, bool]:
+    """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
+    or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
+    at a time (a lone lane takes every slot; no more than `sims_left` in all), read in order; every
+    rollout goes into `trace`. Returns the simulation calls used and whether `over_budget(calls used
+    so far)` stopped it."""
+    used = 0
+    while True:
+        per_round = planner.cfg.rollouts_per_round
+        for ln in lanes:  # a lane's next candidates rolled out before (a continuation's spares: taken as
+            while not ln.done:  # they were) or that failed before from the same local situation (skipped)
+                if ln.k in ln.spare:
+                    r, i = ln.spare.pop(ln.k)
+                    trace[i]["spare"] = False
+                    ln.k += 1
+                    if r.success:
+                        ln.hit = (ln.cands[ln.k - 1], r, i)
+                    continue
+                before = planner._failed.get(planner._local_key(node.state, ln.name, ln.cands[ln.k]), None)
+                if before is None:
+                    break
+                it, _, robots, other, _ = ln.cands[ln.k]
+                trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                              "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                              "success": False, "reason": f"{SKIPPED} (trace {before})",
+                              "simulated": False, "child": None, "spare": False})
+                ln.k += 1
+        jobs = [(ln, ln.k + j) for j in range(per_round) for ln in lanes
+                if not ln.done and ln.k + j < len(ln.cands)]
+        jobs = jobs[:per_round if sims_left is None else max(1, min(per_round, sims_left - used))]
+        if not jobs:
+            return used, False
+        if over_budget(used):
+            return used, True
+        results = pool.map([(node.state, ln.name, c[0].twist_W, c[1], c[2], c[3], samples, c[4], route)
+                            for ln, c in ((ln, ln.cands[j]) for ln, j in jobs)])
+        used += sum(r.simulated for r in results)
+        for (ln, j), r in zip(jobs, results):
+            c = ln.cands[j]
+            it, _, robots, other, _ = c
+            spare = ln.done  # a lone lane's later candidate, after an earlier one succeeded
+            trace.append({"node": node.nid, "depth": len(node.plan), "gap": [ln.name, other],
+                          "obstacle": ln.name, "intent": it.label, "robots": list(robots),
+                          "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
+                          "spare": spare})
+            key = planner._local_key(node.state, ln.name, c) if r.simulated and not r.success else None
+            if key is not None:
+                planner._failed.setdefault(key, len(trace) - 1)
+            if spare:
+                ln.spare[j] = (r, len(trace) - 1)
+            else:
+                ln.k += 1
+                if r.success:
+                    ln.hit = (ln.cands[ln.k - 1], r, len(trace) - 1)
