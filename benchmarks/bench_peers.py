@@ -34,6 +34,11 @@ import bench_rollout as br  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def num(v) -> str:
+    """A number for the peer tool's command line, in fixed point (argparse takes "-1e-17" for an option)."""
+    return f"{float(v):.9f}"
+
+
 def record_drake():
     """Patch the rollout to record, per rollout, (push phase s, settle s, simulated obstacle names)."""
     from pichs_drake.evalsim import rollout as R
@@ -64,18 +69,17 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--peer-python", required=True, help="the python of a venv with pybullet and mujoco")
     ap.add_argument("--peer-tool", default=str(ROOT.parent / "shared" / "tools" / "peer_rollout.py"))
-    ap.add_argument("--seeds", default="0-9")
+    ap.add_argument("--seeds", default="0-9", help="nominal seeds, e.g. 0-9 or 0,3,5")
     ap.add_argument("--dense", action="store_true")
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
-    lo, hi = (int(x) for x in a.seeds.split("-")) if "-" in a.seeds else (int(a.seeds), int(a.seeds))
     from pichs_drake.scene.format import save_scene
     from pichs_drake.search.pichs import Pichs
 
     rec = record_drake()
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_peers_"))
-    for suite, scene, cands in br.candidates(list(range(lo, hi + 1)), a.dense):
+    for suite, scene, cands in br.candidates(br.parse_seeds(a.seeds), a.dense):
         planner = Pichs(scene)
         path = tmp / f"{scene.name}.yaml"
         save_scene(scene, path)
@@ -91,7 +95,6 @@ def main() -> None:
             if not res.simulated or "push_s" not in r:
                 continue
             name, it = c[0], c[2]
-            num = lambda v: f"{float(v):.9f}"  # noqa: E731 (fixed point: argparse takes "-1e-17" for an option)
             starts = [arg for k, pts in res.transit.items() for arg in ("--robot-start", k, num(pts[-1][0]), num(pts[-1][1]))]
             cmd = [a.peer_python, a.peer_tool, str(path), "--obstacle", name, "--twist",
                    *(num(v) for v in it.twist_W), "--duration", num(r["push_s"]),

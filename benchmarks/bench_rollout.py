@@ -124,6 +124,14 @@ def candidates(seeds: list[int], dense: bool):
     return out
 
 
+def parse_seeds(text: str) -> list[int]:
+    """--seeds: a range "0-9" or a list "0,3,5"."""
+    if "-" in text:
+        lo, hi = (int(x) for x in text.split("-"))
+        return list(range(lo, hi + 1))
+    return [int(x) for x in text.split(",")]
+
+
 def roll(planner, scene, c):
     """One candidate `c` (obstacle, other side, intent, mode, robots, gap) of `candidates` rolled out
     as the search rolls it out, with its passage test."""
@@ -147,11 +155,7 @@ def main() -> None:
     global CLOCK
     if a.clock == "cpu":
         CLOCK = time.thread_time
-    if "-" in a.seeds:
-        lo, hi = (int(x) for x in a.seeds.split("-"))
-        seeds = list(range(lo, hi + 1))
-    else:
-        seeds = [int(x) for x in a.seeds.split(",")]
+    seeds = parse_seeds(a.seeds)
     instrument()
     from pichs_drake.search.pichs import Pichs
 

@@ -60,6 +60,8 @@ MIS = "mismatch40_ade8c9b.csv"
 HW = "hardware10_f7a2f5b.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
+ROLL = "bench_rollout_c571fb6.json"
+AGREE = "agreement_10ms_7470c16.txt"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
     ("PICHS succeeded on **{} of 40**, median planning", "{:d}", lambda: n_success(NOM)),
@@ -88,11 +90,9 @@ CLAIMS = [
     ("rec-namo {} %; PICHS", "{:.1f}", lambda: pct(TAB, method="rec-namo")),
     ("PICHS's median plan cost {} s (successes)", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs")),
     ("against pichs-w1's {} s", "{:.2f}", lambda: median(TAB, "plan_cost", True, method="pichs-w1")),
-    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms("bench_rollout_c571fb6.json",
-                                                                                     "nominal")),
-    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms("bench_rollout_c571fb6.json",
-                                                                            "dense30")),
-    ("simulation {} of 100", "{:d}", lambda: agreement("agreement_10ms_7470c16.txt")),
+    ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms(ROLL, "nominal")),
+    ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms(ROLL, "dense30")),
+    ("simulation {} of 100", "{:d}", lambda: agreement(AGREE)),
 ]
 
 
