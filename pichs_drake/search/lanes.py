@@ -24,16 +24,16 @@ class Lane:
         return self.hit is not None or self.k >= len(self.cands)
 
 
-def roll_lanes(planner, pool, node, lanes: list[Lane], samples, route, trace: list, over_budget,
-               sims_left: int | None = None) -> tuple[int, bool]:
+def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_budget, sims_left: int | None,
+               per_round: int, failed: dict, local_key) -> tuple[int, bool]:
     """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
     or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
     at a time (a lone lane takes every slot; no more than `sims_left` in all), read in order; every
-    rollout goes into `trace`. Returns the simulation calls used and whether `over_budget(calls used
-    so far)` stopped it."""
+    rollout goes into `trace`. The failure memo: `failed` {local_key(state, obstacle, candidate): trace
+    index of its failed rollout}, filled here. Returns the simulation calls used and whether
+    `over_budget(calls used so far)` stopped it."""
     used = 0
     while True:
-        per_round = planner.cfg.rollouts_per_round
         for ln in lanes:  # a lane's next candidates rolled out before (a continuation's spares: taken as
             while not ln.done:  # they were) or that failed before from the same local situation (skipped)
                 if ln.k in ln.spare:
@@ -43,7 +43,7 @@ def roll_lanes(planner, pool, node, lanes: list[Lane], samples, route, trace: li
                     if r.success:
                         ln.hit = (ln.cands[ln.k - 1], r, i)
                     continue
-                before = planner._failed.get(planner._local_key(node.state, ln.name, ln.cands[ln.k]), None)
+                before = failed.get(local_key(node.state, ln.name, ln.cands[ln.k]), None)
                 if before is None:
                     break
                 it, _, robots, other, _ = ln.cands[ln.k]
@@ -70,9 +70,9 @@ def roll_lanes(planner, pool, node, lanes: list[Lane], samples, route, trace: li
                           "obstacle": ln.name, "intent": it.label, "robots": list(robots),
                           "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
                           "spare": spare})
-            key = planner._local_key(node.state, ln.name, c) if r.simulated and not r.success else None
+            key = local_key(node.state, ln.name, c) if r.simulated and not r.success else None
             if key is not None:
-                planner._failed.setdefault(key, len(trace) - 1)
+                failed.setdefault(key, len(trace) - 1)
             if spare:
                 ln.spare[j] = (r, len(trace) - 1)
             else:

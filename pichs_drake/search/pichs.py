@@ -290,6 +290,18 @@ class Pichs:
                             h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
                             heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, sweep))
 
+        def expand(pool, node: _Node, g, lanes: list[Lane], samples, route) -> bool:
+            """Roll the lanes out (search/lanes.py) and queue the children; False: out of budget."""
+            nonlocal sims
+            left = budget.sim_calls - sims
+            used, stopped = roll_lanes(pool, node, lanes, samples, route, trace,
+                                       lambda n: budget.out_of_time() or n >= left, left,
+                                       cfg.rollouts_per_round, self._failed, self._local_key)
+            sims += used
+            if not stopped:
+                add_children(node, g, lanes, samples, route)
+            return not stopped
+
         def out_of_budget():
             why = "cancelled" if budget.cancelled() else "time limit" if sims < budget.sim_calls else "simulation budget"
             return done("budget_exhausted", [], root, why, ranked0)
@@ -298,13 +310,8 @@ class Pichs:
             while heap or reserve:
                 if not heap:  # the queue ran dry: the best lane with candidates left looks for its next success
                     _, _, node, g, ln, samples, route = heapq.heappop(reserve)
-                    sims_left = budget.sim_calls - sims
-                    used, stopped = roll_lanes(self, pool, node, [ln], samples, route, trace,
-                                                     lambda n: budget.out_of_time() or n >= sims_left, sims_left)
-                    sims += used
-                    if stopped:
+                    if not expand(pool, node, g, [ln], samples, route):
                         return out_of_budget()
-                    add_children(node, g, [ln], samples, route)
                     continue
                 node = heapq.heappop(heap)
                 if node.gaps is None:  # goal test on pop
@@ -328,13 +335,8 @@ class Pichs:
                 route = list(g.route) if isinstance(g, CorridorGap) else None
                 lanes = [Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
                          for name in g.movable]
-                sims_left = budget.sim_calls - sims
-                used, stopped = roll_lanes(self, pool, node, lanes, samples, route, trace,
-                                                 lambda n: budget.out_of_time() or n >= sims_left, sims_left)
-                sims += used
-                if stopped:
+                if not expand(pool, node, g, lanes, samples, route):
                     return out_of_budget()
-                add_children(node, g, lanes, samples, route)
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)
