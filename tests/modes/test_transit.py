@@ -62,6 +62,28 @@ def test_unreachable_poses_raise():
         TransitPlanner(scene_with(ring)).plan("r0", (4.0, 2.0))
 
 
+def test_a_robot_pressed_into_a_box_backs_out_and_never_goes_deeper():
+    """A robot (radius 0.18) left 4 cm inside a box's footprint (squeezed there at the end of a push)
+    still gets a path to a free goal: its disk's overlap with the box never grows along the path
+    (sampled every 5 mm against the exact footprint), and from the first free grid cell on the path
+    keeps the full clearance (radius + margin). A robot pressed in by more than half its radius has none."""
+    box = {"name": "b", "shape": "box", "size": [0.6, 0.6], "pose": [3.0, 2.0, 0.0]}
+    for depth, reachable in ((0.04, True), (0.10, False)):
+        x0 = 3.0 - 0.3 - 0.18 + depth  # the robot's centre: its disk reaches `depth` past the box's left face
+        s = scene_with([box]).with_poses({"r0": (x0, 2.0, 0.0)})  # a state after a push (a scene file refuses it)
+        if not reachable:
+            with pytest.raises(UnreachableError):
+                TransitPlanner(s).plan("r0", (1.0, 3.5))
+            continue
+        path = TransitPlanner(s).plan("r0", (1.0, 3.5))
+        fp = footprint(s.obstacles[0])
+        line = LineString(path.points)
+        overlap = [0.18 - fp.distance(line.interpolate(t)) for t in np.arange(0.0, line.length, 0.005)]
+        assert overlap[0] == pytest.approx(depth, abs=1e-9)
+        assert all(b <= a + 1e-9 for a, b in zip(overlap, overlap[1:]))  # never deeper
+        assert min_clearance(s, path.points[1:]) >= 0.18 + 0.02 - 2e-3  # clear from the first free cell on
+
+
 def test_team_transit_avoids_the_other_robot():
     robots = [{"name": "r0", "radius": 0.18, "pose": [0.4, 2.0, 0.0]},
               {"name": "r1", "radius": 0.18, "pose": [2.0, 2.0, 0.0]}]
