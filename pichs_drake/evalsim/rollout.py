@@ -41,6 +41,7 @@ from pichs_drake.evalsim.rules import (
     EvalSimConfig,
     PushMonitor,
     contact_held,
+    informative,
     reference_delay_s,
     verdict,
 )
@@ -217,10 +218,12 @@ class EvalSim:
         open the passage `gap` = (obstacle, other), from `state` (the scene's poses by default;
         the same bodies, other poses: a search node). `opened(scene) -> bool`, if given, is a second
         test of success (the search passes "the gap's far side joined the start's face at W + margin",
-        which also covers passages whose both sides are one component, such as a door in a doorway).
+        which also covers passages whose both sides are one component, such as a door in a doorway);
+        one that already holds in `state` is dropped (`rules.informative`).
         `on_check(live)`, if given, sees the running push at every check (`_Live`: its rig and
         context; the tuning report logs it)."""
         sc = self.scene if state is None else state
+        opened = informative(opened, sc)
         rig, names = self._full, frozenset(o.name for o in sc.obstacles)
         if self.cfg.near_m > 0 and self._meshcat is None and on_context is None:
             names = self._near_set(sc, obstacle, gap)
@@ -248,6 +251,7 @@ class EvalSim:
         final poses are the joint rollout's. A transit that cannot be planned fails every push."""
         cfg = self.cfg
         sc = self.scene if state is None else state
+        pushes = [replace(p, opened=informative(p.opened, sc)) for p in pushes]
         t_wall = time.perf_counter()
         goals, contacts = {}, []
         for p in pushes:

@@ -55,6 +55,13 @@ def reference_delay_s(cfg: EvalSimConfig) -> float:
     return cfg.standoff_m / cfg.mpc.approach_speed_mps
 
 
+def informative(opened, start: Scene):
+    """A push's second success test `opened` (scene -> bool), or None when it already holds in the
+    state `start` the push starts from: a passage open before the push says nothing about the push
+    (it would "succeed" standing still, and stop at once), so the gap's width alone decides then."""
+    return None if opened is None or opened(start) else opened
+
+
 def verdict(reached: bool, reason: str, held: bool, before: float, after: float, target: float,
             inside: bool, is_open: bool, cfg: EvalSimConfig) -> tuple[bool, str]:
     """A rollout's success and why, from how its push ended (`reached`: the gap got to `target`

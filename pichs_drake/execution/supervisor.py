@@ -69,6 +69,7 @@ from pichs_drake.evalsim.rules import (
     EvalSimConfig,
     PushMonitor,
     contact_held,
+    informative,
     reference_delay_s,
 )
 from pichs_drake.execution import reasons as rs
@@ -408,7 +409,7 @@ class SupervisorSystem(LeafSystem):
 
     def _push_monitor(self, obs: Scene, task: PushTask, contacts: dict) -> PushMonitor:
         """The push's stop rules (EvalSim's), from the observed state at its start."""
-        opened = self._planner.task_opened(obs, task)
+        opened = informative(self._planner.task_opened(obs, task), obs)  # EvalSim's rule
         c = self.push_cfg
         radii = {name: obs.robot(name).radius for name in contacts}
         held = partial(contact_held, obstacle=task.obstacle, contacts=dict(contacts), radii=radii,

@@ -74,6 +74,27 @@ def test_too_heavy_fails_with_a_reason_and_does_not_move():
     assert moved < 0.01
 
 
+def test_a_passage_test_true_before_the_push_does_not_make_a_stalled_push_a_success():
+    """The 60 kg box the robots cannot move (test above), with a second success test that already
+    holds where the push starts (a passage open before it): the push does not "succeed" standing
+    still, it stalls as without the test. A test that only turns true once the box has moved 5 cm
+    (it never does) changes nothing either."""
+    s = slot_scene(60.0)
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    ev = EvalSim(s)
+    calls = []
+
+    def always(scene):
+        calls.append(scene.obstacle("b").pose)
+        return True
+
+    res = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"), opened=always)
+    assert not res.success and "stall" in res.reason and len(calls) == 1  # asked once, at the start
+    moved = ev.rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"),
+                       opened=lambda sc: sc.obstacle("b").pose[0] > 3.05)
+    assert not moved.success and moved.reason == res.reason and moved.final_poses == res.final_poses
+
+
 def test_a_push_into_the_wall_fails():
     d = base_scene_dict()
     d["obstacles"] = [{"name": "b", "shape": "box", "size": [0.6, 0.4], "pose": [5.6, 2.0, 0.0], "mass": 8.0},

@@ -158,6 +158,25 @@ def test_look_ahead_on_the_doorway():
     assert d == [1.25, 1.25, 0.4, math.inf]
 
 
+def test_a_door_pushed_through_its_wall_does_not_stall_the_search():
+    """door_through_wall (a room from another generator): once the door is pushed through its
+    doorway, the gap beside it already has its far side joined to the start's face. The plan comes
+    in a few rollouts (571 rollouts and out of a 40 s budget before), every success in the trace
+    moved its obstacle (none "succeeded" standing still), and an independent raster finds the
+    corridor open at the plan's end state and closed at the start."""
+    s = load_scene(SCENES / "door_through_wall.yaml")
+    pl = Pichs(s, SearchConfig(time_limit_s=40.0))
+    res = pl.plan()
+    assert res.status == "success" and res.sim_calls <= 20
+    assert not raster_ref.connected(s, s.vehicle.width) and raster_ref.connected(res.state, s.vehicle.width)
+    assert "door4" in [t.obstacle for t in res.plan]  # through the doorway, not round it
+    states = [s]
+    for t in res.plan:
+        states.append(states[-1].with_poses(t.predicted["poses"]))
+    for a, b, t in zip(states, states[1:], res.plan):
+        assert math.dist(a.obstacle(t.obstacle).pose[:2], b.obstacle(t.obstacle).pose[:2]) > 0.05
+
+
 def test_a_push_that_barely_moved_makes_the_obstacle_heavier_in_the_replans():
     """adapt_belief: moved 0.02 of a predicted 0.3 m -> x1.5, again -> x2.25, then capped at x3;
     a push that moved half its prediction or more, or one predicted to move under 5 cm, changes nothing."""
