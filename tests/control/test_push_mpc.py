@@ -92,7 +92,7 @@ def test_compiled_qp_is_the_dense_qp_of_its_definition():
     for _ in range(60):
         k = int(rng.integers(1, 4))
         G, P = rng.normal(size=(3, 2 * k)), 0.3 * rng.normal(size=(k, 2))
-        m, n = G.shape[1], H * G.shape[1]
+        n = H * G.shape[1]
         x = rng.normal(size=3)
         ref = np.concatenate([rng.normal(size=3), 0.3 * rng.normal(size=3)])
         S, f, nu = c._prediction_loop(x, ref, G)
