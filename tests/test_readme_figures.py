@@ -53,8 +53,8 @@ def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
 
-NOM = "nominal40_pichs_c571fb6.csv"
-DENSE = "dense30_20_c571fb6.csv"
+NOM = "nominal40_pichs_9324b14.csv"
+DENSE = "dense30_20_9324b14.csv"
 D8 = "density8x8_10_ade8c9b.csv"
 MIS = "mismatch40_ade8c9b.csv"
 HW = "hardware10_f7a2f5b.csv"
