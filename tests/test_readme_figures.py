@@ -55,7 +55,7 @@ def rollout_median_ms(name, suite):
 
 NOM = "nominal40_pichs_9324b14.csv"
 DENSE = "dense30_20_9324b14.csv"
-D8 = "density8x8_10_ade8c9b.csv"
+D8 = "density8x8_10_9324b14.csv"
 MIS = "mismatch40_ade8c9b.csv"
 HW = "hardware10_f7a2f5b.csv"
 ROB = "robots10_51d4084.csv"

@@ -239,23 +239,24 @@ class TransitPlanner:
         return coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(nx * ny, nx * ny)).tocsr()
 
-    START_STEP_M = 0.01  # [m] a start in contact tries disks this much slimmer each, down to half the robot's
+    START_STEP_M = 0.01  # [m] a start in contact tries disks this much slimmer each, down to a quarter of the robot's
 
     def _start_radius(self, a: np.ndarray, r: float, others, robot: str) -> float:
         """The disk a path from `a` starts with: r, or for a robot that ended a push touching or
         pressed into a body (a robot squeezed between a pushed box and another is pressed in by
         centimetres), the largest disk that fits there, in START_STEP_M steps below its own radius
-        (at least 1 cm slimmer): it may back out of the contact it is in, but the way to the first
-        free cell must clear everything with that disk, so it never goes deeper into anything."""
+        (at least 1 cm slimmer, at most three quarters): it may back out of the contact it is in, but
+        the way to the first free cell must clear everything with that disk, so its overlap with
+        anything stays within the start's (it never goes deeper)."""
         if self.clear(a[None], r, others)[0]:
             return r
         radius = self.scene.robot(robot).radius
-        k_max = max(1, int(0.5 * radius / self.START_STEP_M))
+        k_max = max(1, int(0.75 * radius / self.START_STEP_M))
         for k in range(1, k_max + 1):
             rr = radius - k * self.START_STEP_M
             if self.clear(a[None], rr, others)[0]:
                 return rr
-        return radius - k_max * self.START_STEP_M  # pressed in by more than half its radius: the end cell search says so
+        return radius - k_max * self.START_STEP_M  # pressed in by more than that: the end cell search says so
 
     def _end_cell(self, p: np.ndarray, rr: float, free: np.ndarray, others, robot: str) -> int:
         """The nearest free cell (flat index) that the exact check connects to point p with a disk of rr [m]."""

@@ -66,9 +66,10 @@ def test_a_robot_pressed_into_a_box_backs_out_and_never_goes_deeper():
     """A robot (radius 0.18) left 4 cm inside a box's footprint (squeezed there at the end of a push)
     still gets a path to a free goal: its disk's overlap with the box never grows along the path
     (sampled every 5 mm against the exact footprint), and from the first free grid cell on the path
-    keeps the full clearance (radius + margin). A robot pressed in by more than half its radius has none."""
+    keeps the full clearance (radius + margin). A robot pressed in by more than three quarters of its
+    radius has none."""
     box = {"name": "b", "shape": "box", "size": [0.6, 0.6], "pose": [3.0, 2.0, 0.0]}
-    for depth, reachable in ((0.04, True), (0.10, False)):
+    for depth, reachable in ((0.04, True), (0.10, True), (0.15, False)):
         x0 = 3.0 - 0.3 - 0.18 + depth  # the robot's centre: its disk reaches `depth` past the box's left face
         s = scene_with([box]).with_poses({"r0": (x0, 2.0, 0.0)})  # a state after a push (a scene file refuses it)
         if not reachable:
