@@ -53,6 +53,13 @@ def rollout_median_ms(name, suite):
     return statistics.median(x["cpu_ms"] for x in json.loads((DATA / name).read_text()) if x["suite"] == suite)
 
 
+def foreign_rooms(name: str) -> list[dict]:
+    """The rooms bench_foreign_rooms.py drew (seeds with no valid room left out); none may have crashed."""
+    rows = [r for r in json.loads((DATA / name).read_text()) if r["status"] != "no valid room"]
+    assert not [r for r in rows if r["status"] == "crash"]
+    return rows
+
+
 NOM = "nominal40_pichs_9324b14.csv"
 DENSE = "dense30_20_9324b14.csv"
 D8 = "density8x8_10_9324b14.csv"
@@ -62,6 +69,7 @@ ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 ROLL = "bench_rollout_c571fb6.json"
 AGREE = "agreement_10ms_7470c16.txt"
+FOREIGN = "foreign_rooms_5c52d0b.json"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
     ("PICHS succeeded on **{} of 40**, median planning", "{:d}", lambda: n_success(NOM)),
@@ -93,6 +101,8 @@ CLAIMS = [
     ("a median **{} ms** on the nominal scenes", "{:.0f}", lambda: rollout_median_ms(ROLL, "nominal")),
     ("{} ms in 30-obstacle clutter", "{:.0f}", lambda: rollout_median_ms(ROLL, "dense30")),
     ("simulation {} of 100", "{:d}", lambda: agreement(AGREE)),
+    ("goal in **{} of", "{:d}", lambda: sum(bool(r.get("vehicle_reached_goal")) for r in foreign_rooms(FOREIGN))),
+    ("of {}** rooms, no crash", "{:d}", lambda: len(foreign_rooms(FOREIGN))),
 ]
 
 
