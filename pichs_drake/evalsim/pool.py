@@ -7,8 +7,9 @@ one job; they inherit the planner as it is then (its EvalSim diagrams included: 
 rebuilt or pickled but the jobs and their results). The calling process runs the first job of
 every batch itself. Rollouts restore clean contexts, so a job's result does not depend on the
 process that ran it. A pool lives for one `Pichs.plan` call (a context manager: its processes
-end with it). Forking is Linux-only here (macOS frameworks are not fork-safe): elsewhere the jobs
-of a batch run in threads.
+end with it). Forking is Linux-only here (macOS frameworks are not fork-safe), and a daemonic
+process may not have children (a Dask worker runs its jobs in one): elsewhere the jobs of a batch
+run in threads (`can_fork`).
 """
 from __future__ import annotations
 
@@ -29,6 +30,12 @@ def available_cores() -> int:
 FORK = sys.platform.startswith("linux")  # worker processes by fork; else threads
 
 
+def can_fork() -> bool:
+    """Whether this process may fork worker processes: on Linux, unless it is itself a daemonic
+    process (a Dask worker's, any multiprocessing daemon: Python refuses to start their children)."""
+    return FORK and not mp.current_process().daemon
+
+
 def _adopt(planner) -> None:
     global _PLANNER
     _PLANNER = planner
@@ -44,6 +51,7 @@ class RolloutPool:
     def __init__(self, planner, workers: int):
         self._planner, self._workers = planner, int(workers)
         self._ex: Executor | None = None
+        self._fork = False  # the workers are forked processes (else threads): set with them
 
     def __enter__(self) -> RolloutPool:
         return self
@@ -61,10 +69,11 @@ class RolloutPool:
         if len(jobs) <= 1 or self._workers <= 1:
             return [self._planner.rollout_job(*j) for j in jobs]
         if self._ex is None:
+            self._fork = can_fork()
             self._ex = ProcessPoolExecutor(self._workers - 1, mp_context=mp.get_context("fork"),
-                                           initializer=_adopt, initargs=(self._planner,)) if FORK else \
+                                           initializer=_adopt, initargs=(self._planner,)) if self._fork else \
                 ThreadPoolExecutor(self._workers - 1)
-        run = _job if FORK else (lambda args: self._planner.rollout_job(*args))
+        run = _job if self._fork else (lambda args: self._planner.rollout_job(*args))
         futures = [self._ex.submit(run, j) for j in jobs[1:]]
         first = self._planner.rollout_job(*jobs[0])
         return [first] + [f.result() for f in futures]

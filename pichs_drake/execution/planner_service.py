@@ -32,7 +32,7 @@ import threading
 import time
 from dataclasses import dataclass, field, replace
 
-from pichs_drake.evalsim.pool import FORK
+from pichs_drake.evalsim.pool import can_fork
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.plan import SearchResult
 
@@ -192,14 +192,15 @@ def _masses(scene: Scene) -> tuple:
 
 
 class _Worker:
-    """The planner process (a thread where fork is unavailable): requests in on a pipe, progress
+    """The planner process (a thread where it cannot fork: `pool.can_fork`): requests in on a pipe, progress
     reports and results out; requests with an id up to `cancel_upto` are cancelled."""
 
     def __init__(self, service: PlannerService):
-        ctx = mp.get_context("fork") if FORK else mp.get_context()
+        fork = can_fork()
+        ctx = mp.get_context("fork") if fork else mp.get_context()
         self.conn, child = mp.Pipe()
         self.cancel_upto = ctx.Value("q", 0, lock=False)
-        if FORK:
+        if fork:
             self.proc = ctx.Process(target=_serve, args=(service, child, self.cancel_upto, self.conn),
                                     name="pichs-planner")
             self.proc.start()
@@ -230,7 +231,7 @@ def _stop(conn, proc, cancel_upto) -> None:
         except (EOFError, OSError):
             break
     proc.join(max(0.0, deadline - time.perf_counter()))
-    if FORK and proc.is_alive():
+    if isinstance(proc, mp.process.BaseProcess) and proc.is_alive():
         proc.terminate()
         proc.join(1.0)
     conn.close()

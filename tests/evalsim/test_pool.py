@@ -5,7 +5,7 @@ from dataclasses import replace
 import pytest
 from conftest import TEST_SCENES
 
-from pichs_drake.evalsim.pool import FORK, RolloutPool
+from pichs_drake.evalsim.pool import FORK, RolloutPool, can_fork
 from pichs_drake.scene.format import load_scene
 from pichs_drake.search.pichs import Pichs, SearchConfig
 
@@ -28,6 +28,28 @@ def test_jobs_after_the_first_run_in_another_process_and_come_back_in_order():
         assert {p for p, _ in out[1:]} != {os.getpid()}  # the rest ran in the forked worker
         assert pool.map([(7,)]) == [(os.getpid(), (7,))]  # a lone job stays here
     assert RolloutPool(_Echo(), 1).map([(1,), (2,)]) == [(os.getpid(), (1,)), (os.getpid(), (2,))]
+
+
+def _in_a_daemon(conn):
+    with RolloutPool(_Echo(), 2) as pool:
+        conn.send((can_fork(), os.getpid(), pool.map([(i,) for i in range(3)])))
+
+
+@pytest.mark.skipif(not FORK, reason="worker processes by fork on Linux only (threads elsewhere)")
+def test_a_daemonic_process_runs_its_batches_in_threads():
+    """A Dask worker is a daemonic process, and Python refuses to start its children: a pool there
+    runs the batch in threads of that process (every job in it, results in order), where a forking
+    one failed with "daemonic processes are not allowed to have children"."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    here, there = ctx.Pipe()
+    proc = ctx.Process(target=_in_a_daemon, args=(there,), daemon=True)
+    proc.start()
+    forks, pid, out = here.recv()
+    proc.join(10)
+    assert can_fork() and not forks
+    assert [a for _, a in out] == [(0,), (1,), (2,)] and {p for p, _ in out} == {pid}
 
 
 def test_the_search_is_the_same_with_one_process_or_two():
