@@ -63,7 +63,7 @@ def foreign_rooms(name: str) -> list[dict]:
 NOM = "nominal40_pichs_9324b14.csv"
 DENSE = "dense30_20_9324b14.csv"
 D8 = "density8x8_10_9324b14.csv"
-MIS = "mismatch40_ade8c9b.csv"
+MIS = "mismatch40_5c52d0b.csv"
 HW = "hardware10_9324b14.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
