@@ -50,7 +50,6 @@ from pichs_drake.search.lookahead import (
     PassageTest,
     far_side_samples,
     opening_distances,
-    passage_open,
 )
 from pichs_drake.search.plan import (
     Budget,
@@ -334,8 +333,8 @@ class Pichs:
                               "elapsed_s": time.perf_counter() - t0})
                 samples = far_side_samples(node.state, g.beyond_side, self.goal_width(node.state))
                 route = list(g.route) if isinstance(g, CorridorGap) else None
-                if route is None and samples is not None and len(samples) and passage_open(
-                        node.state, samples, node.state.vehicle.width + self.evalsim.cfg.safety_margin_m):
+                passage = self.opened_test(node.state, samples) if route is None else None
+                if passage is not None and passage(node.state):
                     continue  # the face beyond it already joins the start's at W + margin: nothing to open there
                 lanes = [Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
                          for name in g.movable]
