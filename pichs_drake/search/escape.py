@@ -21,8 +21,8 @@ from shapely import affinity
 
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
+from pichs_drake.search.lookahead import SLIDE_EPS_M
 
-SLIDE_EPS_M = 2e-3  # [m] footprints are shrunk this much: sliding along a face it touches is free
 STEP_M = 0.05  # [m] resolution of the escape distance
 SLIDE_RES_M = 0.01  # [m] resolution of a sideways slide
 MIN_ESCAPE_M = 0.2  # [m] a shorter escape is none: the obstacle is out already (it slid on after the last push,
@@ -125,7 +125,8 @@ def escape_distance(scene: Scene, name: str, direction, clear_m: float, max_m: f
     inf when it is not boxed in (nowhere in the passage from beyond_m behind to here: a plain push
     moves it; or out but for less than MIN_ESCAPE_M), or when it would touch something or leave
     the room before it is out; when it is out but runs into something within the beyond_m, the
-    distance until then."""
+    distance until then (inf when that is less than MIN_ESCAPE_M: a push that cannot move is no
+    escape)."""
     u = np.asarray(direction, float)
     u = u / np.linalg.norm(u)
     pg = PassageGeometry(scene, name)
@@ -140,7 +141,7 @@ def escape_distance(scene: Scene, name: str, direction, clear_m: float, max_m: f
     for k in range(1, int(math.floor((max_m + beyond_m) / STEP_M + 1e-9)) + 1):
         d = k * STEP_M
         if not pg.path_free(d * u):
-            return d - STEP_M if d - STEP_M > last_in + 1e-9 else math.inf
+            return d - STEP_M if d - STEP_M > last_in + 1e-9 and d - STEP_M >= MIN_ESCAPE_M - 1e-9 else math.inf
         if in_passage(d):
             if d > max_m + 1e-9:
                 return math.inf

@@ -20,12 +20,52 @@ from pichs_drake.scene.model import Scene
 from pichs_drake.wccg.graph import WCCG
 
 STEPS_M = (0.2, 0.4, 0.6, 0.8, 1.0, 1.25, 1.5, 1.75, 2.0)  # [m] travel distances tried
+SLIDE_EPS_M = 2e-3  # [m] footprints are shrunk this much where a touch is looked for: sliding along a face is free
 
 
 def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
     """Pose after travelling d_m along a constant world twist (the origin's path length)."""
     v = math.hypot(twist_W[0], twist_W[1])
     return tuple(geo.twist_motion(pose, twist_W, d_m / v if v > 1e-9 else 0.0)[0])
+
+
+def walled(scene: Scene, name: str, twist_W, within_m: float = 0.02) -> bool:
+    """Whether obstacle `name`, sliding rigidly along the twist, touches a fixed obstacle, the room's
+    wall or the vehicle's start or goal disk within within_m [m] (its footprint shrunk by
+    SLIDE_EPS_M: sliding along a face it touches is free): it cannot move that way at all, while
+    a movable neighbour in the way might still be pushed along."""
+    o = scene.obstacle(name)
+    fp = geo.footprint(o, moved_pose(o.pose, twist_W, within_m)).buffer(-SLIDE_EPS_M)
+    X, Y = scene.workspace.size
+    if not shapely.box(0.0, 0.0, X, Y).contains(fp):
+        return True
+    v = scene.vehicle
+    if any(fp.intersects(shapely.Point(c).buffer(v.radius)) for c in (v.start, v.goal)):
+        return True
+    return any(fp.intersects(geo.footprint(p)) for p in scene.obstacles if not p.movable and p.name != name)
+
+
+def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, step_m: float = 0.05) -> float:
+    """How far [m] obstacle `name` gets away from its gap (its origin's displacement along the unit
+    `away_W`) sliding rigidly along the twist before it touches anything (any obstacle, the wall,
+    the vehicle's start or goal disk; footprints shrunk by SLIDE_EPS_M), in step_m steps up to
+    max_m of travel: what a push cut short by a neighbour can still widen its gap by."""
+    o = scene.obstacle(name)
+    v = scene.vehicle
+    polys = [geo.footprint(p) for p in scene.obstacles if p.name != name]
+    polys += [shapely.Point(c).buffer(v.radius) for c in (v.start, v.goal)]
+    tree = shapely.STRtree(polys)
+    X, Y = scene.workspace.size
+    room = shapely.box(0.0, 0.0, X, Y)
+    a = np.asarray(away_W, float)
+    best = 0.0
+    for k in range(1, int(round(max_m / step_m)) + 1):
+        pose = moved_pose(o.pose, twist_W, k * step_m)
+        fp = geo.footprint(o, pose).buffer(-SLIDE_EPS_M)
+        if not room.contains(fp) or len(tree.query(fp, predicate="intersects")):
+            break
+        best = max(best, float((np.asarray(pose[:2]) - o.pose[:2]) @ a))
+    return best
 
 
 def far_side_samples(scene: Scene, far_point, width: float, cell_m: float = 0.1) -> np.ndarray | None:

@@ -35,7 +35,7 @@ from pichs_drake.evalsim.rollout import EvalResult, EvalSim, JointPush
 from pichs_drake.evalsim.rules import EvalSimConfig
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
-from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap
+from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap, opening_direction
 from pichs_drake.modes.report import mode_robots
 from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.table import ModeTable
@@ -49,7 +49,9 @@ from pichs_drake.search.escape import Escape, escape_for
 from pichs_drake.search.lookahead import (
     PassageTest,
     far_side_samples,
+    free_widening,
     opening_distances,
+    walled,
 )
 from pichs_drake.search.plan import (
     Budget,
@@ -509,9 +511,12 @@ class Pichs:
         that balance the friction first, then by the kinematic look-ahead (shortest travel that
         opens the gap at W + margin; for an obstacle boxed in by fixed geometry, a translation
         along the passage takes its escape distance instead, with that `Escape` as its goal), then
-        J_MF; the first `modes_per_obstacle` of them. Robots from `prefer` = (robots, slack [m], the
-        last push's sweep: `_idle`) where they are not more than the slack farther and can wait at
-        their pre-contact poses clear of that sweep (`concurrent.waits_clear`)."""
+        those that cannot move at all (a fixed obstacle or the wall right in the way: `walled`)
+        last, then those that open it in none: by how far the obstacle gets from the gap before it
+        touches anything (`free_widening`, in 0.1 m steps: what a push cut short still widens),
+        most first, then J_MF; the first `modes_per_obstacle` of them. Robots from `prefer` = (robots,
+        slack [m], the last push's sweep: `_idle`) where they are not more than the slack farther
+        and can wait at their pre-contact poses clear of that sweep (`concurrent.waits_clear`)."""
         o = state.obstacle(name)
         other = g.other(name)
         away = g.away if isinstance(g, CorridorGap) else None
@@ -530,7 +535,12 @@ class Pichs:
         escapes = [escape_for(state, name, it.twist_W, width, self.cfg.escape_step_m, self.cfg.escape_reach_m, behind)
                    for it, _ in best]
         dist = [e.distance_m if e is not None else d for d, e in zip(dist, escapes)]
-        order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], best[i][1].J_MF))
+        stuck = [walled(state, name, it.twist_W) for it, _ in best]
+        a_W = opening_direction(g, name) if away is None else np.asarray(away, float)
+        room = [0.0 if math.isfinite(d) else round(free_widening(state, name, it.twist_W, a_W) / 0.1)
+                for d, (it, _) in zip(dist, best)]  # in 0.1 m (partial_widening_m) steps
+        order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], stuck[i], -room[i],
+                                                        best[i][1].J_MF))
         out = []
         for i in order[:self.cfg.modes_per_obstacle]:
             it, mode = best[i]

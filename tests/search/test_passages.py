@@ -1,6 +1,7 @@
 """Boxes boxed in by fixed geometry: jammed in a slot, in a doorway, down a corridor. The gaps the
 fixed obstacles' corridor gives (corridor_gaps.py), the pushes along a passage (escape.py), and the
 plans they make, checked by the independent raster and executed in the world."""
+import dataclasses
 import math
 
 import numpy as np
@@ -12,7 +13,8 @@ from pichs_drake.apps.cli import main
 from pichs_drake.apps.plan import RunOptions, run_plan
 from pichs_drake.scene.format import load_scene
 from pichs_drake.search.corridor_gaps import CorridorGap, corridor_gaps
-from pichs_drake.search.escape import STEP_M, escape_distance
+from pichs_drake.scene.model import Obstacle
+from pichs_drake.search.escape import STEP_M, escape_distance, escape_for
 from pichs_drake.search.pichs import Pichs
 from pichs_drake.wccg.graph import WCCG
 
@@ -38,6 +40,25 @@ def test_escape_distance_out_of_a_slot():
     assert escape_distance(past, "box", (1.0, 0.0), clear, 6.0, beyond_m=0.43) == pytest.approx(0.2)
     assert escape_distance(past, "box", (1.0, 0.0), clear, 6.0, beyond_m=0.2) == math.inf  # done: out 0.2 m
     assert STEP_M == 0.05
+
+
+def test_an_escape_blocked_at_once_is_none():
+    """A push along the passage that cannot move (a box stands right against the way out) is no
+    escape: not one of distance 0, which holds before the push starts; nor one shorter than
+    MIN_ESCAPE_M. The same push with the way clear still has its 0.2 m."""
+    s = load_scene(TEST_SCENES / "jammed_slot.yaml")
+    clear = s.vehicle.width + 0.1
+    past = s.with_poses({"box": (3.8, 2.0, 0.0)})  # 0.2 m past the slot's end, as above
+    plug = Obstacle("plug", "box", (4.35, 2.0, 0.0), mass=20.0, size=(0.5, 1.0))  # touching its front face
+    blocked = dataclasses.replace(past, obstacles=past.obstacles + (plug,))
+    assert escape_distance(past, "box", (1.0, 0.0), clear, 6.0, beyond_m=0.43) == pytest.approx(0.2)
+    assert escape_distance(blocked, "box", (1.0, 0.0), clear, 6.0, beyond_m=0.43) == math.inf
+    assert escape_for(blocked, "box", (0.3, 0.0, 0.0), clear, 2.0, 6.0, 0.43) is None
+    # the plug 0.1 m ahead: 0.1 m of travel is less than MIN_ESCAPE_M, none; 0.3 m ahead: out first
+    def plug_ahead(gap_m):
+        return dataclasses.replace(past, obstacles=past.obstacles + (plug.with_pose((4.35 + gap_m, 2.0, 0.0)),))
+    assert escape_distance(plug_ahead(0.1), "box", (1.0, 0.0), clear, 6.0, beyond_m=0.43) == math.inf
+    assert escape_distance(plug_ahead(0.3), "box", (1.0, 0.0), clear, 6.0, beyond_m=0.43) == pytest.approx(0.2)
 
 
 def test_a_jammed_box_borders_no_frontier_gap_but_is_in_the_fixed_corridor():

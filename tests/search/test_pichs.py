@@ -1,5 +1,6 @@
 """PICHS search (Algorithm 1) and `pichs plan`: statuses, plans, ablation switches, and the
 execution in the world checked by an independent raster."""
+import dataclasses
 import json
 import math
 import time
@@ -156,6 +157,45 @@ def test_look_ahead_on_the_doorway():
     d = opening_distances(s, "door", g, [(0.3, 0, 0), (-0.3, 0, 0), (0, 0.3, 0), (0, -0.3, 0)],
                           s.vehicle.width + 0.1, samples)
     assert d == [1.25, 1.25, 0.4, math.inf]
+
+
+def test_a_push_into_a_wall_or_a_fixed_obstacle_is_tried_last():
+    """`walled`: one_box's door resting on the room's wall cannot be pushed into it, but it can slide
+    along it or leave it; resting on the fixed wall below, the same downward (and `free_widening`,
+    how far it gets from its gap before touching anything, against the distances). In door_on_the_floor
+    no intent opens the gap in the look-ahead, and the intents that push the door into the floor
+    wall (away from the pier, at 30 and 60 degrees down, turning) come after the one along the
+    floor (into the movable heavy box: maybe pushed along): before, the three candidates simulated
+    all went into the wall."""
+    from pichs_drake.scene.model import Obstacle
+    from pichs_drake.search.lookahead import far_side_samples, free_widening, walled
+    from pichs_drake.wccg.graph import WCCG
+
+    s = load_scene(SCENES / "one_box.yaml")
+    up, down = s.with_poses({"door": (4.0, 3.7, 0.0)}), s.with_poses({"door": (4.0, 2.7, 0.0)})
+    assert walled(up, "door", (0.0, 0.3, 0.0)) and not walled(up, "door", (0.0, -0.3, 0.0))
+    assert not walled(up, "door", (0.3, 0.0, 0.0)) and not walled(up, "door", (-0.3, 0.0, 0.0))
+    assert walled(down, "door", (0.0, -0.3, 0.0)) and not walled(down, "door", (0.0, 0.3, 0.0))
+    assert not walled(s, "door", (0.0, 0.3, 0.0)) and not walled(s, "door", (0.0, -0.3, 0.0))
+    # free_widening: up it rests on the room's wall after 0.4 m, down on wall_lo after 0.6 m (5 cm steps);
+    # what counts is the way away from the gap; a movable box in the way stops it too
+    assert free_widening(s, "door", (0.0, 0.3, 0.0), (0.0, 1.0)) == pytest.approx(0.4)
+    assert free_widening(s, "door", (0.0, -0.3, 0.0), (0.0, -1.0)) == pytest.approx(0.6)
+    assert free_widening(s, "door", (0.0, 0.3, 0.0), (0.0, -1.0)) == 0.0
+    assert free_widening(s, "door", (0.3, 0.0, 0.0), (0.0, 1.0)) == pytest.approx(0.0, abs=1e-9)
+    box = Obstacle("box", "box", (4.0, 2.5, 0.0), mass=30.0, size=(0.4, 0.4))  # 0.3 m below the door
+    assert free_widening(dataclasses.replace(s, obstacles=s.obstacles + (box,)), "door", (0.0, -0.3, 0.0),
+                         (0.0, -1.0)) == pytest.approx(0.3)  # up to it, touching (the 2 mm shrink)
+
+    s = load_scene(SCENES / "door_on_the_floor.yaml")
+    pl = Pichs(s)
+    g = next(g for g in WCCG(s, pl.goal_width(s)).query(corridor=False).frontier_gaps if "door" in g.movable)
+    samples = far_side_samples(s, g.beyond_side, pl.goal_width(s))
+    cands = pl._candidates(s, "door", g, samples)
+    stuck = [walled(s, "door", c[0].twist_W) for c in cands]
+    assert not stuck[0] and stuck == sorted(stuck)
+    assert cands[0][0].twist_W[0] > 0.29  # along the floor, toward the heavy box
+    assert not walled(s, "door", cands[0][0].twist_W, 0.5)  # the heavy box is movable: not walled however far
 
 
 def test_a_door_pushed_through_its_wall_does_not_stall_the_search():
