@@ -21,7 +21,7 @@ from shapely import affinity
 
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
-from pichs_drake.search.lookahead import SLIDE_EPS_M
+from pichs_drake.search.lookahead import SLIDE_EPS_M, in_the_way
 
 STEP_M = 0.05  # [m] resolution of the escape distance
 SLIDE_RES_M = 0.01  # [m] resolution of a sideways slide
@@ -66,10 +66,7 @@ class PassageGeometry:
         self.room = shapely.box(0.0, 0.0, X, Y)
         fixed = [geo.footprint(p) for p in scene.obstacles if p.name != name and not p.movable]
         self.fixed = shapely.union_all(fixed) if fixed else shapely.Polygon()
-        v = scene.vehicle
-        others = [geo.footprint(p) for p in scene.obstacles if p.name != name]
-        others += [shapely.Point(v.start).buffer(v.radius), shapely.Point(v.goal).buffer(v.radius)]
-        self.block = shapely.union_all(others)
+        self.block = shapely.union_all(in_the_way(scene, name))
         for g in (self.room, self.fixed, self.block):
             shapely.prepare(g)
         self.fp = geo.footprint(self.o).buffer(-SLIDE_EPS_M)

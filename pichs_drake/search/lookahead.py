@@ -29,6 +29,14 @@ def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
     return tuple(geo.twist_motion(pose, twist_W, d_m / v if v > 1e-9 else 0.0)[0])
 
 
+def in_the_way(scene: Scene, name: str, movable: bool = True) -> list:
+    """The footprints obstacle `name` must not run into when it moves: every other obstacle (only
+    the fixed ones when `movable` is False) and the vehicle's start and goal disks (kept free)."""
+    v = scene.vehicle
+    out = [geo.footprint(p) for p in scene.obstacles if p.name != name and (movable or not p.movable)]
+    return out + [shapely.Point(c).buffer(v.radius) for c in (v.start, v.goal)]
+
+
 def walled(scene: Scene, name: str, twist_W, within_m: float = 0.02) -> bool:
     """Whether obstacle `name`, sliding rigidly along the twist, touches a fixed obstacle, the room's
     wall or the vehicle's start or goal disk within within_m [m] (its footprint shrunk by
@@ -37,12 +45,8 @@ def walled(scene: Scene, name: str, twist_W, within_m: float = 0.02) -> bool:
     o = scene.obstacle(name)
     fp = geo.footprint(o, moved_pose(o.pose, twist_W, within_m)).buffer(-SLIDE_EPS_M)
     X, Y = scene.workspace.size
-    if not shapely.box(0.0, 0.0, X, Y).contains(fp):
-        return True
-    v = scene.vehicle
-    if any(fp.intersects(shapely.Point(c).buffer(v.radius)) for c in (v.start, v.goal)):
-        return True
-    return any(fp.intersects(geo.footprint(p)) for p in scene.obstacles if not p.movable and p.name != name)
+    return not shapely.box(0.0, 0.0, X, Y).contains(fp) or \
+        any(fp.intersects(q) for q in in_the_way(scene, name, movable=False))
 
 
 def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, step_m: float = 0.05) -> float:
@@ -51,10 +55,7 @@ def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, 
     the vehicle's start or goal disk; footprints shrunk by SLIDE_EPS_M), in step_m steps up to
     max_m of travel: what a push cut short by a neighbour can still widen its gap by."""
     o = scene.obstacle(name)
-    v = scene.vehicle
-    polys = [geo.footprint(p) for p in scene.obstacles if p.name != name]
-    polys += [shapely.Point(c).buffer(v.radius) for c in (v.start, v.goal)]
-    tree = shapely.STRtree(polys)
+    tree = shapely.STRtree(in_the_way(scene, name))
     X, Y = scene.workspace.size
     room = shapely.box(0.0, 0.0, X, Y)
     a = np.asarray(away_W, float)
@@ -118,10 +119,7 @@ def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, 
     names = gap.bridge.obstacles
     pair = (obstacle, names[1] if names[0] == obstacle else names[0])
     o = scene.obstacle(obstacle)
-    v = scene.vehicle
-    others = [geo.footprint(p) for p in scene.obstacles if p.name != obstacle]
-    others += [shapely.Point(v.start).buffer(v.radius), shapely.Point(v.goal).buffer(v.radius)]  # keep them free
-    block = shapely.union_all(others)
+    block = shapely.union_all(in_the_way(scene, obstacle))
     X, Y = scene.workspace.size
     room = shapely.box(0.0, 0.0, X, Y)
 
