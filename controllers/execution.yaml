@@ -15,6 +15,8 @@ drive_timeout_s: 120.0         # [s] the drive has failed this long after its re
 drive_margin_m: 0.02           # [m] the vehicle drives a corridor at least this much wider on each side when one exists
                                #     (at most search.yaml's corridor_margin_m: the goal guarantees no more),
 drive_margin_max_m: 0.25       # [m] ... and as wide as one exists up to this (room at the corners)
+drive_stop_m: 0.01             # [m] an obstacle half this near the vehicle's way ahead (beyond its radius) stops it: it drives on along a new corridor this much wider than W on each side from there ...
+drive_reroutes: 3              # [-] ... at most this many times, else the run fails with the vehicle stopped
 park_clearance_m: 0.05         # [m] idle robots keep this clear of the vehicle's swept corridor (one that stopped within arrive_tol_m of that has parked)
 park_spots: 8                  # [-] parking spots tried per robot, nearest first, until one has a collision-free path
 park_replans: 2                # [-] parkings planned again (from where the robots stopped, to other spots) when one is still in the way

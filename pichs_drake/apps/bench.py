@@ -128,8 +128,8 @@ def failure_class(status: str, reason: str) -> str:
         if reason.startswith(rs.CORRIDOR_CLOSED):
             last = reason.partition("(last: ")[2]
             return "robot_stuck" if last.partition(": ")[2].startswith(rs.TRANSIT) else "corridor_closed"
-        if reason.startswith(rs.REPLAN_FAILED):
-            return "corridor_closed"
+        if reason.startswith(rs.REPLAN_FAILED) or reason.startswith(rs.VEHICLE_BLOCKED):
+            return "corridor_closed"  # (the vehicle stopped: the corridor closed during its drive)
     return "other"
 
 

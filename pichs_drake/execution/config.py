@@ -26,6 +26,10 @@ class ExecConfig:
     drive_margin_m: float = 0.02  # [m] the vehicle drives a corridor at least this much wider on each side when one exists
     # (at most the search's corridor_margin_m: the goal guarantees no more),
     drive_margin_max_m: float = 0.25  # [m] ... and as wide as one exists up to this (room at the corners)
+    drive_stop_m: float = 0.01  # [m] an obstacle half this near the vehicle's way ahead (beyond its radius) stops it (one crept
+    # into the corridor after it was recorded): it drives on along a new corridor this much wider than W on each side
+    # from where it stands ...
+    drive_reroutes: int = 3  # [-] ... at most this many times, else the run fails (execution_failed), the vehicle stopped
     park_clearance_m: float = 0.05  # [m] idle robots keep this clear of the vehicle's swept corridor
     # (one that stopped within arrive_tol_m of that has parked)
     park_spots: int = 8  # [-] parking spots tried per robot, nearest first, until one has a collision-free path

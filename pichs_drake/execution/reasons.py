@@ -8,5 +8,6 @@ CORRIDOR_CLOSED = "the corridor is still closed"  # the replans ran out: "... af
 REPLAN_FAILED = "replan: "  # a replan found no plan: "replan: STATUS (REASON)"
 VEHICLE_TOUCHED = "the vehicle touched "  # "... an obstacle (NAME)" | "... a robot (NAME)"
 VEHICLE_NOT_ARRIVED = "the vehicle did not reach its goal"
+VEHICLE_BLOCKED = "the vehicle stopped: "  # an obstacle moved into its way and no corridor leads on from there
 PARKING = "parking: "  # an idle robot cannot get (or did not get) clear of the vehicle's corridor
 TRANSIT = "transit: "  # a push's transit failed (a replan cause: "after NAME: transit: ...")

@@ -40,12 +40,17 @@ Phases (`Progress.phase`):
   park    - idle robots in the vehicle's swept corridor move aside (`plan_parking`); one still in
             the way when they have stopped is parked again from where it stands, to another spot
             (at most park_replans times); a robot that cannot get clear ends the run
-            (execution_failed, "parking: ...") and the vehicle is not sent;
+            (execution_failed, "parking: ...") and the vehicle is not sent; nor is it when the
+            robots, parked, have brushed an obstacle into the corridor: the clearing ends again
+            from there (a new corridor) while the goal holds, else it goes on (a replan);
   enter   - waits until the vehicle stands at its start (outside the room until then: the runner,
             `runner.ExecutionRunner`, brings it there; on hardware nobody drives a vehicle);
   drive   - the vehicle follows the widest corridor (at least min(drive_margin_m, the search's
             corridor_margin_m) wider than W on each side: never more than the goal guaranteed) to
             its goal disk; a touch of an obstacle or a robot ends the drive at once (execution_failed);
+            an obstacle that crept within drive_stop_m / 2 of the way ahead (one left leaning on
+            another can slide on by centimetres) makes it take a new corridor from where it stands
+            (at most drive_reroutes times), or stop there (execution_failed, "the vehicle stopped: ...");
   done    - status and reason final.
 An e-stop (input `estop` latched: hardware) in any phase cancels the pending request and holds
 every robot (phase `estopped`, status estopped) for estop_hold_s, then done.
@@ -59,6 +64,7 @@ from functools import partial
 
 import numpy as np
 import shapely
+from shapely.ops import substring
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -173,6 +179,7 @@ class Progress:
     corridor_margin_m: float = 0.0  # [m] the vehicle's corridor is W + 2 this wide (0: only W, or none)
     corridor_exists: bool = False
     clearing_time_s: float = 0.0
+    reroutes: int = 0  # new corridors the drive took from where the vehicle stood (an obstacle in its way)
     park_plans: int = 0  # parkings planned
     park_tried: tuple = ()  # (robot, x, y) of every parking spot sent
     reached: bool = False
@@ -636,7 +643,11 @@ class SupervisorSystem(LeafSystem):
         sent before): phase park, or enter when nobody is in the way; when one cannot get clear the
         run fails with the reason and the vehicle stays where it is."""
         if not movers:
-            p.phase = "enter"
+            body = self._in_the_corridor(p, obs)
+            if body is None:
+                p.phase = "enter"
+            else:  # the robots brushed an obstacle into the corridor on their way out of it
+                self._corridor_disturbed(p, t, obs, body)
             return
         try:
             paths = plan_parking(obs, p.corridor, list(movers), self.cfg.park_clearance_m, self.push_cfg.transit,
@@ -650,6 +661,61 @@ class SupervisorSystem(LeafSystem):
         p.paths = self._timed({k: v.points for k, v in paths.items()}, self.push_cfg.transit.speed_mps, t)
         p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
         p.phase = "park"
+
+    def _in_the_corridor(self, p: Progress, obs: Scene) -> str | None:
+        """The first obstacle of `obs` nearer the vehicle's corridor (its centre line) than the
+        vehicle's radius plus the drive's least margin (less 1 mm), or None: the corridor as
+        recorded is still there to drive."""
+        line = shapely.LineString(p.corridor)
+        need = obs.vehicle.radius + self._drive_low_m() - 1e-3
+        return next((o.name for o in obs.obstacles if line.distance(geo.footprint(o)) < need), None)
+
+    def _corridor_disturbed(self, p: Progress, t: float, obs: Scene, body: str) -> None:
+        """Parking moved `body` into the corridor: the vehicle is not sent along it. When the
+        planner's goal still holds, the clearing ends again from `obs` (a new corridor, parking
+        again: at most park_replans more times, then execution_failed); else the clearing goes on
+        (`next`: a replan, counted as one)."""
+        why = f"parking moved {body} into the vehicle's corridor"
+        if p.park_plans > self.cfg.park_replans:
+            p.status, p.reason, p.phase = "execution_failed", f"{rs.PARKING}{why}", "done"
+            return
+        if self._planner.goal_wccg(obs).query(corridor=False).connected:
+            self._end(p, t, obs, "success", "corridor open", drive=True)
+            return
+        p.status, p.reason, p.corridor, p.corridor_exists, p.phase = "", "", None, False, "next"
+        p.reasons.append(why)
+
+    def _in_the_way_ahead(self, p: Progress, obs: Scene, c_W) -> str | None:
+        """The first obstacle of `obs` nearer the rest of the vehicle's corridor (from the vehicle's
+        centre c_W's nearest point on it) than its radius plus half drive_stop_m (a new corridor
+        keeps drive_stop_m: room for the vehicle's tracking), or None."""
+        line = shapely.LineString(p.corridor)
+        if math.dist(c_W, obs.vehicle.goal) <= obs.vehicle.goal_radius:
+            return None
+        rest = substring(line, line.project(shapely.Point(c_W)), line.length)
+        if rest.length <= 1e-6:
+            return None
+        need = obs.vehicle.radius + 0.5 * self.cfg.drive_stop_m
+        return next((o.name for o in obs.obstacles if rest.distance(geo.footprint(o)) < need), None)
+
+    def _reroute(self, p: Progress, t: float, obs: Scene, c_W, body: str) -> None:
+        """`body` moved into the vehicle's way (it crept there after the corridor was recorded): a
+        new corridor from where the vehicle stands (`drive_corridor`, at least drive_stop_m wider on
+        each side), driven from now; none, or drive_reroutes used up: the vehicle stops there and
+        the run fails (execution_failed), without touching."""
+        here = replace(obs, vehicle=replace(obs.vehicle, start=(float(c_W[0]), float(c_W[1]))))
+        low = ExecConfig(drive_margin_m=self.cfg.drive_stop_m, drive_margin_max_m=self.cfg.drive_margin_max_m)
+        margin, q = drive_corridor(here, low, self.cfg.drive_stop_m)
+        if p.reroutes >= self.cfg.drive_reroutes or not (q.connected and q.corridor) or \
+                margin < self.cfg.drive_stop_m - 1e-9:
+            p.paths, p.status, p.phase = {}, "execution_failed", "done"  # the vehicle stops where it is
+            p.reason = f"{rs.VEHICLE_BLOCKED}{body} moved into its way (after {p.reroutes} new corridors)"
+            return
+        p.reroutes += 1
+        p.corridor, p.corridor_margin_m = q.corridor, margin
+        path = timed_path(np.array(q.corridor), self._planner.cfg.vehicle_speed_mps, t, self.cfg.vehicle_dwell_s)
+        p.paths = {self._index[VEHICLE]: path}
+        p.until_s = path.end_time_s + self.cfg.drive_timeout_s
 
     def _park(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         if not (paths_done(p.paths, q_rob, t, self.cfg.arrive_tol_m) or t >= p.until_s):
@@ -684,6 +750,9 @@ class SupervisorSystem(LeafSystem):
             what = "a robot" if body in self._index else "an obstacle"
             p.status, p.reason = "execution_failed", f"{rs.VEHICLE_TOUCHED}{what} ({body})"
             return
+        ahead = self._in_the_way_ahead(p, self._observed(p, poses), c)
+        if ahead is not None:
+            return self._reroute(p, t, self._observed(p, poses), c, ahead)
         path = p.paths[self._index[VEHICLE]]
         p.reached = math.dist(c, v.goal) <= v.goal_radius and t >= path.end_time_s
         if p.reached or t >= p.until_s:

@@ -132,6 +132,8 @@ CLASSES = [  # (status, reason as the search or the supervisor gives it, class)
     ("execution_failed", "the vehicle touched a robot (r0)", "vehicle_touched"),
     ("execution_failed", "the vehicle touched an obstacle (o3)", "vehicle_touched"),
     ("execution_failed", "parking: r0 cannot get clear of the vehicle's corridor (no free spot)", "robot_stuck"),
+    ("execution_failed", "the vehicle stopped: o12 moved into its way (after 3 new corridors)", "corridor_closed"),
+    ("execution_failed", "parking: parking moved o4 into the vehicle's corridor", "robot_stuck"),
     ("execution_failed", "the vehicle did not reach its goal", "other"),
     ("estopped", "e-stop: operator", "other"),
     ("error: RuntimeError: boom", "", "other"),

@@ -121,6 +121,75 @@ def test_a_robot_that_stays_put_is_parked_again_elsewhere_then_the_run_fails():
     assert max(q["vehicle"][0] for q in watched.poses) < 0.0 and _closest_approach_m(ex, watched.poses) > 0.5
 
 
+def test_an_obstacle_moved_into_the_corridor_while_the_robots_park_is_not_driven_into():
+    """already_clear with r0 on the vehicle's line: it must park. While it does, box b lands across
+    the corridor the clearing recorded (a stand-in for a parking robot brushing it, as happened in
+    dense30-019: o12 moved 1.5 cm into it and the vehicle touched it). The vehicle is not sent along
+    the old corridor: the clearing ends again, around b, and the vehicle reaches its goal without
+    a touch; over the whole run its disk never reached b's footprint."""
+    s = load_scene(TEST_SCENES / "already_clear.yaml")
+    s = replace(s, robots=(replace(s.robots[0], pose=(4.0, 2.05, 0.0)),))
+    planner = Pichs(s)
+    ex = ExecutionRunner(s, planner, ExecConfig())
+    ex.sim = watched = Watched(ex)
+    sup = ex.supervisor
+    sup.start(ex.ctx, [])
+    assert ex.advance_until(lambda: sup.progress(ex.ctx).phase == "park", 30.0)
+    first = list(sup.progress(ex.ctx).corridor)
+    ex.station.set_poses(ex.ctx, {"b": (5.0, 2.0, 0.0)})  # across the corridor at x = 5
+    line = shapely.LineString(first)
+    R = s.vehicle.radius
+    assert line.distance(shapely.box(4.7, 1.7, 5.3, 2.3)) < R  # the old corridor runs through it
+    while sup.progress(ex.ctx).phase != "done" and ex.ctx.get_time() < 120.0:
+        if sup.progress(ex.ctx).phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
+    p = sup.progress(ex.ctx)
+    assert (p.status, p.reason) == ("success", "corridor open") and p.reached and not p.touched, p.reason
+    b = shapely.box(4.7, 1.7, 5.3, 2.3)
+    assert min(shapely.Point(q["vehicle"][:2]).distance(b) for q in watched.poses if q["vehicle"][0] > 0) > R
+    assert shapely.LineString(p.corridor).distance(b) >= R
+
+
+def test_an_obstacle_that_creeps_into_the_way_ahead_stops_the_vehicle_which_drives_round_it():
+    """Mid-drive, box b is put across already_clear's corridor 1.2 m ahead of the vehicle (a stand-in
+    for an obstacle creeping into it: in dense30-019 o12, left leaning on a neighbour, slid 6 cm into
+    the corridor in the 17 s after it was recorded, and the vehicle touched it). The vehicle takes a
+    new corridor from where it stands, round b, and reaches its goal: no touch, its disk never within
+    drive_stop_m / 2 of b's footprint. With no new corridor allowed (drive_reroutes 0), it stops
+    short of b: execution_failed, "the vehicle stopped: ...", no touch."""
+    for closed in (False, True):
+        cfg = ExecConfig(drive_reroutes=0 if closed else 3)
+        s = load_scene(TEST_SCENES / "already_clear.yaml")
+        planner = Pichs(s)
+        ex = ExecutionRunner(s, planner, cfg)
+        ex.sim = watched = Watched(ex)
+        sup = ex.supervisor
+        sup.start(ex.ctx, [])
+        while sup.progress(ex.ctx).phase != "drive" and ex.ctx.get_time() < 60.0:
+            if sup.progress(ex.ctx).phase == "enter":
+                ex.backend.bring_vehicle(ex.ctx)
+            ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
+        ex.sim.AdvanceTo(ex.ctx.get_time() + 2.0)
+        p = sup.progress(ex.ctx)
+        line = shapely.LineString(p.corridor)
+        v = ex.station.scene_at(ex.ctx).poses()["vehicle"]
+        ahead = line.interpolate(line.project(shapely.Point(v[:2])) + 1.2)
+        ex.station.set_poses(ex.ctx, {"b": (ahead.x, ahead.y, 0.0)})
+        sq = {"b": shapely.box(ahead.x - 0.3, ahead.y - 0.3, ahead.x + 0.3, ahead.y + 0.3)}
+        before = len(watched.poses)
+        assert ex.advance_until(lambda: sup.progress(ex.ctx).phase == "done", 120.0)
+        p = sup.progress(ex.ctx)
+        R = s.vehicle.radius
+        gap = min(shapely.Point(q["vehicle"][:2]).distance(g) for q in watched.poses[before:] for g in sq.values()) - R
+        assert not p.touched and gap > 0.5 * cfg.drive_stop_m - 1e-3, (p.reason, gap)
+        if closed:
+            assert p.status == "execution_failed" and p.reason.startswith("the vehicle stopped: "), p.reason
+            assert not p.reached and p.reroutes == 0
+        else:
+            assert (p.status, p.reason) == ("success", "corridor open") and p.reached and p.reroutes == 1
+
+
 def test_a_parking_spot_that_no_path_reaches_is_passed_over():
     """The free cells nearest to r0 off the corridor lie in a pocket closed by fixed walls (and the
     room's wall): no path reaches them. plan_parking sends r0 to a reachable spot instead (outside
