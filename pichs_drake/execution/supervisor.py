@@ -86,6 +86,7 @@ from pichs_drake.execution.drive import (
     in_the_way,
     plan_parking,
     vehicle_touch,
+    widest_corridor,
     with_vehicle,
 )
 from pichs_drake.execution.planner_service import PlannerService
@@ -700,14 +701,12 @@ class SupervisorSystem(LeafSystem):
 
     def _reroute(self, p: Progress, t: float, obs: Scene, c_W, body: str) -> None:
         """`body` moved into the vehicle's way (it crept there after the corridor was recorded): a
-        new corridor from where the vehicle stands (`drive_corridor`, at least drive_stop_m wider on
+        new corridor from where the vehicle stands (`widest_corridor`, at least drive_stop_m wider on
         each side), driven from now; none, or drive_reroutes used up: the vehicle stops there and
         the run fails (execution_failed), without touching."""
         here = replace(obs, vehicle=replace(obs.vehicle, start=(float(c_W[0]), float(c_W[1]))))
-        low = ExecConfig(drive_margin_m=self.cfg.drive_stop_m, drive_margin_max_m=self.cfg.drive_margin_max_m)
-        margin, q = drive_corridor(here, low, self.cfg.drive_stop_m)
-        if p.reroutes >= self.cfg.drive_reroutes or not (q.connected and q.corridor) or \
-                margin < self.cfg.drive_stop_m - 1e-9:
+        margin, q = widest_corridor(here, self.cfg.drive_stop_m, self.cfg.drive_margin_max_m)
+        if p.reroutes >= self.cfg.drive_reroutes or q is None:
             p.paths, p.status, p.phase = {}, "execution_failed", "done"  # the vehicle stops where it is
             p.reason = f"{rs.VEHICLE_BLOCKED}{body} moved into its way (after {p.reroutes} new corridors)"
             return
@@ -744,15 +743,16 @@ class SupervisorSystem(LeafSystem):
     def _drive(self, p: Progress, t: float, poses: dict, q_rob) -> None:
         v = self.scene.vehicle
         c = poses[VEHICLE][:2]
-        body = vehicle_touch(self._observed(p, poses), c)
+        obs = self._observed(p, poses)
+        body = vehicle_touch(obs, c)
         if body is not None:  # the drive ends at the first touch: the vehicle stops where it is
             p.touched, p.touched_body, p.paths, p.phase = True, body, {}, "done"
             what = "a robot" if body in self._index else "an obstacle"
             p.status, p.reason = "execution_failed", f"{rs.VEHICLE_TOUCHED}{what} ({body})"
             return
-        ahead = self._in_the_way_ahead(p, self._observed(p, poses), c)
+        ahead = self._in_the_way_ahead(p, obs, c)
         if ahead is not None:
-            return self._reroute(p, t, self._observed(p, poses), c, ahead)
+            return self._reroute(p, t, obs, c, ahead)
         path = p.paths[self._index[VEHICLE]]
         p.reached = math.dist(c, v.goal) <= v.goal_radius and t >= path.end_time_s
         if p.reached or t >= p.until_s:

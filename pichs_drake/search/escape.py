@@ -21,7 +21,7 @@ from shapely import affinity
 
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
-from pichs_drake.search.lookahead import SLIDE_EPS_M, in_the_way
+from pichs_drake.search.lookahead import SLIDE_EPS_M, blocking_footprints
 
 STEP_M = 0.05  # [m] resolution of the escape distance
 SLIDE_RES_M = 0.01  # [m] resolution of a sideways slide
@@ -66,7 +66,7 @@ class PassageGeometry:
         self.room = shapely.box(0.0, 0.0, X, Y)
         fixed = [geo.footprint(p) for p in scene.obstacles if p.name != name and not p.movable]
         self.fixed = shapely.union_all(fixed) if fixed else shapely.Polygon()
-        self.block = shapely.union_all(in_the_way(scene, name))
+        self.block = shapely.union_all(blocking_footprints(scene, name))
         for g in (self.room, self.fixed, self.block):
             shapely.prepare(g)
         self.fp = geo.footprint(self.o).buffer(-SLIDE_EPS_M)

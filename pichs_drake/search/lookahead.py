@@ -29,7 +29,7 @@ def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
     return tuple(geo.twist_motion(pose, twist_W, d_m / v if v > 1e-9 else 0.0)[0])
 
 
-def in_the_way(scene: Scene, name: str, movable: bool = True) -> list:
+def blocking_footprints(scene: Scene, name: str, movable: bool = True) -> list:
     """The footprints obstacle `name` must not run into when it moves: every other obstacle (only
     the fixed ones when `movable` is False) and the vehicle's start and goal disks (kept free)."""
     v = scene.vehicle
@@ -46,7 +46,7 @@ def walled(scene: Scene, name: str, twist_W, within_m: float = 0.02) -> bool:
     fp = geo.footprint(o, moved_pose(o.pose, twist_W, within_m)).buffer(-SLIDE_EPS_M)
     X, Y = scene.workspace.size
     return not shapely.box(0.0, 0.0, X, Y).contains(fp) or \
-        any(fp.intersects(q) for q in in_the_way(scene, name, movable=False))
+        any(fp.intersects(q) for q in blocking_footprints(scene, name, movable=False))
 
 
 def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, step_m: float = 0.05) -> float:
@@ -55,7 +55,7 @@ def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, 
     the vehicle's start or goal disk; footprints shrunk by SLIDE_EPS_M), in step_m steps up to
     max_m of travel: what a push cut short by a neighbour can still widen its gap by."""
     o = scene.obstacle(name)
-    tree = shapely.STRtree(in_the_way(scene, name))
+    tree = shapely.STRtree(blocking_footprints(scene, name))
     X, Y = scene.workspace.size
     room = shapely.box(0.0, 0.0, X, Y)
     a = np.asarray(away_W, float)
@@ -119,7 +119,7 @@ def opening_distances(scene: Scene, obstacle: str, gap, twists_W, width: float, 
     names = gap.bridge.obstacles
     pair = (obstacle, names[1] if names[0] == obstacle else names[0])
     o = scene.obstacle(obstacle)
-    block = shapely.union_all(in_the_way(scene, obstacle))
+    block = shapely.union_all(blocking_footprints(scene, obstacle))
     X, Y = scene.workspace.size
     room = shapely.box(0.0, 0.0, X, Y)
 

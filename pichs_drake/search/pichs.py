@@ -513,7 +513,8 @@ class Pichs:
         along the passage takes its escape distance instead, with that `Escape` as its goal), then
         those that cannot move at all (a fixed obstacle or the wall right in the way: `walled`)
         last, then those that open it in none: by how far the obstacle gets from the gap before it
-        touches anything (`free_widening`, in 0.1 m steps: what a push cut short still widens),
+        touches anything (`free_widening`, in steps of partial_widening_m, 0.1 m: what a push cut
+        short still widens),
         most first, then J_MF; the first `modes_per_obstacle` of them. Robots from `prefer` = (robots,
         slack [m], the last push's sweep: `_idle`) where they are not more than the slack farther
         and can wait at their pre-contact poses clear of that sweep (`concurrent.waits_clear`)."""
@@ -537,8 +538,9 @@ class Pichs:
         dist = [e.distance_m if e is not None else d for d, e in zip(dist, escapes)]
         stuck = [walled(state, name, it.twist_W) for it, _ in best]
         a_W = opening_direction(g, name) if away is None else np.asarray(away, float)
-        room = [0.0 if math.isfinite(d) else round(free_widening(state, name, it.twist_W, a_W) / 0.1)
-                for d, (it, _) in zip(dist, best)]  # in 0.1 m (partial_widening_m) steps
+        step = self.evalsim.cfg.partial_widening_m  # what a push cut short must widen to count
+        room = [0.0 if math.isfinite(d) else round(free_widening(state, name, it.twist_W, a_W) / step)
+                for d, (it, _) in zip(dist, best)]
         order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], stuck[i], -room[i],
                                                         best[i][1].J_MF))
         out = []
