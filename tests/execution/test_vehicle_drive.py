@@ -46,6 +46,18 @@ def _closest_approach_m(ex, poses_seq) -> float:
     return min(math.dist(q["vehicle"][:2], q[r.name][:2]) - R - r.radius for q in poses_seq for r in ex.scene.robots)
 
 
+def _run_until_driving(ex, after_s: float = 2.0) -> None:
+    """Start the run's supervisor and advance it (bringing the vehicle in when asked) until the
+    vehicle has driven for after_s."""
+    sup = ex.supervisor
+    sup.start(ex.ctx, [])
+    while sup.progress(ex.ctx).phase != "drive" and ex.ctx.get_time() < 60.0:
+        if sup.progress(ex.ctx).phase == "enter":
+            ex.backend.bring_vehicle(ex.ctx)
+        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
+    ex.sim.AdvanceTo(ex.ctx.get_time() + after_s)
+
+
 def test_a_vehicle_that_touches_a_robot_is_not_a_success():
     """The corridor is clear and nobody is in the way; mid-drive r0 is put on the corridor 0.8 m
     ahead of the vehicle (it holds still there). The vehicle's disk touches it: the drive ends at
@@ -55,12 +67,7 @@ def test_a_vehicle_that_touches_a_robot_is_not_a_success():
     planner = Pichs(s)
     ex = ExecutionRunner(s, planner, ExecConfig())
     sup = ex.supervisor
-    sup.start(ex.ctx, [])
-    while sup.progress(ex.ctx).phase != "drive" and ex.ctx.get_time() < 60.0:
-        if sup.progress(ex.ctx).phase == "enter":
-            ex.backend.bring_vehicle(ex.ctx)
-        ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
-    ex.sim.AdvanceTo(ex.ctx.get_time() + 2.0)
+    _run_until_driving(ex)
     p = sup.progress(ex.ctx)
     assert p.phase == "drive" and p.status == "success"
     line = shapely.LineString(p.corridor)
@@ -165,12 +172,7 @@ def test_an_obstacle_that_creeps_into_the_way_ahead_stops_the_vehicle_which_driv
         ex = ExecutionRunner(s, planner, cfg)
         ex.sim = watched = Watched(ex)
         sup = ex.supervisor
-        sup.start(ex.ctx, [])
-        while sup.progress(ex.ctx).phase != "drive" and ex.ctx.get_time() < 60.0:
-            if sup.progress(ex.ctx).phase == "enter":
-                ex.backend.bring_vehicle(ex.ctx)
-            ex.sim.AdvanceTo(round(ex.ctx.get_time() + 0.1, 9))
-        ex.sim.AdvanceTo(ex.ctx.get_time() + 2.0)
+        _run_until_driving(ex)
         p = sup.progress(ex.ctx)
         line = shapely.LineString(p.corridor)
         v = ex.station.scene_at(ex.ctx).poses()["vehicle"]
