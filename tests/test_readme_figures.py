@@ -63,7 +63,7 @@ def foreign_rooms(name: str) -> list[dict]:
 NOM = "nominal40_pichs_ae7843f.csv"
 DENSE = "dense30_20_eada483.csv"
 D8 = "density8x8_10_ae7843f.csv"
-MIS = "mismatch40_5c52d0b.csv"
+MIS = "mismatch40_5cda073.csv"
 HW = "hardware10_eada483.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
