@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import shapely
 from scipy import ndimage
+from shapely.ops import substring
 
 from pichs_drake.errors import ParkingError, UnreachableError
 from pichs_drake.execution.config import VEHICLE, ExecConfig
@@ -72,6 +73,28 @@ def in_the_way(obs: Scene, corridor: list[tuple[float, float]], margin_m: float)
         if d < R + r.radius + margin_m:
             out[r.name] = d
     return out
+
+
+def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: float, from_W=None) -> str | None:
+    """The first obstacle of `obs` nearer the corridor's centre line than the vehicle's radius plus
+    clear_m, or None. `from_W` (the vehicle's centre) given: only the corridor's rest, from its point
+    nearest from_W on, counts (None once the vehicle stands in its goal disk or at the line's end)."""
+    line = shapely.LineString(corridor)
+    if from_W is not None:
+        if math.dist(from_W, obs.vehicle.goal) <= obs.vehicle.goal_radius:
+            return None
+        line = substring(line, line.project(shapely.Point(from_W)), line.length)
+        if line.length <= 1e-6:
+            return None
+    need = obs.vehicle.radius + clear_m
+    return next((o.name for o in obs.obstacles if line.distance(geo.footprint(o)) < need), None)
+
+
+def corridor_from(obs: Scene, c_W, lo_m: float, hi_m: float):
+    """(margin, corridor query) of the widest corridor W + 2 margin (lo_m <= margin <= hi_m:
+    `widest_corridor`) from the point c_W (where the vehicle stands) to its goal; (0, None) when none."""
+    here = replace(obs, vehicle=replace(obs.vehicle, start=(float(c_W[0]), float(c_W[1]))))
+    return widest_corridor(here, lo_m, hi_m)
 
 
 def vehicle_touch(obs: Scene, c_W) -> str | None:

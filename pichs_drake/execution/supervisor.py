@@ -64,7 +64,6 @@ from functools import partial
 
 import numpy as np
 import shapely
-from shapely.ops import substring
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -82,11 +81,12 @@ from pichs_drake.execution import reasons as rs
 from pichs_drake.execution.belief import adapt_belief
 from pichs_drake.execution.config import OK_PLANS, VEHICLE, ExecConfig
 from pichs_drake.execution.drive import (
+    corridor_from,
     drive_corridor,
     in_the_way,
+    obstacle_near,
     plan_parking,
     vehicle_touch,
-    widest_corridor,
     with_vehicle,
 )
 from pichs_drake.execution.planner_service import PlannerService
@@ -644,7 +644,7 @@ class SupervisorSystem(LeafSystem):
         sent before): phase park, or enter when nobody is in the way; when one cannot get clear the
         run fails with the reason and the vehicle stays where it is."""
         if not movers:
-            body = self._in_the_corridor(p, obs)
+            body = obstacle_near(obs, p.corridor, self._drive_low_m() - 1e-3)  # parking brushed one in?
             if body is None:
                 p.phase = "enter"
             else:  # the robots brushed an obstacle into the corridor on their way out of it
@@ -663,14 +663,6 @@ class SupervisorSystem(LeafSystem):
         p.until_s = max(x.end_time_s for x in p.paths.values()) + self.cfg.transit_timeout_s
         p.phase = "park"
 
-    def _in_the_corridor(self, p: Progress, obs: Scene) -> str | None:
-        """The first obstacle of `obs` nearer the vehicle's corridor (its centre line) than the
-        vehicle's radius plus the drive's least margin (less 1 mm), or None: the corridor as
-        recorded is still there to drive."""
-        line = shapely.LineString(p.corridor)
-        need = obs.vehicle.radius + self._drive_low_m() - 1e-3
-        return next((o.name for o in obs.obstacles if line.distance(geo.footprint(o)) < need), None)
-
     def _corridor_disturbed(self, p: Progress, t: float, obs: Scene, body: str) -> None:
         """Parking moved `body` into the corridor: the vehicle is not sent along it. When the
         planner's goal still holds, the clearing ends again from `obs` (a new corridor, parking
@@ -686,26 +678,12 @@ class SupervisorSystem(LeafSystem):
         p.status, p.reason, p.corridor, p.corridor_exists, p.phase = "", "", None, False, "next"
         p.reasons.append(why)
 
-    def _in_the_way_ahead(self, p: Progress, obs: Scene, c_W) -> str | None:
-        """The first obstacle of `obs` nearer the rest of the vehicle's corridor (from the vehicle's
-        centre c_W's nearest point on it) than its radius plus half drive_stop_m (a new corridor
-        keeps drive_stop_m: room for the vehicle's tracking), or None."""
-        line = shapely.LineString(p.corridor)
-        if math.dist(c_W, obs.vehicle.goal) <= obs.vehicle.goal_radius:
-            return None
-        rest = substring(line, line.project(shapely.Point(c_W)), line.length)
-        if rest.length <= 1e-6:
-            return None
-        need = obs.vehicle.radius + 0.5 * self.cfg.drive_stop_m
-        return next((o.name for o in obs.obstacles if rest.distance(geo.footprint(o)) < need), None)
-
     def _reroute(self, p: Progress, t: float, obs: Scene, c_W, body: str) -> None:
         """`body` moved into the vehicle's way (it crept there after the corridor was recorded): a
-        new corridor from where the vehicle stands (`widest_corridor`, at least drive_stop_m wider on
+        new corridor from where the vehicle stands (`corridor_from`, at least drive_stop_m wider on
         each side), driven from now; none, or drive_reroutes used up: the vehicle stops there and
         the run fails (execution_failed), without touching."""
-        here = replace(obs, vehicle=replace(obs.vehicle, start=(float(c_W[0]), float(c_W[1]))))
-        margin, q = widest_corridor(here, self.cfg.drive_stop_m, self.cfg.drive_margin_max_m)
+        margin, q = corridor_from(obs, c_W, self.cfg.drive_stop_m, self.cfg.drive_margin_max_m)
         if p.reroutes >= self.cfg.drive_reroutes or q is None:
             p.paths, p.status, p.phase = {}, "execution_failed", "done"  # the vehicle stops where it is
             p.reason = f"{rs.VEHICLE_BLOCKED}{body} moved into its way (after {p.reroutes} new corridors)"
@@ -750,8 +728,8 @@ class SupervisorSystem(LeafSystem):
             what = "a robot" if body in self._index else "an obstacle"
             p.status, p.reason = "execution_failed", f"{rs.VEHICLE_TOUCHED}{what} ({body})"
             return
-        ahead = self._in_the_way_ahead(p, obs, c)
-        if ahead is not None:
+        ahead = obstacle_near(obs, p.corridor, 0.5 * self.cfg.drive_stop_m, from_W=c)  # crept into the way ahead?
+        if ahead is not None:  # (a new corridor keeps drive_stop_m: room for the vehicle's tracking)
             return self._reroute(p, t, obs, c, ahead)
         path = p.paths[self._index[VEHICLE]]
         p.reached = math.dist(c, v.goal) <= v.goal_radius and t >= path.end_time_s

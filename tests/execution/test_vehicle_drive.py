@@ -128,6 +128,21 @@ def test_a_robot_that_stays_put_is_parked_again_elsewhere_then_the_run_fails():
     assert max(q["vehicle"][0] for q in watched.poses) < 0.0 and _closest_approach_m(ex, watched.poses) > 0.5
 
 
+def test_obstacle_near_a_corridor_and_its_rest():
+    """already_clear, the straight corridor y = 2 from x = 1 to 7 (R = 0.4): boxes a (x 2.7-3.3, top
+    at y = 0.9) and b (x 4.7-5.3, bottom at y = 3.1) are 1.1 m from it, 0.7 m beyond R. From the
+    vehicle at x = 4 on, a is behind it (b is named, not a, the first in the file); from x = 6 on,
+    the rest of the line is hypot(0.7, 1.1) = 1.30 m from b; at the goal nothing lies ahead."""
+    from pichs_drake.execution.drive import obstacle_near
+
+    s = load_scene(TEST_SCENES / "already_clear.yaml")
+    line = [(1.0, 2.0), (7.0, 2.0)]
+    assert obstacle_near(s, line, 0.69) is None and obstacle_near(s, line, 0.71) == "a"
+    assert obstacle_near(s, line, 0.71, from_W=(4.0, 2.0)) == "b"
+    assert obstacle_near(s, line, 0.89, from_W=(6.0, 2.0)) is None and obstacle_near(s, line, 0.91, from_W=(6.0, 2.0)) == "b"
+    assert obstacle_near(s, line, 5.0, from_W=s.vehicle.goal) is None
+
+
 def test_an_obstacle_moved_into_the_corridor_while_the_robots_park_is_not_driven_into():
     """already_clear with r0 on the vehicle's line: it must park. While it does, box b lands across
     the corridor the clearing recorded (a stand-in for a parking robot brushing it, as happened in
