@@ -2,6 +2,7 @@
 # follower that drives the robots (and the vehicle) along their paths.
 cell_m: 0.05                 # [m] planning grid
 margin_m: 0.02               # [m] clearance added to the robot radius (below the 3 cm pre-contact standoff)
+tight_margin_m: 0.01         # [m] ... and a robot with no way at margin_m (a squeeze: a body moved a centimetre) takes one at this clearance
 speed_mps: 0.5               # [m/s] transit speed (authors' configuration)
 check_step_m: 0.01           # [m] spacing of exact checks along shortcuts
 follow_gain_per_s: 3.0       # [1/s] the follower's proportional correction toward its path

@@ -30,6 +30,8 @@ class TransitConfig:
 
     cell_m: float = 0.05  # [m] planning grid
     margin_m: float = 0.02  # [m] extra clearance around the robot disk (less than the 3 cm pre-contact standoff)
+    tight_margin_m: float = 0.01  # [m] ... and a robot with no way at margin_m (its pre-contact pose, or the way
+    # to it, squeezed by a body that moved a centimetre) takes one at this clearance (>= margin_m: none)
     speed_mps: float = 0.5  # [m/s] transit speed
     check_step_m: float = 0.01  # [m] spacing of the exact checks along a shortcut
     follow_gain_per_s: float = 3.0  # [1/s] the transit follower's correction toward its path (robots, the vehicle)
@@ -122,9 +124,25 @@ class TransitPlanner:
 
     def plan(self, robot: str, goal_xy, others: list[tuple[np.ndarray, float]] = (),
              start_xy=None) -> TransitPath:
-        """Shortest (grid, then shortcut) collision-free path for `robot` to `goal_xy`."""
+        """Shortest (grid, then shortcut) collision-free path for `robot` to `goal_xy`, clear of
+        everything by margin_m, else of the obstacles and walls by tight_margin_m (of the other
+        robots, `others`, still by margin_m); UnreachableError (margin_m's reason) when neither exists."""
+        try:
+            return self._plan(robot, goal_xy, others, start_xy, self.cfg.margin_m)
+        except UnreachableError:
+            if self.cfg.tight_margin_m >= self.cfg.margin_m:
+                raise
+            slack = self.cfg.margin_m - self.cfg.tight_margin_m  # the robots keep margin_m between them
+            try:
+                return self._plan(robot, goal_xy, [(c, rr + slack) for c, rr in others], start_xy,
+                                  self.cfg.tight_margin_m)
+            except UnreachableError:
+                pass
+            raise
+
+    def _plan(self, robot: str, goal_xy, others, start_xy, margin_m: float) -> TransitPath:
         rob = self.scene.robot(robot)
-        r = rob.radius + self.cfg.margin_m
+        r = rob.radius + margin_m
         a = np.asarray(rob.pose[:2] if start_xy is None else start_xy, float)
         b = np.asarray(goal_xy, float)
         if not self.clear(b[None], r, others)[0]:

@@ -207,6 +207,20 @@ class Pichs:
         """The WCCG of the goal test and the frontier: at `goal_width`."""
         return WCCG(scene, self.goal_width(scene))
 
+    def alternatives(self, state: Scene, task: PushTask) -> tuple[list, np.ndarray | None, list | None]:
+        """Other ways to make `task`'s push from `state`: the candidates the search would roll out
+        for its obstacle and the gap it opens, when `state` has that gap (the task's own intent
+        first), with the far-side samples and the route of their success test; ([], None, None)
+        when the gap is not one `state` would expand (a replan's repair: search/repair.py)."""
+        q = self.goal_wccg(state).query(corridor=False)
+        for g, _, _ in self.gaps_to_open(state, q):
+            if task.obstacle in g.movable and g.other(task.obstacle) == task.gap[1]:
+                samples = far_side_samples(state, g.beyond_side, self.goal_width(state))
+                cands = self._candidates(state, task.obstacle, g, samples)
+                cands.sort(key=lambda c: c[0].label != task.intent)  # stable: the search's order otherwise
+                return cands, samples, (list(g.route) if isinstance(g, CorridorGap) else None)
+        return [], None, None
+
     def with_scene(self, scene: Scene) -> Pichs:
         """The same planner (class, configurations) for a scene with other physics (its own
         EvalSim and ModeTable: both depend on the masses)."""
@@ -223,7 +237,9 @@ class Pichs:
         """Algorithm 1 from `state` (the scene by default), within `budget` (default: a fresh one,
         `budget()`). `progress(dict)` is called per expansion. `hint`: the rest of a plan that the
         world departed from (a replan): validated again from `state` first (search/repair.py); when it
-        still opens the corridor, that is the plan, else the search runs (with what is left)."""
+        still opens the corridor, that is the plan, else the search runs (with what is left), from
+        `state` and from where the hint's pushes validated before the first failure leave the scene
+        (its queue holds both: the plan it returns may start with those pushes)."""
         cfg = self.cfg
         t0 = time.perf_counter()
         budget = budget or self.budget()
@@ -248,8 +264,9 @@ class Pichs:
             return done("infeasible", [], root, "fixed obstacles or walls block every corridor")
         if not (q.start_free and q.goal_free):  # a movable obstacle on the vehicle's start or goal disk
             return self.clear_ends(root, budget, progress)
+        prefix = None
         if hint and cfg.repair:
-            fixed, sims = repair(self, root, hint, budget)  # its rollouts count in the search's budget
+            fixed, sims, prefix = repair(self, root, hint, budget)  # its rollouts count in the search's budget
             if fixed is not None:
                 return fixed
         tie = itertools.count()
@@ -258,6 +275,13 @@ class Pichs:
             return done("infeasible", [], root, "no movable obstacle borders a frontier gap or lies in the corridor "
                                                 "the fixed obstacles leave")
         heap = [_Node(cfg.heuristic_weight * (ranked0[0][1] + ranked0[0][2]), next(tie), 0.0, root, [], ranked0)]
+        if prefix is not None and state_key(prefix.state, cfg.pose_res_m, cfg.pose_res_rad) not in seen:
+            seen.add(state_key(prefix.state, cfg.pose_res_m, cfg.pose_res_rad))
+            ranked = self.gaps_to_open(prefix.state, self.goal_wccg(prefix.state).query(corridor=False))
+            if ranked:  # the repaired part of the hint: a node of its own, ranked as a child would be
+                pid = next(tie)
+                heapq.heappush(heap, _Node(prefix.chi + cfg.heuristic_weight * (ranked[0][1] + ranked[0][2]), pid,
+                                           prefix.chi, prefix.state, list(prefix.tasks), ranked, 0, pid))
         # widening: a lane stops at its first validated push; (priority, tie, node, gap, lane, samples, route) of
         # lanes with candidates left, continued (next success, a new child) only once the queue runs dry
         reserve: list = []

@@ -255,3 +255,29 @@ def test_segment_test_is_the_point_test_at_every_check_point():
             assert bool(g) == want
             verdicts.append(want)
     assert 20 < sum(verdicts) < 380  # both kinds were tested
+
+
+def test_a_squeeze_takes_the_tight_margin_and_keeps_it():
+    """A wall of two fixed boxes across the room with a slot 2 r + 3 cm wide: no way at the 2 cm
+    margin (2 r + 4 cm would be needed), one at the 1 cm tight margin, and the path found keeps at
+    least 1 cm from the boxes and the walls everywhere (sampled every 5 mm, shapely distances) and
+    comes within 2 cm of them in the slot. Without the tight margin it is unreachable; a slot of
+    2 r + 1 cm is unreachable at either margin. (Other robots keep the full margin: the random
+    teams of test_robots_whose_ways_cross_wait_their_turn_and_stay_apart.)"""
+    r = 0.18
+
+    def wall(slot):
+        lo = 1.8
+        return [{"name": "a", "shape": "box", "size": [0.2, lo], "pose": [3.0, lo / 2, 0.0], "movable": False},
+                {"name": "b", "shape": "box", "size": [0.2, 4.0 - lo - slot], "pose": [3.0, (4.0 + lo + slot) / 2, 0.0],
+                 "movable": False}]
+
+    robots = [{"name": "r0", "radius": r, "pose": [0.5, 2.0, 0.0]}]
+    s = scene_with(wall(2 * r + 0.03), robots)
+    path = TransitPlanner(s, TransitConfig()).plan("r0", (5.5, 2.0))
+    clearance = min_clearance(s, path.points) - r
+    assert 0.01 - 1e-6 <= clearance < 0.02
+    with pytest.raises(UnreachableError, match="no collision-free path"):
+        TransitPlanner(s, TransitConfig(tight_margin_m=0.02)).plan("r0", (5.5, 2.0))
+    with pytest.raises(UnreachableError):
+        TransitPlanner(scene_with(wall(2 * r + 0.01), robots), TransitConfig()).plan("r0", (5.5, 2.0))

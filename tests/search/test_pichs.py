@@ -502,9 +502,12 @@ def test_a_replan_keeps_the_rest_of_the_plan_when_it_still_opens_the_corridor():
     out again from the state it is given and keeps them when they still open the corridor: no
     expansion, one rollout per push, the same end state as the search's (independent raster). A
     hint that leaves the corridor closed (the second door alone) is not kept: the search runs, from
-    the hint's rollouts on, and finds both doors. Through the planner service (the execution's
+    the hint's rollouts on, and finds both doors. With the first door alone, the search also starts
+    where that push leaves the scene: one expansion adds the second door. Through the planner service (the execution's
     replans) the hint arrives in the worker process."""
     from pichs_drake.execution.planner_service import PlannerService
+
+    from pichs_drake.search.repair import repair
 
     s = load_scene(SCENES / "two_doors.yaml")
     first = Pichs(s).plan()
@@ -518,6 +521,16 @@ def test_a_replan_keeps_the_rest_of_the_plan_when_it_still_opens_the_corridor():
     assert {t.obstacle for t in part.plan} == {"door_a", "door_b"}
     off = Pichs(s, SearchConfig(repair=False)).plan(hint=first.plan)
     assert off.expansions > 0
+    # the first door's push alone: validated again, but the corridor stays closed; the search starts
+    # from where it leaves the scene too, and the plan it finds keeps that push and adds the other door
+    fixed, sims, prefix = repair(Pichs(s), s, first.plan[:1], Pichs(s).budget())
+    assert fixed is None and sims == 1 and [t.obstacle for t in prefix.tasks] == ["door_a"]
+    assert prefix.state.obstacle("door_a").pose != s.obstacle("door_a").pose
+    assert not raster_ref.connected(prefix.state, s.vehicle.width)
+    on = Pichs(s).plan(hint=first.plan[:1])
+    assert on.status == "success" and [t.obstacle for t in on.plan] == ["door_a", "door_b"]
+    assert on.plan[0].twist_W == first.plan[0].twist_W and on.expansions == 1
+    assert raster_ref.connected(on.state, s.vehicle.width)
     svc = PlannerService(Pichs(s), wait=True)
     try:
         got = svc.result(svc.submit(s, s, "replan", first.plan))
