@@ -75,10 +75,26 @@ def in_the_way(obs: Scene, corridor: list[tuple[float, float]], margin_m: float)
     return out
 
 
-def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: float, from_W=None) -> str | None:
+MOVED_NEARER_M = 1e-3  # [m] an obstacle counts as come into the corridor once this much nearer than when it was recorded
+
+
+def corridor_clearances(obs: Scene, corridor: list[tuple[float, float]]) -> dict[str, float]:
+    """{obstacle: its distance from the corridor's centre line less the vehicle's radius [m]} in
+    `obs` (exact footprints): what `obstacle_near` compares with once things may have moved (the
+    corridor's own margin is the clearance graph's, a millimetre or so off these)."""
+    line = shapely.LineString(corridor)
+    R = obs.vehicle.radius
+    return {o.name: float(line.distance(geo.footprint(o))) - R for o in obs.obstacles}
+
+
+def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: float, from_W=None,
+                  before: dict[str, float] | None = None) -> str | None:
     """The first obstacle of `obs` nearer the corridor's centre line than the vehicle's radius plus
     clear_m, or None. `from_W` (the vehicle's centre) given: only the corridor's rest, from its point
-    nearest from_W on, counts (None once the vehicle stands in its goal disk or at the line's end)."""
+    nearest from_W on, counts (None once the vehicle stands in its goal disk or at the line's end).
+    `before` (`corridor_clearances` when the corridor was recorded) given: only an obstacle that has
+    also come MOVED_NEARER_M nearer than it was then counts (one that stood there all along, a fixed
+    one, is the corridor's own)."""
     line = shapely.LineString(corridor)
     if from_W is not None:
         if math.dist(from_W, obs.vehicle.goal) <= obs.vehicle.goal_radius:
@@ -86,8 +102,12 @@ def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: floa
         line = substring(line, line.project(shapely.Point(from_W)), line.length)
         if line.length <= 1e-6:
             return None
-    need = obs.vehicle.radius + clear_m
-    return next((o.name for o in obs.obstacles if line.distance(geo.footprint(o)) < need), None)
+    R = obs.vehicle.radius
+    for o in obs.obstacles:
+        d = float(line.distance(geo.footprint(o))) - R
+        if d < clear_m and (before is None or d < before.get(o.name, math.inf) - MOVED_NEARER_M):
+            return o.name
+    return None
 
 
 def corridor_from(obs: Scene, c_W, lo_m: float, hi_m: float):

@@ -81,6 +81,7 @@ from pichs_drake.execution import reasons as rs
 from pichs_drake.execution.belief import adapt_belief
 from pichs_drake.execution.config import OK_PLANS, VEHICLE, ExecConfig
 from pichs_drake.execution.drive import (
+    corridor_clearances,
     corridor_from,
     drive_corridor,
     in_the_way,
@@ -178,6 +179,7 @@ class Progress:
     reason: str = ""
     corridor: list | None = None  # the vehicle's
     corridor_margin_m: float = 0.0  # [m] the vehicle's corridor is W + 2 this wide (0: only W, or none)
+    corridor_clear: dict = field(default_factory=dict)  # {obstacle: clearance [m]} when the corridor was recorded
     corridor_exists: bool = False
     clearing_time_s: float = 0.0
     reroutes: int = 0  # new corridors the drive took from where the vehicle stood (an obstacle in its way)
@@ -638,13 +640,14 @@ class SupervisorSystem(LeafSystem):
         p.clearing_time_s = t
         p.corridor_margin_m, corridor = drive_corridor(obs, self.cfg, self._planner.cfg.corridor_margin_m)
         p.corridor_exists, p.corridor = bool(corridor.connected), corridor.corridor
+        p.corridor_clear = corridor_clearances(obs, p.corridor) if p.corridor else {}
 
     def _send_parking(self, p: Progress, t: float, obs: Scene, movers: dict) -> None:
         """Send the robots `movers` (names) to parking spots (`plan_parking`, avoiding the spots
         sent before): phase park, or enter when nobody is in the way; when one cannot get clear the
         run fails with the reason and the vehicle stays where it is."""
         if not movers:
-            body = obstacle_near(obs, p.corridor, self._drive_low_m() - 1e-3)  # parking brushed one in?
+            body = obstacle_near(obs, p.corridor, self._drive_low_m(), before=p.corridor_clear)  # parking brushed one in?
             if body is None:
                 p.phase = "enter"
             else:  # the robots brushed an obstacle into the corridor on their way out of it
@@ -672,6 +675,7 @@ class SupervisorSystem(LeafSystem):
         if p.park_plans > self.cfg.park_replans:
             p.status, p.reason, p.phase = "execution_failed", f"{rs.PARKING}{why}", "done"
             return
+        p.park_plans += 1  # a round of its own: the clearing ends again at most park_replans times
         if self._planner.goal_wccg(obs).query(corridor=False).connected:
             self._end(p, t, obs, "success", "corridor open", drive=True)
             return
@@ -690,6 +694,7 @@ class SupervisorSystem(LeafSystem):
             return
         p.reroutes += 1
         p.corridor, p.corridor_margin_m = q.corridor, margin
+        p.corridor_clear = corridor_clearances(obs, q.corridor)
         path = timed_path(np.array(q.corridor), self._planner.cfg.vehicle_speed_mps, t, self.cfg.vehicle_dwell_s)
         p.paths = {self._index[VEHICLE]: path}
         p.until_s = path.end_time_s + self.cfg.drive_timeout_s
@@ -728,7 +733,8 @@ class SupervisorSystem(LeafSystem):
             what = "a robot" if body in self._index else "an obstacle"
             p.status, p.reason = "execution_failed", f"{rs.VEHICLE_TOUCHED}{what} ({body})"
             return
-        ahead = obstacle_near(obs, p.corridor, 0.5 * self.cfg.drive_stop_m, from_W=c)  # crept into the way ahead?
+        ahead = obstacle_near(obs, p.corridor, 0.5 * self.cfg.drive_stop_m, from_W=c,
+                              before=p.corridor_clear)  # crept into the way ahead?
         if ahead is not None:  # (a new corridor keeps drive_stop_m: room for the vehicle's tracking)
             return self._reroute(p, t, obs, c, ahead)
         path = p.paths[self._index[VEHICLE]]

@@ -5,6 +5,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import shapely
 from conftest import TEST_SCENES
 
@@ -133,7 +134,7 @@ def test_obstacle_near_a_corridor_and_its_rest():
     at y = 0.9) and b (x 4.7-5.3, bottom at y = 3.1) are 1.1 m from it, 0.7 m beyond R. From the
     vehicle at x = 4 on, a is behind it (b is named, not a, the first in the file); from x = 6 on,
     the rest of the line is hypot(0.7, 1.1) = 1.30 m from b; at the goal nothing lies ahead."""
-    from pichs_drake.execution.drive import obstacle_near
+    from pichs_drake.execution.drive import corridor_clearances, obstacle_near
 
     s = load_scene(TEST_SCENES / "already_clear.yaml")
     line = [(1.0, 2.0), (7.0, 2.0)]
@@ -141,6 +142,25 @@ def test_obstacle_near_a_corridor_and_its_rest():
     assert obstacle_near(s, line, 0.71, from_W=(4.0, 2.0)) == "b"
     assert obstacle_near(s, line, 0.89, from_W=(6.0, 2.0)) is None and obstacle_near(s, line, 0.91, from_W=(6.0, 2.0)) == "b"
     assert obstacle_near(s, line, 5.0, from_W=s.vehicle.goal) is None
+    # against the clearances when the corridor was recorded: only what came 1 mm nearer counts
+    before = corridor_clearances(s, line)
+    assert before["a"] == pytest.approx(0.7) and before["b"] == pytest.approx(0.7)
+    assert obstacle_near(s, line, 0.71, before=before) is None  # a and b stood there all along
+    moved = s.with_poses({"b": (5.0, 3.39, 0.0)})  # b 1 cm nearer: 0.69 m
+    assert obstacle_near(moved, line, 0.71, before=before) == "b" and obstacle_near(moved, line, 0.68, before=before) is None
+
+
+def test_an_obstacle_that_stood_nearer_than_the_drive_margin_all_along_is_not_taken_for_one_moved_in():
+    """door_beside_the_corridor (a room of another kind): after its one push, door3 stands 18.8 mm
+    from the vehicle's corridor, which the clearance graph recorded with its 2 cm margin. The check
+    after parking used to take it for an obstacle moved into the corridor, end the clearing again
+    with the same corridor, and recurse until Python's limit (a crash). Now the run succeeds: the
+    vehicle reaches its goal without a touch."""
+    from pichs_drake.apps.plan import RunOptions, run_plan
+
+    s = load_scene(TEST_SCENES / "door_beside_the_corridor.yaml")
+    out = run_plan(s, RunOptions(time_limit_s=40.0))
+    assert out["status"] == "success" and out["vehicle_reached_goal"] and not out["vehicle_touched"], out["execution_reason"]
 
 
 def test_an_obstacle_moved_into_the_corridor_while_the_robots_park_is_not_driven_into():
