@@ -141,6 +141,7 @@ class TransitPlanner:
             raise
 
     def _plan(self, robot: str, goal_xy, others, start_xy, margin_m: float) -> TransitPath:
+        """`plan` at one margin [m] around the robot's disk."""
         rob = self.scene.robot(robot)
         r = rob.radius + margin_m
         a = np.asarray(rob.pose[:2] if start_xy is None else start_xy, float)

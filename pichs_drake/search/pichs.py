@@ -210,7 +210,7 @@ class Pichs:
     def alternatives(self, state: Scene, task: PushTask) -> tuple[list, np.ndarray | None, list | None]:
         """Other ways to make `task`'s push from `state`: the candidates the search would roll out
         for its obstacle and the gap it opens, when `state` has that gap (the task's own intent
-        first), with the far-side samples and the route of their success test; ([], None, None)
+        first when it is among them), with the far-side samples and the route of their success test; ([], None, None)
         when the gap is not one `state` would expand (a replan's repair: search/repair.py)."""
         q = self.goal_wccg(state).query(corridor=False)
         for g, _, _ in self.gaps_to_open(state, q):

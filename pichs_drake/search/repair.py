@@ -4,7 +4,7 @@ pose taken or cut off by a body that moved a centimetre, its obstacle not where 
 replaced by the first of the search's own candidates for that obstacle and gap that succeeds
 (`Pichs.alternatives`). When the pushes still open the corridor, the replan needs no
 search; the execution's next push starts at once instead of after a search in clutter. When they
-does not, the pushes validated before the first that failed (or before the hint ran out) are a
+do not, the pushes validated before the first that failed (or before the hint ran out) are a
 `Prefix`: the search then starts from where they leave the scene as well as from the observed
 state, so a plan that went wrong near its end is not searched again from scratch."""
 from __future__ import annotations
@@ -39,8 +39,8 @@ def repair(planner, root: Scene, hint: list[PushTask], budget: Budget
     of `planner.alternatives` (at most modes_per_obstacle rollouts) that succeeds.
     (SearchResult, rollouts, None) when every push needed succeeds, leaves the vehicle's ends free
     and the corridor opens; else (None, rollouts, the Prefix validated before the failure, or None
-    when not even the first push holds). Pushes along a passage are not repaired (their escape is measured from
-    where the obstacle was planned to be): a hint with one is declined."""
+    when not even the first push holds). Pushes along a passage are not repaired (their escape is
+    measured from where the obstacle was planned to be): a hint with one is declined."""
     t0, s, tasks, sims, chi, opened = time.perf_counter(), root, [], 0, 0.0, False
     if any(t.escape is not None for t in hint):
         return None, 0, None
