@@ -82,9 +82,13 @@ def corridor_clearances(obs: Scene, corridor: list[tuple[float, float]]) -> dict
     """{obstacle: its distance from the corridor's centre line less the vehicle's radius [m]} in
     `obs` (exact footprints): what `obstacle_near` compares with once things may have moved (the
     corridor's own margin is the clearance graph's, a millimetre or so off these)."""
-    line = shapely.LineString(corridor)
+    return dict(_clearances(obs, shapely.LineString(corridor)))
+
+
+def _clearances(obs: Scene, line):
+    """(obstacle, its distance from `line` less the vehicle's radius [m]) for every obstacle of `obs`."""
     R = obs.vehicle.radius
-    return {o.name: float(line.distance(geo.footprint(o))) - R for o in obs.obstacles}
+    return ((o.name, float(line.distance(geo.footprint(o))) - R) for o in obs.obstacles)
 
 
 def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: float, from_W=None,
@@ -102,12 +106,8 @@ def obstacle_near(obs: Scene, corridor: list[tuple[float, float]], clear_m: floa
         line = substring(line, line.project(shapely.Point(from_W)), line.length)
         if line.length <= 1e-6:
             return None
-    R = obs.vehicle.radius
-    for o in obs.obstacles:
-        d = float(line.distance(geo.footprint(o))) - R
-        if d < clear_m and (before is None or d < before.get(o.name, math.inf) - MOVED_NEARER_M):
-            return o.name
-    return None
+    return next((name for name, d in _clearances(obs, line)
+                 if d < clear_m and (before is None or d < before.get(name, math.inf) - MOVED_NEARER_M)), None)
 
 
 def corridor_from(obs: Scene, c_W, lo_m: float, hi_m: float):

@@ -210,8 +210,9 @@ class Pichs:
     def alternatives(self, state: Scene, task: PushTask) -> tuple[list, np.ndarray | None, list | None]:
         """Other ways to make `task`'s push from `state`: the candidates the search would roll out
         for its obstacle and the gap it opens, when `state` has that gap (the task's own intent
-        first when it is among them), with the far-side samples and the route of their success test; ([], None, None)
-        when the gap is not one `state` would expand (a replan's repair: search/repair.py)."""
+        first when it is among them), with the far-side samples and the route of their success
+        test; ([], None, None) when the gap is not one `state` would expand (a replan's repair:
+        search/repair.py)."""
         q = self.goal_wccg(state).query(corridor=False)
         for g, _, _ in self.gaps_to_open(state, q):
             if task.obstacle in g.movable and g.other(task.obstacle) == task.gap[1]:
@@ -275,8 +276,9 @@ class Pichs:
             return done("infeasible", [], root, "no movable obstacle borders a frontier gap or lies in the corridor "
                                                 "the fixed obstacles leave")
         heap = [_Node(cfg.heuristic_weight * (ranked0[0][1] + ranked0[0][2]), next(tie), 0.0, root, [], ranked0)]
-        if prefix is not None and state_key(prefix.state, cfg.pose_res_m, cfg.pose_res_rad) not in seen:
-            seen.add(state_key(prefix.state, cfg.pose_res_m, cfg.pose_res_rad))
+        pkey = None if prefix is None else state_key(prefix.state, cfg.pose_res_m, cfg.pose_res_rad)
+        if pkey is not None and pkey not in seen:
+            seen.add(pkey)
             ranked = self.gaps_to_open(prefix.state, self.goal_wccg(prefix.state).query(corridor=False))
             if ranked:  # the repaired part of the hint: a node of its own, ranked as a child would be
                 pid = next(tie)
