@@ -29,7 +29,7 @@ def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_
     """Roll out the lanes (one per movable obstacle of the expanded gap) until each has a success
     or no candidates left. Each round takes every open lane's next candidate, rollouts_per_round
     at a time (a lone lane takes every slot; no more than `sims_left` in all), read in order; every
-    rollout goes into `trace`. The failure memo: `failed` {local_key(state, obstacle, candidate): trace
+    rollout goes into `trace`. The failure memo: `failed` {local_key(state, obstacle, candidate, route): trace
     index of its failed rollout}, filled here. Returns the simulation calls used and whether
     `over_budget(calls used so far)` stopped it."""
     used = 0
@@ -43,7 +43,7 @@ def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_
                     if r.success:
                         ln.hit = (ln.cands[ln.k - 1], r, i)
                     continue
-                before = failed.get(local_key(node.state, ln.name, ln.cands[ln.k]), None)
+                before = failed.get(local_key(node.state, ln.name, ln.cands[ln.k], route), None)
                 if before is None:
                     break
                 it, _, robots, other, _ = ln.cands[ln.k]
@@ -70,7 +70,7 @@ def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_
                           "obstacle": ln.name, "intent": it.label, "robots": list(robots),
                           "success": r.success, "reason": r.reason, "simulated": r.simulated, "child": None,
                           "spare": spare})
-            key = local_key(node.state, ln.name, c) if r.simulated and not r.success else None
+            key = local_key(node.state, ln.name, c, route) if r.simulated and not r.success else None
             if key is not None:
                 failed.setdefault(key, len(trace) - 1)
             if spare:

@@ -32,9 +32,32 @@ def moved_pose(pose, twist_W, d_m: float) -> tuple[float, float, float]:
 def blocking_footprints(scene: Scene, name: str, movable: bool = True) -> list:
     """The footprints obstacle `name` must not run into when it moves: every other obstacle (only
     the fixed ones when `movable` is False) and the vehicle's start and goal disks (kept free)."""
+    return _blockers(scene, name, movable)[1]
+
+
+def _blockers(scene: Scene, name: str, movable: bool = True) -> tuple[list[str | None], list]:
+    """blocking_footprints with the names of their obstacles (None for the vehicle's disks)."""
     v = scene.vehicle
-    out = [geo.footprint(p) for p in scene.obstacles if p.name != name and (movable or not p.movable)]
-    return out + [shapely.Point(c).buffer(v.radius) for c in (v.start, v.goal)]
+    others = [p for p in scene.obstacles if p.name != name and (movable or not p.movable)]
+    return [p.name for p in others] + [None, None], \
+        [geo.footprint(p) for p in others] + [shapely.Point(c).buffer(v.radius) for c in (v.start, v.goal)]
+
+
+def _slide(scene: Scene, name: str, twist_W, max_m: float, step_m: float):
+    """Obstacle `name` slid rigidly along the twist in step_m steps up to max_m of travel: yields
+    (travel [m], pose, what its footprint (shrunk by SLIDE_EPS_M) touches there: indices into
+    `_blockers`' lists, or None for the room's wall); the first touch is the last item."""
+    o = scene.obstacle(name)
+    tree = shapely.STRtree(_blockers(scene, name)[1])
+    X, Y = scene.workspace.size
+    room = shapely.box(0.0, 0.0, X, Y)
+    for k in range(1, int(round(max_m / step_m)) + 1):
+        pose = moved_pose(o.pose, twist_W, k * step_m)
+        fp = geo.footprint(o, pose).buffer(-SLIDE_EPS_M)
+        hits = None if not room.contains(fp) else tree.query(fp, predicate="intersects")
+        yield k * step_m, pose, hits
+        if hits is None or len(hits):
+            return
 
 
 def walled(scene: Scene, name: str, twist_W, within_m: float = 0.02) -> bool:
@@ -54,19 +77,31 @@ def free_widening(scene: Scene, name: str, twist_W, away_W, max_m: float = 1.0, 
     `away_W`) sliding rigidly along the twist before it touches anything (any obstacle, the wall,
     the vehicle's start or goal disk; footprints shrunk by SLIDE_EPS_M), in step_m steps up to
     max_m of travel: what a push cut short by a neighbour can still widen its gap by."""
-    o = scene.obstacle(name)
-    tree = shapely.STRtree(blocking_footprints(scene, name))
-    X, Y = scene.workspace.size
-    room = shapely.box(0.0, 0.0, X, Y)
+    p0 = np.asarray(scene.obstacle(name).pose[:2])
     a = np.asarray(away_W, float)
     best = 0.0
-    for k in range(1, int(round(max_m / step_m)) + 1):
-        pose = moved_pose(o.pose, twist_W, k * step_m)
-        fp = geo.footprint(o, pose).buffer(-SLIDE_EPS_M)
-        if not room.contains(fp) or len(tree.query(fp, predicate="intersects")):
+    for _, pose, hits in _slide(scene, name, twist_W, max_m, step_m):
+        if hits is None or len(hits):
             break
-        best = max(best, float((np.asarray(pose[:2]) - o.pose[:2]) @ a))
+        best = max(best, float((np.asarray(pose[:2]) - p0) @ a))
     return best
+
+
+def first_blocker(scene: Scene, name: str, twist_W, max_m: float = 1.0, step_m: float = 0.05) -> str | None:
+    """The movable obstacle that obstacle `name`, sliding rigidly along the twist, runs into first
+    within max_m of travel (footprints shrunk by SLIDE_EPS_M; the one nearest its centre when it
+    meets several at once); None when it meets nothing, or the wall, a fixed obstacle or the
+    vehicle's start or goal disk first: what a push of another obstacle could free."""
+    names, _ = _blockers(scene, name)
+    for _, pose, hits in _slide(scene, name, twist_W, max_m, step_m):
+        if hits is None:
+            return None
+        if len(hits):
+            met = [scene.obstacle(names[i]) if names[i] is not None else None for i in hits]
+            if any(m is None or not m.movable for m in met):
+                return None
+            return min(met, key=lambda m: math.dist(m.pose[:2], pose[:2])).name
+    return None
 
 
 def far_side_samples(scene: Scene, far_point, width: float, cell_m: float = 0.1) -> np.ndarray | None:

@@ -42,6 +42,7 @@ from pichs_drake.modes.table import ModeTable
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
+from pichs_drake.search.chain import chain_gaps
 from pichs_drake.search.concurrent import Sweep, push_sweep, stage_plan, waits_clear
 from pichs_drake.search.corridor_gaps import CorridorGap, corridor_gaps
 from pichs_drake.search.cost_to_go import CostToGo
@@ -110,6 +111,9 @@ class SearchConfig:
     # while the last push runs (its time at the transit speed: they travel meanwhile) plus this (< 0: the nearest)
     repair: bool = True  # [-] a replan first rolls out the rest of the plan again from the observed state, and keeps
     # it when it still opens the corridor (false: always search afresh)
+    chain_pushes: bool = True  # [-] when every push of an expanded gap's obstacles failed, push the movable
+    # neighbours their look-ahead runs into off their way (search/chain.py): a child with room to open the gap
+    chain_blockers: int = 2  # [-] ... at most this many neighbours per expansion
     widen: bool = True  # [-] when the queue runs dry, lanes that stopped at their first validated push go on to their
     # next one (best node first), so a first success that leads nowhere does not end the search (false: infeasible)
 
@@ -368,14 +372,24 @@ class Pichs:
                          for name in g.movable]
                 if not expand(pool, node, g, lanes, samples, route):
                     return out_of_budget()
+                if cfg.chain_pushes and not any(ln.hit for ln in lanes):  # every push failed: clear their way
+                    width = node.state.vehicle.width + self.evalsim.cfg.safety_margin_m
+                    away = g.away if isinstance(g, CorridorGap) else None
+                    its = [(n, intents_for_gap(node.state, node.state.obstacle(n), g, self.mode_cfg, away))
+                           for n in g.movable]
+                    for cg in chain_gaps(node.state, g, its, width, samples, cfg.chain_blockers):
+                        b = cg.movable[0]
+                        ln = Lane(b, self._candidates(node.state, b, cg, None, self._idle(node, b)))
+                        if not expand(pool, node, cg, [ln], None, list(cg.route)):
+                            return out_of_budget()
         within = f" within {cfg.max_depth} pushes" if deep else ""
         return done("infeasible", [], root, f"no validated push opens the way{within} (search space exhausted)",
                     ranked0)
 
-    def _local_key(self, state: Scene, name: str, cand) -> tuple | None:
+    def _local_key(self, state: Scene, name: str, cand, route=None) -> tuple | None:
         """What a rollout of candidate `cand` for obstacle `name` depends on near it (the failure
-        memo's key; None when the memo is off): the candidate (intent, mode, robots, goal), and the
-        poses (to 0.1 mm, 0.1 mrad) of the obstacle, of every movable obstacle within
+        memo's key; None when the memo is off): the candidate (intent, mode, robots, goal; the
+        `route` of its success test, a clearing-the-way push's own), and the poses (to 0.1 mm, 0.1 mrad) of the obstacle, of every movable obstacle within
         failure_memo_m of it and of every robot there that does not push."""
         R = self.cfg.failure_memo_m
         if R <= 0:
@@ -391,7 +405,8 @@ class Pichs:
                             <= R + bound[i] + r.radius))
         return (name, other, it.label, tuple(np.round(it.twist_W, 6).tolist()), tuple(robots),
                 tuple(np.round(np.asarray(mode.points_B, float), 5).ravel().tolist()),
-                None if escape is None else repr(escape), near, idle)
+                None if escape is None else repr(escape), None if route is None else tuple(map(tuple, route)),
+                near, idle)
 
     def staged(self, root: Scene, plan: list[PushTask]) -> tuple[list[PushTask], int]:
         """`plan` from `root` with its stages (`concurrent.stage_plan`; with concurrent_pushes off,
