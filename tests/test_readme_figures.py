@@ -60,16 +60,16 @@ def foreign_rooms(name: str) -> list[dict]:
     return rows
 
 
-NOM = "nominal40_pichs_59fc6be.csv"
-DENSE = "dense30_20_29f7019.csv"
-D8 = "density8x8_10_59fc6be.csv"
-MIS = "mismatch40_59fc6be.csv"
-HW = "hardware10_b7d1fd5.csv"
+NOM = "nominal40_pichs_a7c45a6.csv"
+DENSE = "dense30_20_a7c45a6.csv"
+D8 = "density8x8_10_a7c45a6.csv"
+MIS = "mismatch40_a7c45a6.csv"
+HW = "hardware10_a7c45a6.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_2e6c8a3.csv"
 ROLL = "bench_rollout_c571fb6.json"
 AGREE = "agreement_10ms_7470c16.txt"
-FOREIGN = "foreign_rooms_29f7019.json"
+FOREIGN = "foreign_rooms_a7c45a6.json"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
     ("PICHS succeeded on **{} of 40**, median planning", "{:d}", lambda: n_success(NOM)),

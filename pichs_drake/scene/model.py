@@ -123,6 +123,10 @@ class Scene:
         """A copy without the movable obstacles: what no push can change."""
         return dataclasses.replace(self, obstacles=tuple(o for o in self.obstacles if not o.movable))
 
+    def without(self, *names: str) -> "Scene":
+        """A copy without the named obstacles (the look-ahead asking what a push could do with one gone)."""
+        return dataclasses.replace(self, obstacles=tuple(o for o in self.obstacles if o.name not in names))
+
     def with_physics(self, **changes: float) -> "Scene":
         """A copy with the given Physics fields (e.g. mu_ground=0.5) replaced."""
         return dataclasses.replace(self, physics=dataclasses.replace(self.physics, **changes))

@@ -5,7 +5,7 @@ In clutter a box beside a gap often has room to open it in some direction only o
 has gone: pushed straight, it meets that neighbour and the team cannot push the two along (it
 stalls). For the gap's candidates that the look-ahead slides into a movable neighbour first
 (`lookahead.first_blocker`), and that would open the gap with that neighbour gone
-(`opening_distances` in the scene without it), the neighbour becomes a `CorridorGap` of its own:
+(`opening_distances` of `Scene.without` it), the neighbour becomes a `CorridorGap` of its own:
 its route is the path the gap's obstacle would take (its centre, from where it stands to where
 the gap opens), its intents turn about "off that path", and its push succeeds once it is off the
 path by the vehicle's radius plus half the safety margin (the route test of `Pichs.opened_test`:
@@ -15,7 +15,6 @@ child state then holds the same gap, now with room to open it.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -27,11 +26,6 @@ from pichs_drake.search.lookahead import first_blocker, moved_pose, opening_dist
 from pichs_drake.wccg.graph import Bridge
 
 REACH_M = 1.0  # [m] how far along an intent the look-ahead looks for the neighbour in the way
-
-
-def without(scene: Scene, name: str) -> Scene:
-    """A copy of `scene` without obstacle `name`."""
-    return dataclasses.replace(scene, obstacles=tuple(o for o in scene.obstacles if o.name != name))
 
 
 def chain_gaps(state: Scene, gap, intents: list[tuple[str, list]], width: float, samples: np.ndarray | None,
@@ -51,7 +45,7 @@ def chain_gaps(state: Scene, gap, intents: list[tuple[str, list]], width: float,
             b = first_blocker(state, name, twist, REACH_M)
             if b is None or b in gap.bridge.obstacles:
                 continue
-            d = opening_distances(without(state, b), name, gap, [twist], width, samples)[0]
+            d = opening_distances(state.without(b), name, gap, [twist], width, samples)[0]
             if math.isfinite(d):
                 end = moved_pose(o.pose, twist, d)
                 found.append((d, b, (tuple(map(float, o.pose[:2])), (float(end[0]), float(end[1])))))

@@ -15,8 +15,9 @@ movable obstacle's best modes (through the ModeTable unless it is switched off) 
 out by EvalSim in order until one succeeds (the obstacles' next candidates `rollouts_per_round` at a
 time in parallel processes, `evalsim/pool.py`; the first success in order counts, every rollout counts
 as a simulation call): that push is a child with
-chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). States that repeat (poses
-rounded) are pruned. Time and simulation budgets end the search with an honest status.
+chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). When every candidate of the gap
+failed, the movable neighbours their intents run into are pushed off their way instead
+(`chain.py`), each such push a child. States that repeat (poses rounded) are pruned. Time and simulation budgets end the search with an honest status.
 """
 from __future__ import annotations
 
@@ -389,8 +390,9 @@ class Pichs:
     def _local_key(self, state: Scene, name: str, cand, route=None) -> tuple | None:
         """What a rollout of candidate `cand` for obstacle `name` depends on near it (the failure
         memo's key; None when the memo is off): the candidate (intent, mode, robots, goal; the
-        `route` of its success test, a clearing-the-way push's own), and the poses (to 0.1 mm, 0.1 mrad) of the obstacle, of every movable obstacle within
-        failure_memo_m of it and of every robot there that does not push."""
+        `route` of its success test, a clearing push's own), and the poses (to 0.1 mm, 0.1 mrad)
+        of the obstacle, of every movable obstacle within failure_memo_m of it and of every robot
+        there that does not push."""
         R = self.cfg.failure_memo_m
         if R <= 0:
             return None

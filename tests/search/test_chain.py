@@ -34,6 +34,8 @@ def test_the_first_blocker_is_the_movable_obstacle_met_first_and_none_for_what_n
     assert first_blocker(both, "door", (0.0, -0.3, 0.0)) is None  # wall_lo, fixed
     assert first_blocker(both, "door", (0.0, 0.3, 0.0)) is None  # the room's wall
     assert first_blocker(s, "door", (0.3, 0.0, 0.0)) is None  # nothing
+    assert both.without("near").obstacle_names == s.obstacle_names + ["far"]  # what the chain asks
+    assert first_blocker(both.without("near"), "door", (0.3, 0.0, 0.0)) == "far"
 
 
 def test_the_neighbour_behind_a_slot_box_gets_a_gap_off_its_way():
