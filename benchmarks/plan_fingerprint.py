@@ -29,9 +29,10 @@ def _strip(obj):
 
 
 def pichs(*args: str) -> None:
-    subprocess.run([sys.executable, "-c", "import sys; from importlib.metadata import entry_points; "
-                    "ep = [e for e in entry_points(group='console_scripts') if e.name == 'pichs'][0]; "
-                    "sys.exit(ep.load()(sys.argv[1:]))", *args], check=False, cwd=ROOT,
+    # the CLI's main itself: the console script's entry point is the allocator's re-execution
+    # (apps/allocator.py), which takes no arguments
+    subprocess.run([sys.executable, "-c", "import sys; from pichs_drake.apps.cli import main; "
+                    "sys.exit(main(sys.argv[1:]))", *args], check=False, cwd=ROOT,
                    stdout=subprocess.DEVNULL)
 
 
