@@ -129,7 +129,7 @@ class TransitPlanner:
         robots, `others`, still by margin_m); UnreachableError (margin_m's reason) when neither exists."""
         try:
             return self._plan(robot, goal_xy, others, start_xy, self.cfg.margin_m)
-        except UnreachableError:
+        except UnreachableError as at_margin:
             if self.cfg.tight_margin_m >= self.cfg.margin_m:
                 raise
             slack = self.cfg.margin_m - self.cfg.tight_margin_m  # the robots keep margin_m between them
@@ -137,8 +137,7 @@ class TransitPlanner:
                 return self._plan(robot, goal_xy, [(c, rr + slack) for c, rr in others], start_xy,
                                   self.cfg.tight_margin_m)
             except UnreachableError:
-                pass
-            raise
+                raise at_margin from None
 
     def _plan(self, robot: str, goal_xy, others, start_xy, margin_m: float) -> TransitPath:
         """`plan` at one margin [m] around the robot's disk."""

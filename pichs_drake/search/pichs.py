@@ -17,7 +17,8 @@ time in parallel processes, `evalsim/pool.py`; the first success in order counts
 as a simulation call): that push is a child with
 chi' = chi + dT + alpha dJ and priority f = chi' + min_g Cost(g). When every candidate of the gap
 failed, the movable neighbours their intents run into are pushed off their way instead
-(`chain.py`), each such push a child. States that repeat (poses rounded) are pruned. Time and simulation budgets end the search with an honest status.
+(`chain.py`), each such push a child. States that repeat (poses rounded) are pruned. Time and
+simulation budgets end the search with an honest status.
 """
 from __future__ import annotations
 
@@ -175,8 +176,8 @@ class Pichs:
 
     def rank(self, state: Scene, gaps: list[FrontierGap]) -> list[tuple[FrontierGap, float, float]]:
         """Gaps with a movable side, best first, with their C and C_pre."""
-        cfg, W = self.cfg, state.vehicle.width
-        need_W = W + self.evalsim.cfg.safety_margin_m
+        cfg = self.cfg
+        need_W = self.open_width(state)
         ctg = CostToGo(state, cfg.grid_m, cfg.alpha_s_per_J, cfg.vehicle_speed_mps,
                        self.mode_cfg.push_speed_mps) if cfg.presearch else None
         speed = self.evalsim.cfg.transit.speed_mps
@@ -195,6 +196,10 @@ class Pichs:
                 out.append((g, C, C_pre))
         out.sort(key=lambda t: t[1] + t[2])
         return out
+
+    def open_width(self, scene: Scene) -> float:
+        """The width [m] a push must open a gap to (EvalSim's success): W + safety_margin_m."""
+        return scene.vehicle.width + self.evalsim.cfg.safety_margin_m
 
     def goal_width(self, scene: Scene) -> float:
         """The corridor width a plan opens: W + 2 corridor_margin_m, or less when the vehicle's start
@@ -374,11 +379,11 @@ class Pichs:
                 if not expand(pool, node, g, lanes, samples, route):
                     return out_of_budget()
                 if cfg.chain_pushes and not any(ln.hit for ln in lanes):  # every push failed: clear their way
-                    width = node.state.vehicle.width + self.evalsim.cfg.safety_margin_m
                     away = g.away if isinstance(g, CorridorGap) else None
                     its = [(n, intents_for_gap(node.state, node.state.obstacle(n), g, self.mode_cfg, away))
                            for n in g.movable]
-                    for cg in chain_gaps(node.state, g, its, width, samples, cfg.chain_blockers):
+                    for cg in chain_gaps(node.state, g, its, self.open_width(node.state), samples,
+                                         cfg.chain_blockers):
                         b = cg.movable[0]
                         ln = Lane(b, self._candidates(node.state, b, cg, None, self._idle(node, b)))
                         if not expand(pool, node, cg, [ln], None, list(cg.route)):
@@ -417,7 +422,7 @@ class Pichs:
         if not cfg.concurrent_pushes or not plan:
             return plan, 0
         return stage_plan(root, plan, cfg.concurrent_margin_m, cfg.concurrent_joint_m, self.joint_ok,
-                          root.vehicle.width + self.evalsim.cfg.safety_margin_m)
+                          self.open_width(root))
 
     def joint_ok(self, start: Scene, tasks: list[PushTask], tol_m: float = 0.1, tol_rad: float = 0.2) -> bool:
         """Whether one EvalSim rollout of `tasks` together from `start` (`EvalSim.rollout_joint`)
@@ -508,8 +513,7 @@ class Pichs:
         further obstacles; the gap width decides)."""
         tests = []
         if samples is not None and len(samples) and escape is None:
-            width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
-            tests.append(PassageTest(state, samples, width))  # keeps its clearance graph between checks
+            tests.append(PassageTest(state, samples, self.open_width(state)))  # keeps its clearance graph between checks
         if escape is not None:
             tests.append(escape.reached)
         if route is not None:
@@ -572,7 +576,7 @@ class Pichs:
         except PichsError:
             return []
         self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
-        width = state.vehicle.width + self.evalsim.cfg.safety_margin_m
+        width = self.open_width(state)
         dist = opening_distances(state, name, g, [it.twist_W for it, _ in best], width, samples)
         # beyond the passage's end, room for a robot to pass behind the obstacle (and push it aside next)
         behind = max(2 * (r.radius + TRANSIT_MARGIN_M) for r in state.robots) + self.mode_cfg.standoff_m

@@ -51,7 +51,7 @@ def test_the_neighbour_behind_a_slot_box_gets_a_gap_off_its_way():
 
     samples = far_side_samples(s, g.beyond_side, pl.goal_width(s))
     its = [(n, intents_for_gap(s, s.obstacle(n), g, pl.mode_cfg)) for n in g.movable]
-    cgs = chain_gaps(s, g, its, s.vehicle.width + pl.evalsim.cfg.safety_margin_m, samples, 2)
+    cgs = chain_gaps(s, g, its, pl.open_width(s), samples, 2)
     assert [cg.movable for cg in cgs] == [("behind",)]
     (x0, y0), (x1, y1) = cgs[0].route
     assert (x0, y0) == pytest.approx(s.obstacle("plug").pose[:2])
