@@ -9,6 +9,7 @@ import json
 import pickle
 import re
 import shutil
+from pathlib import Path
 
 import pytest
 import yaml
@@ -226,3 +227,16 @@ def test_a_set_written_before_later_settings_is_read_with_their_defaults(tmp_pat
     (d / "execution.yaml").write_text(text.replace("tick_s: 0.05", "", 1))
     with pytest.raises(InputError, match="tick_s: missing"):
         ControllerSet.load(d)
+
+
+def test_the_controller_set_of_860934c_still_loads():
+    """The controller files exactly as written at 860934c (tests/apps/data/controllers_860934c)
+    load: every setting added since is in LATER and takes its default (chain_pushes,
+    chain_blockers, drive_reroutes, drive_stop_m and tight_margin_m were not, and such a set
+    was refused)."""
+    from pichs_drake.apps.controllers import LATER
+
+    cs = ControllerSet.load(Path(__file__).parent / "data" / "controllers_860934c")
+    assert set(cs.defaults) <= set(LATER)
+    shipped = ControllerSet.load()
+    assert cs.search.chain_pushes == shipped.search.chain_pushes  # a default, and the shipped value
