@@ -8,6 +8,7 @@ independent cross-checks.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -99,8 +100,17 @@ def to_shapely(s: Shape2d, quad_segs: int = QUAD_SEGS) -> Polygon:
 
 
 def footprint(o: Obstacle, pose: Sequence[float] | None = None, quad_segs: int = QUAD_SEGS) -> Polygon:
-    """The obstacle's footprint as a shapely polygon (disks approximated by 4*quad_segs sides)."""
+    """The obstacle's footprint as a shapely polygon (disks approximated by 4*quad_segs sides).
+    At its own pose it is remembered (`_footprint_at_pose`): the search asks for the footprints
+    of every obstacle of a state many times (shapely's polygons are immutable, so one is shared)."""
+    if pose is None:
+        return _footprint_at_pose(o, quad_segs)
     return to_shapely(shape2d(o, pose), quad_segs)
+
+
+@functools.lru_cache(maxsize=8192)
+def _footprint_at_pose(o: Obstacle, quad_segs: int) -> Polygon:
+    return to_shapely(shape2d(o), quad_segs)
 
 
 def _segments(core: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
