@@ -80,3 +80,19 @@ def test_overlap_is_found_for_degenerate_cores():
     assert geo.distance(a, thin) < 0
     point_like = np.array([[0.1, 0.0], [0.1, 0.0], [0.1, 0.0]])  # every edge zero: bounding boxes
     assert geo.sat_penetration(a.core_W, point_like) >= 0.0
+
+
+def test_a_remembered_footprint_follows_the_obstacle():
+    """footprint(o) is remembered per obstacle (pose and shape included): a box moved, turned or
+    resized gets its own polygon, with the corners worked out by hand."""
+    b = box("b", (1.0, 2.0, 0.0))
+    first = geo.footprint(b)
+    assert geo.footprint(b) is first  # the same obstacle: the polygon built once
+    corners = np.array(sorted(set(first.exterior.coords)))
+    assert corners == pytest.approx(np.array([(0.6, 1.75), (0.6, 2.25), (1.4, 1.75), (1.4, 2.25)]))
+    moved = geo.footprint(b.with_pose((2.0, 2.0, 0.0)))
+    assert moved.bounds == pytest.approx((1.6, 1.75, 2.4, 2.25))
+    turned = geo.footprint(b.with_pose((1.0, 2.0, math.pi / 2)))
+    assert turned.bounds == pytest.approx((0.75, 1.6, 1.25, 2.4))
+    assert geo.footprint(box("b", (1.0, 2.0, 0.0), size=(0.4, 0.4))).area == pytest.approx(0.16)
+    assert geo.footprint(b, pose=(2.0, 2.0, 0.0)).equals(moved)  # an explicit pose: the same shape
