@@ -104,10 +104,7 @@ def footprint(o: Obstacle, pose: Sequence[float] | None = None, quad_segs: int =
     At its own pose it is remembered (`_footprint_at_pose`): the search asks for the footprints
     of every obstacle of a state many times (shapely's polygons are immutable, so one is shared)."""
     if pose is None:
-        try:
-            return _footprint_at_pose(o, quad_segs)
-        except TypeError:  # an obstacle built with a list or array for a tuple is not hashable
-            pass
+        return _footprint_at_pose(o, quad_segs)
     return to_shapely(shape2d(o, pose), quad_segs)
 
 

@@ -58,6 +58,17 @@ class Obstacle:
     vertices: tuple[tuple[float, float], ...] | None = None  # [m] polygon, body frame, CCW
     radius: float | None = None  # [m] cylinder
 
+    def __post_init__(self):
+        # tuples whatever sequence was given (a list, an array): an obstacle is a value, hashable
+        # like one (geometry.footprint remembers footprints by obstacle)
+        for k in ("pose", "size"):
+            v = getattr(self, k)
+            if v is not None and not isinstance(v, tuple):
+                object.__setattr__(self, k, tuple(v))
+        if self.vertices is not None and not (isinstance(self.vertices, tuple)
+                                              and all(isinstance(q, tuple) for q in self.vertices)):
+            object.__setattr__(self, "vertices", tuple(tuple(q) for q in self.vertices))
+
     def with_pose(self, pose: Iterable[float]) -> "Obstacle":
         """A copy of this obstacle moved to `pose` (x [m], y [m], theta [rad])."""
         x, y, th = (float(v) for v in pose)

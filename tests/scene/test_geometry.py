@@ -96,5 +96,7 @@ def test_a_remembered_footprint_follows_the_obstacle():
     assert turned.bounds == pytest.approx((0.75, 1.6, 1.25, 2.4))
     assert geo.footprint(box("b", (1.0, 2.0, 0.0), size=(0.4, 0.4))).area == pytest.approx(0.16)
     assert geo.footprint(b, pose=(2.0, 2.0, 0.0)).equals(moved)  # an explicit pose: the same shape
-    listed = Obstacle(name="l", shape="box", pose=[1.0, 2.0, 0.0], size=[0.8, 0.5])  # not hashable
-    assert geo.footprint(listed).equals(first)
+    listed = Obstacle(name="b", shape="box", pose=[1.0, 2.0, 0.0], size=np.array([0.8, 0.5]))
+    assert listed == b and geo.footprint(listed) is first  # lists and arrays are held as tuples
+    poly = Obstacle(name="p", shape="polygon", pose=(0.0, 0.0, 0.0), vertices=[[0, 0], [1, 0], [0, 1]])
+    assert poly.vertices == ((0, 0), (1, 0), (0, 1)) and geo.footprint(poly).area == pytest.approx(0.5)
