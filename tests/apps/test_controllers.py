@@ -231,12 +231,20 @@ def test_a_set_written_before_later_settings_is_read_with_their_defaults(tmp_pat
 
 def test_the_controller_set_of_860934c_still_loads():
     """The controller files exactly as written at 860934c (tests/apps/data/controllers_860934c)
-    load: every setting added since is in LATER and takes its default (chain_pushes,
-    chain_blockers, drive_reroutes, drive_stop_m and tight_margin_m were not, and such a set
-    was refused)."""
-    from pichs_drake.apps.controllers import LATER
+    load, and the settings that took their defaults are exactly those the files lack (read from
+    the YAML itself): chain_pushes, chain_blockers, drive_reroutes, drive_stop_m and tight_margin_m
+    were once missing from LATER, and such a set was refused."""
+    from pichs_drake.apps.controllers import parameters
 
-    cs = ControllerSet.load(Path(__file__).parent / "data" / "controllers_860934c")
-    assert set(cs.defaults) <= set(LATER)
-    shipped = ControllerSet.load()
-    assert cs.search.chain_pushes == shipped.search.chain_pushes  # a default, and the shipped value
+    d = Path(__file__).parent / "data" / "controllers_860934c"
+    cs = ControllerSet.load(d)
+    absent = set()
+    for q, (f, section, k, _) in parameters().items():
+        data = yaml.safe_load((d / f).read_text()) or {}
+        if k not in (data if section is None else data.get(section) or {}):
+            absent.add(q)
+    assert {"search.chain_pushes", "execution.drive_stop_m", "transit.tight_margin_m"} <= absent
+    assert set(cs.defaults) == absent
+    for q in absent:
+        f, s, k, schema = parameters()[q]
+        assert cs.value(q) == getattr(schema(), k)
