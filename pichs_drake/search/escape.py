@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import shapely
-from shapely import affinity
 
 from pichs_drake.scene import geometry as geo
 from pichs_drake.scene.model import Scene
@@ -70,13 +70,20 @@ class PassageGeometry:
         for g in (self.room, self.fixed, self.block):
             shapely.prepare(g)
         self.fp = geo.footprint(self.o).buffer(-SLIDE_EPS_M)
+        self._xy = shapely.get_coordinates(self.fp)  # every vertex (a hull of translates needs only these)
 
     def _at(self, offset: np.ndarray):
-        return affinity.translate(self.fp, float(offset[0]), float(offset[1]))
+        """The footprint translated by `offset` (each coordinate plus the offset, as a translation
+        by shapely.affinity gives it)."""
+        off = np.asarray(offset, float)
+        return shapely.transform(self.fp, lambda c: c + off)
 
     def _swept_free(self, offset: np.ndarray, shift: np.ndarray) -> bool:
-        """Whether the obstacle moved by `offset` can translate by `shift` clear of the fixed obstacles and in the room."""
-        swept = shapely.convex_hull(shapely.union(self._at(offset), self._at(offset + shift)))
+        """Whether the obstacle moved by `offset` can translate by `shift` clear of the fixed obstacles
+        and in the room. The swept region is the convex hull of the two footprints, i.e. of their
+        vertices (the hull of a union of polygons is the hull of their vertices)."""
+        a, b = np.asarray(offset, float), np.asarray(offset + shift, float)
+        swept = shapely.convex_hull(shapely.multipoints(np.vstack([self._xy + a, self._xy + b])))
         return bool(self.room.contains(swept) and not self.fixed.intersects(swept))
 
     def slide_room(self, offset: np.ndarray, n: np.ndarray, limit_m: float) -> float:
@@ -109,6 +116,13 @@ class PassageGeometry:
         return bool(self.room.contains(fp) and not self.block.intersects(fp))
 
 
+@lru_cache(maxsize=64)
+def passage_geometry(scene: Scene, name: str) -> PassageGeometry:
+    """The PassageGeometry of `name` in `scene`, built once per state and obstacle (the search asks
+    for the escapes of every translation intent of an obstacle from one state)."""
+    return PassageGeometry(scene, name)
+
+
 def escape_distance(scene: Scene, name: str, direction, clear_m: float, max_m: float, beyond_m: float = 0.0
                     ) -> float:
     """How far [m] obstacle `name` must travel along the unit `direction` (a translation) to be out
@@ -126,7 +140,7 @@ def escape_distance(scene: Scene, name: str, direction, clear_m: float, max_m: f
     escape)."""
     u = np.asarray(direction, float)
     u = u / np.linalg.norm(u)
-    pg = PassageGeometry(scene, name)
+    pg = passage_geometry(scene, name)
 
     def in_passage(d: float) -> bool:
         return pg.fits_fixed(d * u) and not pg.sideways_free(d * u, u, clear_m)

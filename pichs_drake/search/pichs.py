@@ -31,15 +31,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import shapely
 
-from pichs_drake.errors import PichsError
+from pichs_drake.errors import InfeasibleModeError, PichsError
 from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.evalsim.rollout import EvalResult, EvalSim, JointPush
 from pichs_drake.evalsim.rules import EvalSimConfig
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
-from pichs_drake.modes.intents import best_modes_for_gap, intents_for_gap, opening_direction
+from pichs_drake.modes.intents import intents_for_gap, opening_direction
 from pichs_drake.modes.report import mode_robots
-from pichs_drake.modes.solve import ModeConfig
+from pichs_drake.modes.solve import ModeConfig, solve_mode
 from pichs_drake.modes.table import ModeTable
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
@@ -551,6 +551,34 @@ class Pichs:
                     return chosen
         return mode_robots(state, o, mode, self.mode_cfg.standoff_m)
 
+    def _modes_in_order(self, state: Scene, o, intents: list, keys: list) -> dict:
+        """{intent index: Mode} for enough of `intents` to take the first `modes_per_obstacle` by
+        _candidates' order (modes that balance the friction first, then the intents' kinematic
+        `keys`, then J_MF): the intents are solved a group of equal keys at a time, in key order,
+        until that many balance; a later group could only come after them. The same candidates
+        as solving every intent, with fewer mode solves (intents without a mode are left out)."""
+        out, balanced = {}, 0
+        misses = self.table.misses if self.table is not None else 0
+        rank = sorted(range(len(intents)), key=lambda i: keys[i])
+        k = 0
+        while k < len(rank) and balanced < self.cfg.modes_per_obstacle:
+            group = [i for i in rank[k:] if keys[i] == keys[rank[k]]]
+            k += len(group)
+            for i in group:
+                v_B = np.array(intents[i].twist_B)
+                try:
+                    mode = self.table.get_or_solve(state, o, v_B, self.mode_cfg) if self.table is not None else \
+                        solve_mode(state, o, v_B, self.mode_cfg)
+                    out[i] = mode
+                    balanced += mode.feasible
+                except InfeasibleModeError:
+                    pass
+                finally:
+                    self._mode_solves += 1 if self.table is None else 0
+        if self.table is not None:
+            self._mode_solves += self.table.misses - misses
+        return out
+
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
                     prefer: tuple = ((), 0.0, None)):
         """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: modes for every
@@ -568,31 +596,28 @@ class Pichs:
         o = state.obstacle(name)
         other = g.other(name)
         away = g.away if isinstance(g, CorridorGap) else None
-        misses = self.table.misses if self.table is not None else 0
-        n_int = len(intents_for_gap(state, o, g, self.mode_cfg, away))
         try:
-            best = best_modes_for_gap(state, o, g, replace(self.mode_cfg, keep_best=n_int), table=self.table,
-                                      away=away)
+            intents = intents_for_gap(state, o, g, self.mode_cfg, away)
         except PichsError:
             return []
-        self._mode_solves += (self.table.misses - misses) if self.table is not None else n_int
         width = self.open_width(state)
-        dist = opening_distances(state, name, g, [it.twist_W for it, _ in best], width, samples)
+        twists = [it.twist_W for it in intents]
+        dist = opening_distances(state, name, g, twists, width, samples)
         # beyond the passage's end, room for a robot to pass behind the obstacle (and push it aside next)
         behind = max(2 * (r.radius + TRANSIT_MARGIN_M) for r in state.robots) + self.mode_cfg.standoff_m
-        escapes = [escape_for(state, name, it.twist_W, width, self.cfg.escape_step_m, self.cfg.escape_reach_m, behind)
-                   for it, _ in best]
+        escapes = [escape_for(state, name, t, width, self.cfg.escape_step_m, self.cfg.escape_reach_m, behind)
+                   for t in twists]
         dist = [e.distance_m if e is not None else d for d, e in zip(dist, escapes)]
-        stuck = [walled(state, name, it.twist_W) for it, _ in best]
+        stuck = [walled(state, name, t) for t in twists]
         a_W = opening_direction(g, name) if away is None else np.asarray(away, float)
         step = self.evalsim.cfg.partial_widening_m  # what a push cut short must widen to count
-        room = [0.0 if math.isfinite(d) else round(free_widening(state, name, it.twist_W, a_W) / step)
-                for d, (it, _) in zip(dist, best)]
-        order = sorted(range(len(best)), key=lambda i: (not best[i][1].feasible, dist[i], stuck[i], -room[i],
-                                                        best[i][1].J_MF))
+        room = [0.0 if math.isfinite(d) else round(free_widening(state, name, t, a_W) / step)
+                for d, t in zip(dist, twists)]
+        modes = self._modes_in_order(state, o, intents, [(d, s, -r) for d, s, r in zip(dist, stuck, room)])
+        order = sorted(modes, key=lambda i: (not modes[i].feasible, dist[i], stuck[i], -room[i], modes[i].J_MF, i))
         out = []
         for i in order[:self.cfg.modes_per_obstacle]:
-            it, mode = best[i]
+            it, mode = intents[i], modes[i]
             if len(mode.contacts) > len(state.robots):
                 continue
             out.append((it, mode, self._mode_robots(state, o, mode, prefer), other, escapes[i]))

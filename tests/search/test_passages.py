@@ -125,3 +125,31 @@ def test_a_box_goes_down_a_long_corridor_in_several_pushes():
     assert along[0].escape.distance_m == pytest.approx(2.0)
     assert r.state.obstacle("box").pose[0] - 0.3 > 7.0  # out of the corridor
     assert raster_ref.connected(r.state, s.vehicle.width)
+
+
+def test_the_swept_region_is_the_hull_of_both_footprints():
+    """PassageGeometry's sweep test (the hull of the two footprints' vertices) against the hull of
+    their union, and its translated footprint against shapely.affinity's, on a box, a cylinder and an
+    L-shaped (non-convex) polygon, at random offsets and shifts beside fixed obstacles."""
+    import shapely
+    from shapely import affinity
+
+    from pichs_drake.search.escape import PassageGeometry
+
+    s = load_scene(TEST_SCENES / "jammed_slot.yaml")
+    shapes = [dict(shape="box", size=(0.5, 0.3)), dict(shape="cylinder", radius=0.2),
+              dict(shape="polygon", vertices=((0, 0), (0.6, 0), (0.6, 0.2), (0.2, 0.2), (0.2, 0.5), (0, 0.5)))]
+    rng = np.random.default_rng(3)
+    checked = {True: 0, False: 0}
+    for kw in shapes:
+        o = Obstacle("probe", kw.pop("shape"), (3.0, 2.0, 0.4), mass=10.0, **kw)
+        pg = PassageGeometry(dataclasses.replace(s, obstacles=s.obstacles + (o,)), "probe")
+        for _ in range(150):
+            off, shift = rng.uniform(-1.5, 1.5, 2), rng.uniform(-1.0, 1.0, 2)
+            a = affinity.translate(pg.fp, *off)
+            assert shapely.equals_exact(pg._at(off), a, 0.0)
+            ref = shapely.convex_hull(shapely.union(a, affinity.translate(pg.fp, *(off + shift))))
+            want = bool(pg.room.contains(ref) and not pg.fixed.intersects(ref))
+            assert pg._swept_free(off, shift) == want
+            checked[want] += 1
+    assert min(checked.values()) > 20  # both answers occur

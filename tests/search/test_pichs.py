@@ -537,3 +537,32 @@ def test_a_replan_keeps_the_rest_of_the_plan_when_it_still_opens_the_corridor():
         assert got.status == "success" and got.expansions == 0 and "validated again" in got.reason
     finally:
         svc.close()
+
+
+@pytest.mark.parametrize("suite,seed", [("nominal", 0), ("nominal", 3), ("dense30", 1), ("dense30", 4)])
+def test_candidates_solve_only_the_modes_their_order_needs(suite, seed):
+    """_candidates solves the intents' modes a group of equal kinematic keys at a time and stops once
+    modes_per_obstacle of them balance: the same candidates, in the same order, as solving every
+    intent's mode and sorting them all (the reference: modes_per_obstacle above the intent count),
+    with fewer solves. Every frontier gap's movable obstacle of the start, no ModeTable (exact)."""
+    from pichs_drake.apps.generate import generate
+    from pichs_drake.search.lookahead import far_side_samples
+    from pichs_drake.wccg import WCCG
+
+    s = generate(suite, seed)
+    lazy = Pichs(s, SearchConfig(mode_table=False))
+    full = Pichs(s, SearchConfig(mode_table=False, modes_per_obstacle=99))
+    k = lazy.cfg.modes_per_obstacle
+    compared = fewer = 0
+    for g in WCCG(s, lazy.goal_width(s)).query(corridor=False).frontier_gaps[:4]:
+        samples = far_side_samples(s, g.beyond_side, lazy.goal_width(s))
+        for name in g.movable:
+            lazy._mode_solves = full._mode_solves = 0
+            got = lazy._candidates(s, name, g, samples)
+            ref = [c for c in full._candidates(s, name, g, samples)][:k]
+            ref = [c for c in ref if len(c[1].contacts) <= len(s.robots)]
+            assert [(c[0].label, c[1].contacts, c[2]) for c in got] == [(c[0].label, c[1].contacts, c[2]) for c in ref]
+            assert lazy._mode_solves <= full._mode_solves
+            compared += 1
+            fewer += lazy._mode_solves < full._mode_solves
+    assert compared >= 2 and fewer >= 1
