@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pichs_drake.apps.generate import generate
+from pichs_drake.apps.provenance import code_commit
 from pichs_drake.errors import InputError
 from pichs_drake.execution import reasons as rs
 from pichs_drake.files import atomic_write
@@ -26,7 +27,8 @@ SUITE_NAMES = ("nominal", "dense30", "density8x8", "robots", "mismatch", "hardwa
 COLUMNS = ("scene", "method", "success", "status", "planning_time_s", "execution_time_s", "sim_calls", "pushes",
            "expansions", "visited", "replans", "obstacles", "robots", "mismatch", "vehicle_reached_goal",
            "clearing_time_s", "controllers", "controllers_hash", "replan_time_s", "wall_time_s", "failure",
-           "failure_reason", "plan_cost", "time_limit_s", "max_sim_calls", "rollouts_per_round", "rollout_workers")
+           "failure_reason", "plan_cost", "time_limit_s", "max_sim_calls", "rollouts_per_round", "rollout_workers",
+           "commit")  # the commit the job ran at (apps.provenance.code_commit)
 # The causes of a run that is not a success (the `failure` column; "" for a success):
 #   planning_budget  the search ran out of time or simulation calls (budget_exhausted)
 #   no_candidate     no validated push opens the way: infeasible, the search space exhausted
@@ -145,7 +147,7 @@ def run_job(job: Job) -> dict:
                      **METHODS[job.method])
     row = {"scene": scene.name, "method": job.method, "obstacles": len(scene.obstacles),
            "robots": len(scene.robots), "mismatch": job.mismatch, "controllers": cs.path,
-           "controllers_hash": cs.digest, **search_rules(opt.search())}
+           "controllers_hash": cs.digest, **search_rules(opt.search()), "commit": code_commit()}
     try:
         rep = run_plan(scene, opt)
     except Exception as e:  # a crash is a failed trial, recorded, not a lost sweep

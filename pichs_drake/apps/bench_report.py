@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from pichs_drake.apps.bench import FAILURES, failure_class
+from pichs_drake.apps.provenance import library_versions
 
 OTHER_LISTED = 20  # the reasons of at most this many runs classed `other` are listed under the table
 BOOTSTRAP_RESAMPLES = 2000  # [-] resamples of a bootstrap interval
@@ -184,10 +185,28 @@ def rules_md(rows: list[dict]) -> str:
         f". Otherwise {success}.\n"
 
 
+def code_md(rows: list[dict]) -> str:
+    """The code behind the rows: the commit every run recorded (or each commit with its runs, when
+    a resumed sweep's rows come from several, or "not recorded" for an older journal's), and the
+    libraries of the process writing the table."""
+    counts: dict[str, int] = {}
+    for r in rows:
+        c = str(r.get("commit") or "not recorded")
+        counts[c] = counts.get(c, 0) + 1
+    libs = ", ".join(f"{k} {v}" for k, v in library_versions().items())
+    if len(counts) == 1:
+        (c, n), = counts.items()
+        ran = f"commit {c} (all {n} runs)"
+    else:
+        ran = "commits DIFFER between runs: " + ", ".join(f"{c} ({n} run{'s' * (n != 1)})" for c, n in counts.items())
+    return f"**Code:** {ran}; libraries of the process that wrote this table: {libs}.\n"
+
+
 def table_md(rows: list[dict], title: str, with_paper: bool = True) -> str:
-    """Markdown: the rules, Table I (one row per method, ours, the paper's beside it when it reports
-    one), the medians with bootstrap intervals, the paired comparison, the failures by cause."""
-    out = [f"### {title}", "", rules_md(rows),
+    """Markdown: the rules, the code (commit, libraries), Table I (one row per method, ours, the
+    paper's beside it when it reports one), the medians with bootstrap intervals, the paired
+    comparison, the failures by cause."""
+    out = [f"### {title}", "", rules_md(rows), code_md(rows),
            "| method | success (95 % CI) | planning s (median) | execution s (median, successes) | "
            "sim calls (median) | pushes (median, successes) | n |",
            "|---|---|---|---|---|---|---|"]

@@ -40,6 +40,25 @@ def test_table_has_the_papers_row():
     assert "| pichs | 50.0 % (9-91) | 2.00 | 20.0 | 7 | 2 | 2 |" in t and "*92.5 %*" in t
 
 
+def test_table_records_the_commit_its_runs_ran_at():
+    """Every run's row carries the commit of the code it ran (that of this checkout, as git itself
+    names it); table.md names it, and says so when a resumed sweep's rows come from two commits."""
+    import subprocess
+
+    from pichs_drake.apps.provenance import PACKAGE_DIR, code_commit, library_versions
+
+    head = subprocess.run(["git", "-C", str(PACKAGE_DIR.parent), "log", "-1", "--format=%h", "--abbrev=7"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert code_commit().split("+")[0] == head and code_commit() in (head, head + "+changes")
+    row = bench.run_job(bench.jobs_for("hardware", 1, 0, ["rec-namo"], 5.0)[0])
+    assert row["commit"] == code_commit()
+    one = dict(method="pichs", success=True, planning_time_s=1.0, execution_time_s=2.0, sim_calls=1, pushes=1)
+    t = table_md([dict(one, commit="aaaaaaa"), dict(one, commit="aaaaaaa")], "x")
+    assert "**Code:** commit aaaaaaa (all 2 runs)" in t and f"numpy {library_versions()['numpy']}" in t
+    t = table_md([dict(one, commit="aaaaaaa"), dict(one, commit="bbbbbbb"), dict(one)], "x")
+    assert "commits DIFFER between runs: aaaaaaa (1 run), bbbbbbb (1 run), not recorded (1 run)" in t
+
+
 def test_dask_local_cluster_gives_the_local_rows(tmp_path):
     """The same two rec-namo jobs (no simulation in planning, so fast) in this process and on a
     two-worker LocalCluster on loopback: the same rows, in job order."""
