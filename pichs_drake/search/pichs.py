@@ -613,7 +613,10 @@ class Pichs:
         step = self.evalsim.cfg.partial_widening_m  # what a push cut short must widen to count
         room = [0.0 if math.isfinite(d) else round(free_widening(state, name, t, a_W) / step)
                 for d, t in zip(dist, twists)]
-        modes = self._modes_in_order(state, o, intents, [(d, s, -r) for d, s, r in zip(dist, stuck, room)])
+        try:
+            modes = self._modes_in_order(state, o, intents, [(d, s, -r) for d, s, r in zip(dist, stuck, room)])
+        except PichsError:  # anything but an intent without a mode (InfeasibleModeError): no candidates
+            return []
         order = sorted(modes, key=lambda i: (not modes[i].feasible, dist[i], stuck[i], -room[i], modes[i].J_MF, i))
         out = []
         for i in order[:self.cfg.modes_per_obstacle]:
