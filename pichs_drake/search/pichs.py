@@ -581,8 +581,9 @@ class Pichs:
 
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
                     prefer: tuple = ((), 0.0, None)):
-        """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: modes for every
-        intent (modes/; a corridor gap's intents turn about its `away` direction), ordered: modes
+        """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: the intents
+        (modes/; a corridor gap's intents turn about its `away` direction) with the modes their order
+        needs (`_modes_in_order`), ordered: modes
         that balance the friction first, then by the kinematic look-ahead (shortest travel that
         opens the gap at W + margin; for an obstacle boxed in by fixed geometry, a translation
         along the passage takes its escape distance instead, with that `Escape` as its goal), then
