@@ -60,16 +60,16 @@ def foreign_rooms(name: str) -> list[dict]:
     return rows
 
 
-NOM = "nominal40_pichs_a7c45a6.csv"
-DENSE = "dense30_20_a7c45a6.csv"
-D8 = "density8x8_10_a7c45a6.csv"
-MIS = "mismatch40_a7c45a6.csv"
-HW = "hardware10_a7c45a6.csv"
+NOM = "nominal40_pichs_6374ffe.csv"
+DENSE = "dense30_20_6374ffe.csv"
+D8 = "density8x8_10_6374ffe.csv"
+MIS = "mismatch40_6374ffe.csv"
+HW = "hardware10_6374ffe.csv"
 ROB = "robots10_51d4084.csv"
 TAB = "nominal40_all_methods_fed4527.csv"
 ROLL = "bench_rollout_c571fb6.json"
 AGREE = "agreement_10ms_7470c16.txt"
-FOREIGN = "foreign_rooms_a7c45a6.json"
+FOREIGN = "foreign_rooms_6374ffe.json"
 # (phrase with {} for the figure, printed format, the figure)
 CLAIMS = [
     ("PICHS succeeded on **{} of 40**, median planning", "{:d}", lambda: n_success(NOM)),
