@@ -30,7 +30,11 @@ def _git(*args: str) -> str | None:
 @lru_cache(maxsize=1)
 def code_commit() -> str:
     """The short commit of the checkout the package is imported from, with "+changes" when its code
-    (pichs_drake/, controllers/) differs from that commit; UNKNOWN when there is no checkout."""
+    (pichs_drake/, controllers/) differs from that commit; UNKNOWN when the package is not the top of
+    a checkout (an installed copy, say in a venv that lies inside some other checkout)."""
+    top = _git("rev-parse", "--show-toplevel")
+    if not top or Path(top).resolve() != PACKAGE_DIR.parent:
+        return UNKNOWN
     sha = _git("rev-parse", "--short=7", "HEAD")
     if not sha:
         return UNKNOWN

@@ -556,7 +556,8 @@ class Pichs:
         _candidates' order (modes that balance the friction first, then the intents' kinematic
         `keys`, then J_MF): the intents are solved a group of equal keys at a time, in key order,
         until that many balance; a later group could only come after them. The same candidates
-        as solving every intent, with fewer mode solves (intents without a mode are left out)."""
+        as solving every intent, with fewer mode solves (intents without a mode are left out);
+        with a ModeTable, the entries it is not given can change a later hit (and so a plan)."""
         out, balanced = {}, 0
         misses = self.table.misses if self.table is not None else 0
         rank = sorted(range(len(intents)), key=lambda i: keys[i])

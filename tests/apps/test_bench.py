@@ -59,6 +59,22 @@ def test_table_records_the_commit_its_runs_ran_at():
     assert "commits DIFFER between runs: aaaaaaa (1 run), bbbbbbb (1 run), not recorded (1 run)" in t
 
 
+def test_an_installed_copy_inside_another_checkout_names_no_commit(monkeypatch, tmp_path):
+    """A package that is not the top of its checkout (an installed copy in a venv that happens to lie
+    inside some repository) must not take that repository's commit for its own."""
+    from pichs_drake.apps import provenance
+
+    fake = provenance.PACKAGE_DIR.parent / "docs" / "pichs_drake"  # inside this checkout, not its top
+    monkeypatch.setattr(provenance, "PACKAGE_DIR", fake)
+    provenance.code_commit.cache_clear()
+    try:
+        assert provenance.code_commit() == provenance.UNKNOWN
+    finally:
+        monkeypatch.undo()
+        provenance.code_commit.cache_clear()
+    assert provenance.code_commit() != provenance.UNKNOWN  # this checkout's own package
+
+
 def test_dask_local_cluster_gives_the_local_rows(tmp_path):
     """The same two rec-namo jobs (no simulation in planning, so fast) in this process and on a
     two-worker LocalCluster on loopback: the same rows, in job order."""
