@@ -67,12 +67,39 @@ def best_modes_for_gap(scene: Scene, obstacle: Obstacle, gap, cfg: ModeConfig | 
     cfg = cfg or ModeConfig()
     found = []
     for it in intents_for_gap(scene, obstacle, gap, cfg, away):
-        v_B = np.array(it.twist_B)
-        try:
-            mode = table.get_or_solve(scene, obstacle, v_B, cfg, team=team) if table is not None else \
-                solve_mode(scene, obstacle, v_B, cfg, team=team)
-        except InfeasibleModeError:
-            continue
-        found.append((it, mode))
+        mode = mode_for(scene, obstacle, it, cfg, table, team)
+        if mode is not None:
+            found.append((it, mode))
     found.sort(key=lambda im: im[1].J_MF)
     return found[:cfg.keep_best]
+
+
+def mode_for(scene: Scene, obstacle: Obstacle, it: Intent, cfg: ModeConfig, table=None,
+             team: Sequence[str] | None = None) -> Mode | None:
+    """The mode of one intent (through `table` when given), or None when it has none."""
+    v_B = np.array(it.twist_B)
+    try:
+        return table.get_or_solve(scene, obstacle, v_B, cfg, team=team) if table is not None else \
+            solve_mode(scene, obstacle, v_B, cfg, team=team)
+    except InfeasibleModeError:
+        return None
+
+
+def modes_in_key_order(scene: Scene, obstacle: Obstacle, intents: list[Intent], keys: list, need: int,
+                       cfg: ModeConfig, table=None) -> tuple[dict[int, Mode], int]:
+    """({intent index: Mode}, intents tried) for enough of `intents` to take the first `need` by the order (modes that
+    balance the friction first, then `keys`, then J_MF): solved a group of equal keys at a time, in
+    key order, until `need` of them balance; a later group could only come after them. The same
+    first `need` as solving every intent, with fewer solves (intents without a mode are left out);
+    with a ModeTable, the entries it is not given can change a later hit (and so a plan)."""
+    out: dict[int, Mode] = {}
+    rank = sorted(range(len(intents)), key=lambda i: keys[i])
+    k = 0  # intents tried (the first k of rank)
+    while k < len(rank) and sum(m.feasible for m in out.values()) < need:
+        group = [i for i in rank[k:] if keys[i] == keys[rank[k]]]
+        k += len(group)
+        for i in group:
+            mode = mode_for(scene, obstacle, intents[i], cfg, table)
+            if mode is not None:
+                out[i] = mode
+    return out, k

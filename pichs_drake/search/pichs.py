@@ -31,15 +31,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import shapely
 
-from pichs_drake.errors import InfeasibleModeError, PichsError
+from pichs_drake.errors import PichsError
 from pichs_drake.evalsim.pool import RolloutPool, available_cores
 from pichs_drake.evalsim.rollout import EvalResult, EvalSim, JointPush
 from pichs_drake.evalsim.rules import EvalSimConfig
 from pichs_drake.modes import contacts as ct
 from pichs_drake.modes.contacts import TRANSIT_MARGIN_M
-from pichs_drake.modes.intents import intents_for_gap, opening_direction
+from pichs_drake.modes.intents import intents_for_gap, modes_in_key_order, opening_direction
 from pichs_drake.modes.report import mode_robots
-from pichs_drake.modes.solve import ModeConfig, solve_mode
+from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.table import ModeTable
 from pichs_drake.scene import batch as gb
 from pichs_drake.scene import geometry as geo
@@ -551,40 +551,11 @@ class Pichs:
                     return chosen
         return mode_robots(state, o, mode, self.mode_cfg.standoff_m)
 
-    def _modes_in_order(self, state: Scene, o, intents: list, keys: list) -> dict:
-        """{intent index: Mode} for enough of `intents` to take the first `modes_per_obstacle` by
-        _candidates' order (modes that balance the friction first, then the intents' kinematic
-        `keys`, then J_MF): the intents are solved a group of equal keys at a time, in key order,
-        until that many balance; a later group could only come after them. The same candidates
-        as solving every intent, with fewer mode solves (intents without a mode are left out);
-        with a ModeTable, the entries it is not given can change a later hit (and so a plan)."""
-        out, balanced = {}, 0
-        misses = self.table.misses if self.table is not None else 0
-        rank = sorted(range(len(intents)), key=lambda i: keys[i])
-        k = 0
-        while k < len(rank) and balanced < self.cfg.modes_per_obstacle:
-            group = [i for i in rank[k:] if keys[i] == keys[rank[k]]]
-            k += len(group)
-            for i in group:
-                v_B = np.array(intents[i].twist_B)
-                try:
-                    mode = self.table.get_or_solve(state, o, v_B, self.mode_cfg) if self.table is not None else \
-                        solve_mode(state, o, v_B, self.mode_cfg)
-                    out[i] = mode
-                    balanced += mode.feasible
-                except InfeasibleModeError:
-                    pass
-                finally:
-                    self._mode_solves += 1 if self.table is None else 0
-        if self.table is not None:
-            self._mode_solves += self.table.misses - misses
-        return out
-
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
                     prefer: tuple = ((), 0.0, None)):
         """(intent, mode, robots, other side, escape) for pushing `name` to open `g`: the intents
         (modes/; a corridor gap's intents turn about its `away` direction) with the modes their order
-        needs (`_modes_in_order`), ordered: modes
+        needs (`modes.intents.modes_in_key_order`), ordered: modes
         that balance the friction first, then by the kinematic look-ahead (shortest travel that
         opens the gap at W + margin; for an obstacle boxed in by fixed geometry, a translation
         along the passage takes its escape distance instead, with that `Escape` as its goal), then
@@ -615,10 +586,13 @@ class Pichs:
         step = self.evalsim.cfg.partial_widening_m  # what a push cut short must widen to count
         room = [0.0 if math.isfinite(d) else round(free_widening(state, name, t, a_W) / step)
                 for d, t in zip(dist, twists)]
+        misses = self.table.misses if self.table is not None else 0
         try:
-            modes = self._modes_in_order(state, o, intents, [(d, s, -r) for d, s, r in zip(dist, stuck, room)])
+            modes, tried = modes_in_key_order(state, o, intents, [(d, s, -r) for d, s, r in zip(dist, stuck, room)],
+                                       self.cfg.modes_per_obstacle, self.mode_cfg, self.table)
         except PichsError:  # anything but an intent without a mode (InfeasibleModeError): no candidates
             return []
+        self._mode_solves += (self.table.misses - misses) if self.table is not None else tried  # fresh solves
         order = sorted(modes, key=lambda i: (not modes[i].feasible, dist[i], stuck[i], -room[i], modes[i].J_MF, i))
         out = []
         for i in order[:self.cfg.modes_per_obstacle]:
