@@ -1,16 +1,19 @@
 """Fingerprint of the planner's behaviour, for "no behaviour change" checks across refactors.
 
-    python benchmarks/plan_fingerprint.py -o fingerprint.json [--seeds 0 1 2] [--execute]
+    python benchmarks/plan_fingerprint.py -o fingerprint.json [--seeds 0 1 2] [--execute] [--hash-seed N]
 
 Runs `pichs plan SCENE --no-execute --json` (the command-line contract, so the script works on any
 commit) on models/scenarios/nominal.yaml and on generated nominal scenes, and writes every field of
 the reports except wall-clock timings. Two commits behave the same when their files are equal
-(`diff` them; poses are printed with full float precision).
+(`diff` them; poses are printed with full float precision). `--hash-seed N` runs the commands with
+PYTHONHASHSEED=N: two files of one commit with different hash seeds must be equal too, else the
+planner depends on the iteration order of a set of strings (which Python randomises per process).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -28,12 +31,15 @@ def _strip(obj):
     return obj
 
 
+ENV = dict(os.environ)
+
+
 def pichs(*args: str) -> None:
     # the CLI's main itself: the console script's entry point is the allocator's re-execution
     # (apps/allocator.py), which takes no arguments
     subprocess.run([sys.executable, "-c", "import sys; from pichs_drake.apps.cli import main; "
                     "sys.exit(main(sys.argv[1:]))", *args], check=False, cwd=ROOT,
-                   stdout=subprocess.DEVNULL)
+                   stdout=subprocess.DEVNULL, env=ENV)
 
 
 def main() -> None:
@@ -41,7 +47,10 @@ def main() -> None:
     ap.add_argument("-o", "--out", required=True)
     ap.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2])
     ap.add_argument("--execute", action="store_true", help="also execute the plans (the world's final poses)")
+    ap.add_argument("--hash-seed", type=int, default=None, help="PYTHONHASHSEED of the commands (default: inherited)")
     a = ap.parse_args()
+    if a.hash_seed is not None:
+        ENV["PYTHONHASHSEED"] = str(a.hash_seed)
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         scenes = {"nominal.yaml": str(ROOT / "models/scenarios/nominal.yaml")}

@@ -105,7 +105,10 @@ class ModeTable:
         self.rate_tol = rate_tol
         self.accept_ratio = accept_ratio
         self._entries: OrderedDict[tuple[str, int], Entry] = OrderedDict()  # LRU order
-        self._by_key: dict[str, set[tuple[str, int]]] = {}
+        # a geometry key's entries in the order they were stored (a dict, not a set: a set of
+        # (str, int) iterates in the order of str hashes, which change with every interpreter, and
+        # `_nearest` keeps the first of equally near entries)
+        self._by_key: dict[str, dict[tuple[str, int], None]] = {}
         self._next = 0
         self.hits = 0
         self.misses = 0
@@ -195,11 +198,11 @@ class ModeTable:
 
     def _add(self, k: tuple[str, int], e: Entry) -> None:
         self._entries[k] = e
-        self._by_key.setdefault(k[0], set()).add(k)
+        self._by_key.setdefault(k[0], {})[k] = None
         self._next += 1
         while len(self._entries) > self.max_entries:
             old, _ = self._entries.popitem(last=False)
-            self._by_key[old[0]].discard(old)
+            self._by_key[old[0]].pop(old, None)
 
     def get_or_solve(self, scene: Scene, o: Obstacle, v_B: np.ndarray, cfg: ModeConfig | None = None,
                      n_robots: int | None = None, team: Sequence[str] | None = None) -> Mode:

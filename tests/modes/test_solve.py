@@ -182,3 +182,26 @@ def test_intent_sweep_of_a_free_box_is_feasible_all_round():
     rows = intent_sweep(s, "b", n=8)
     assert [round(r["angle_deg"]) for r in rows] == [0, 45, 90, 135, 180, 225, 270, 315]
     assert all(r["J_F"] is not None and r["J_F"] < 1e-6 for r in rows)  # two robots can push it any way
+
+
+def test_equally_near_mode_table_entries_resolve_the_same_in_every_interpreter():
+    """Of two entries equally near a twist, the table takes the one stored first, whatever the
+    interpreter's string hashing: the entries of a key were a set of (key, n), iterated in the order
+    of str hashes, which Python randomises per process (PYTHONHASHSEED), so the same `pichs plan`
+    made other plans from one run to the next (density8x8-001 at 30 obstacles: 130 or 468 rollouts)."""
+    import os
+    import subprocess
+    import sys
+    code = ("from pichs_drake.modes.table import ModeTable, Entry\n"
+            "import numpy as np\n"
+            "t = ModeTable()\n"
+            "for c in range(8):\n"
+            "    t._add(('box|0.60x0.40|m70', t._next), Entry((0.3, 0.0, 0.0), (c,), 1.0, 2))\n"
+            "k, e = t._nearest('box|0.60x0.40|m70', np.array([0.3, 0.0, 0.0]), 2)\n"
+            "print(e.contacts[0])\n")
+    chosen = set()
+    for seed in range(6):
+        env = dict(os.environ, PYTHONHASHSEED=str(seed))
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+        chosen.add(out.stdout.strip())
+    assert chosen == {"0"}  # the first stored, in all six
