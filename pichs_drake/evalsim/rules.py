@@ -24,7 +24,7 @@ class EvalSimConfig:
     slow_check_s: float = 0.25  # [s] ... and those that need the whole scene (an obstacle left the room, the
     # passage beyond the gap open: a clearance graph) this often
     contact_lost_s: float = 0.3  # [s] a push whose contacts were off their faces this long has lost them
-    stall_window_s: float = 1.5  # [s] ... the obstacle must have moved in this window
+    stall_window_s: float = 0.75  # [s] ... the obstacle must have moved in this window (0.4-0.45 s of it: the standoff closing)
     stall_move_m: float = 0.01  # [m] ... by at least this much
     safety_margin_m: float = 0.1  # [m] the gap must reach W + this
     min_widening_m: float = 0.05  # [m] success needs at least this much widening otherwise

@@ -243,3 +243,20 @@ def test_the_guard_trips_exactly_when_an_exhaustive_clearance_check_does():
                 trips += 1
                 break
     assert trips >= 6  # the walks did run into left-out obstacles
+
+
+@pytest.mark.parametrize("mass", [36.0, 39.0, 60.0])
+def test_the_short_stall_window_keeps_the_verdict_and_ends_a_jammed_push_sooner(mass):
+    """The stall window (0.75 s, of which the robots close their standoff in 0.4-0.45 s) gives the
+    verdict of the 1.5 s one at the edge of the team's force (mu m g = 141, 153 and 235 N against
+    2 x 80 N: the 39 kg box creeps and fails either way) and ends a push that cannot move the box
+    0.75 s sooner: the time a rollout in clutter spent on pushes that had already stalled."""
+    s = slot_scene(mass)
+    mode, robots = candidate(s, (0.3, 0.0, 0.0))
+    short, long_ = (EvalSim(s, EvalSimConfig(stall_window_s=w)).rollout("b", (0.3, 0.0, 0.0), mode, robots, ("b", "hi"))
+                    for w in (EvalSimConfig().stall_window_s, 1.5))
+    assert EvalSimConfig().stall_window_s == 0.75
+    assert short.success == long_.success == (mass < 38.0)
+    if mass == 60.0:
+        assert short.final_poses["b"] == pytest.approx(long_.final_poses["b"], abs=1e-3)
+        assert long_.time_s - short.time_s == pytest.approx(0.75, abs=0.06)
