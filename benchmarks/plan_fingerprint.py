@@ -31,15 +31,12 @@ def _strip(obj):
     return obj
 
 
-ENV = dict(os.environ)
-
-
-def pichs(*args: str) -> None:
+def pichs(*args: str, env: dict | None = None) -> None:
     # the CLI's main itself: the console script's entry point is the allocator's re-execution
     # (apps/allocator.py), which takes no arguments
     subprocess.run([sys.executable, "-c", "import sys; from pichs_drake.apps.cli import main; "
                     "sys.exit(main(sys.argv[1:]))", *args], check=False, cwd=ROOT,
-                   stdout=subprocess.DEVNULL, env=ENV)
+                   stdout=subprocess.DEVNULL, env=env)
 
 
 def main() -> None:
@@ -49,18 +46,17 @@ def main() -> None:
     ap.add_argument("--execute", action="store_true", help="also execute the plans (the world's final poses)")
     ap.add_argument("--hash-seed", type=int, default=None, help="PYTHONHASHSEED of the commands (default: inherited)")
     a = ap.parse_args()
-    if a.hash_seed is not None:
-        ENV["PYTHONHASHSEED"] = str(a.hash_seed)
+    env = None if a.hash_seed is None else dict(os.environ, PYTHONHASHSEED=str(a.hash_seed))
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         scenes = {"nominal.yaml": str(ROOT / "models/scenarios/nominal.yaml")}
         for s in a.seeds:
             f = str(Path(tmp) / f"nominal-{s:03d}.yaml")
-            pichs("generate", "--suite", "nominal", "--seed", str(s), "-o", f)
+            pichs("generate", "--suite", "nominal", "--seed", str(s), "-o", f, env=env)
             scenes[f"nominal-{s:03d}"] = f
         for name, f in scenes.items():
             j = str(Path(tmp) / "r.json")
-            pichs("plan", f, *([] if a.execute else ["--no-execute"]), "--json", j, "--quiet")
+            pichs("plan", f, *([] if a.execute else ["--no-execute"]), "--json", j, "--quiet", env=env)
             out[name] = _strip(json.loads(Path(j).read_text()))
             print(name, out[name]["status"], out[name]["sim_calls"], out[name]["pushes"], flush=True)
     Path(a.out).write_text(json.dumps(out, indent=1, sort_keys=True, default=repr) + "\n")

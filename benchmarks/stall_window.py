@@ -54,15 +54,20 @@ def record(suite: str, obstacles: int | None, seeds: range, max_sims: int, refer
 
 
 def first_stall(h: np.ndarray, k: int, move_m: float) -> int | None:
-    """The first check index at which a window of k checks calls the push stalled, or None."""
-    for i in range(k, len(h)):
-        if np.linalg.norm(h[i] - h[i - k]) < move_m:
-            return i
-    return None
+    """The first check index at which a window of k checks calls the push stalled (PushMonitor's
+    rule, `rules.stalled`), or None."""
+    from pichs_drake.evalsim.rules import stalled
+
+    return next((i for i in range(k, len(h)) if stalled(h[:i + 1], k, move_m)), None)
 
 
-def report(rows: list[dict], chunk_s: float = 0.05, move_m: float = 0.01) -> str:
-    """Per window: the checks saved and the non-stalled pushes it would have cut."""
+def report(rows: list[dict]) -> str:
+    """Per window: the checks saved and the non-stalled pushes it would have cut (the check period
+    and the distance of the shipped rules, search.yaml's evalsim)."""
+    from pichs_drake.apps.controllers import ControllerSet
+
+    ev = ControllerSet.load().evalsim
+    chunk_s, move_m = ev.chunk_s, ev.stall_move_m
     total = sum(len(r["h"]) for r in rows)
     lines = [f"{len(rows)} pushes, {total} checks; by reason: "
              + ", ".join(f"{k} {v}" for k, v in sorted(_reasons(rows).items()))]

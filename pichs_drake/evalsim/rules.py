@@ -131,10 +131,15 @@ class PushMonitor:
             if self.misses >= self.miss_limit:
                 return True, False, "contact lost during the push"
         self.history.append(np.array(poses.get(self.obstacle, self.history[-1])[:2]))
-        h, k = self.history, self.k
-        if len(h) > k and np.linalg.norm(h[-1] - h[-1 - k]) < self.stall_move_m:
+        if stalled(self.history, self.k, self.stall_move_m):
             return True, False, "stalled: the obstacle stopped moving"
         return False, False, ""
+
+
+def stalled(history, k: int, move_m: float) -> bool:
+    """The stall rule on the pushed obstacle's positions at every check so far (`history`, (x, y)
+    [m]): it moved under `move_m` over the last `k` checks (stall_window_s / chunk_s)."""
+    return len(history) > k and float(np.linalg.norm(np.subtract(history[-1], history[-1 - k]))) < move_m
 
 
 def contact_held(poses: dict, obstacle: str, contacts: dict, radii: dict, tol_normal_m: float,
