@@ -26,6 +26,7 @@ concurrent_joint_m: 1.0        # [m] closer than this, one EvalSim rollout of th
 idle_slack_m: 0.5              # [m] a push takes robots that did not push last if their longest transit is no longer than the nearest's + what they cover while the last push runs + this (< 0: nearest)
 repair: true                   # [-] a replan first rolls out the rest of the plan again from the observed state and keeps it if it still opens the corridor
 widen: true                    # [-] when the queue runs dry, lanes stopped at their first validated push go on to their next (false: infeasible then)
+defer_unbalanced: false        # [-] candidates whose mode cannot balance the floor friction wait for the widening (not rolled out when their gap is expanded): heavy clutter
 chain_pushes: true             # [-] when every push of an expanded gap's obstacles failed, push the movable neighbours in their way off it first
 chain_blockers: 2              # [-] ... at most this many neighbours per expansion
 evalsim:

@@ -124,7 +124,7 @@ LATER = frozenset({
     "modes.fewest_robots", "transit.concurrent_clearance_m", "transit.schedule_step_s", "search.failure_memo_m",
     "search.escape_step_m", "search.escape_reach_m", "execution.park_spots", "execution.park_replans",
     "execution.adapt_global_factor", "search.concurrent_pushes", "search.concurrent_margin_m", "search.concurrent_joint_m",
-    "search.idle_slack_m", "search.widen", "search.repair", "search.chain_pushes", "search.chain_blockers",
+    "search.idle_slack_m", "search.widen", "search.defer_unbalanced", "search.repair", "search.chain_pushes", "search.chain_blockers",
     "execution.drive_reroutes", "execution.drive_stop_m", "transit.tight_margin_m",
 })
 

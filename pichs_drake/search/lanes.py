@@ -15,13 +15,19 @@ class Lane:
     name: str
     cands: list
     k: int = 0
+    end: int | None = None  # candidates from this index on wait for the widening (Pichs: defer_unbalanced)
     hit: tuple | None = None  # (candidate, EvalResult, trace index)
     spare: dict = field(default_factory=dict)  # candidate index -> (EvalResult, trace index): rolled out in the
     # round of the hit, after it; a widening's continuation of the lane takes them instead of rolling out again
 
     @property
+    def stop(self) -> int:
+        """The end of the candidates this lane rolls out now."""
+        return len(self.cands) if self.end is None else min(self.end, len(self.cands))
+
+    @property
     def done(self) -> bool:
-        return self.hit is not None or self.k >= len(self.cands)
+        return self.hit is not None or self.k >= self.stop
 
 
 def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_budget, sims_left: int | None,
@@ -53,7 +59,7 @@ def roll_lanes(pool, node, lanes: list[Lane], samples, route, trace: list, over_
                               "simulated": False, "child": None, "spare": False})
                 ln.k += 1
         jobs = [(ln, ln.k + j) for j in range(per_round) for ln in lanes
-                if not ln.done and ln.k + j < len(ln.cands)]
+                if not ln.done and ln.k + j < ln.stop]
         jobs = jobs[:per_round if sims_left is None else max(1, min(per_round, sims_left - used))]
         if not jobs:
             return used, False

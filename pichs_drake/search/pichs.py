@@ -118,6 +118,11 @@ class SearchConfig:
     chain_blockers: int = 2  # [-] ... at most this many neighbours per expansion
     widen: bool = True  # [-] when the queue runs dry, lanes that stopped at their first validated push go on to their
     # next one (best node first), so a first success that leads nowhere does not end the search (false: infeasible)
+    defer_unbalanced: bool = False  # [-] a gap's candidates whose mode cannot balance the floor friction (the quasi-static
+    # model says the team cannot push the obstacle so) are not rolled out when the gap is expanded, only with the
+    # widening once the queue runs dry (they wait only when `widen` is on). At 45 obstacles most rollouts were such and
+    # few succeeded: on, 4 of 10 rooms planned instead of 3; on dense30 it cost 8 % more planning and 13 % more
+    # rollouts, so it is off by default (docs/benchmarks.md, Part 15)
 
 
 @dataclass(order=True)
@@ -302,6 +307,9 @@ class Pichs:
         def add_children(node: _Node, g, lanes: list[Lane], samples, route) -> None:
             for ln in lanes:  # children in lane order: one validated push per obstacle and gap
                 if ln.hit is None:
+                    if cfg.widen and ln.k < len(ln.cands):  # its deferred candidates (`_lane`): once the queue runs dry
+                        heapq.heappush(reserve, (node.f, next(tie), node, g, Lane(ln.name, ln.cands, ln.k, spare=ln.spare),
+                                                 samples, route))
                     continue
                 (it, mode, robots, other, escape), res, i_trace = ln.hit
                 if cfg.widen and ln.k < len(ln.cands):
@@ -374,8 +382,7 @@ class Pichs:
                 passage = self.opened_test(node.state, samples) if route is None else None
                 if passage is not None and passage(node.state):
                     continue  # the face beyond it already joins the start's at W + margin: nothing to open there
-                lanes = [Lane(name, self._candidates(node.state, name, g, samples, self._idle(node, name)))
-                         for name in g.movable]
+                lanes = [self._lane(node.state, name, g, samples, self._idle(node, name)) for name in g.movable]
                 if not expand(pool, node, g, lanes, samples, route):
                     return out_of_budget()
                 if cfg.chain_pushes and not any(ln.hit for ln in lanes):  # every push failed: clear their way
@@ -385,7 +392,7 @@ class Pichs:
                     for cg in chain_gaps(node.state, g, its, self.open_width(node.state), samples,
                                          cfg.chain_blockers):
                         b = cg.movable[0]
-                        ln = Lane(b, self._candidates(node.state, b, cg, None, self._idle(node, b)))
+                        ln = self._lane(node.state, b, cg, None, self._idle(node, b))
                         if not expand(pool, node, cg, [ln], None, list(cg.route)):
                             return out_of_budget()
         within = f" within {cfg.max_depth} pushes" if deep else ""
@@ -550,6 +557,15 @@ class Pichs:
                 if waits_clear(state, [sweep], o.name, pre, self.cfg.concurrent_margin_m):
                     return chosen
         return mode_robots(state, o, mode, self.mode_cfg.standoff_m)
+
+    def _lane(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
+              prefer: tuple = ((), 0.0, None)) -> Lane:
+        """The lane of `name`'s candidates (`_candidates`) for an expansion of `g`: with defer_unbalanced
+        and widen, it stops before the candidates whose mode does not balance the friction (they come
+        last), which wait for the widening (`plan`: a lane without a success goes into its reserve)."""
+        cands = self._candidates(state, name, g, samples, prefer)
+        end = sum(bool(c[1].feasible) for c in cands) if self.cfg.defer_unbalanced and self.cfg.widen else None
+        return Lane(name, cands, end=end)
 
     def _candidates(self, state: Scene, name: str, g: FrontierGap, samples: np.ndarray | None,
                     prefer: tuple = ((), 0.0, None)):
