@@ -5,7 +5,8 @@ threads share one GIL and gained little on 2 cores (a run of the 30-obstacle sce
 seconds a second). A RolloutPool forks its worker processes the first time a batch has more than
 one job; they inherit the planner as it is then (its EvalSim diagrams included: nothing is
 rebuilt or pickled but the jobs and their results). The calling process runs the first job of
-every batch itself. Rollouts restore clean contexts, so a job's result does not depend on the
+every batch itself, unless that job was `start`ed in a worker ahead of the batch (then it runs the
+second). Rollouts restore clean contexts, so a job's result does not depend on the
 process that ran it. A pool lives for one `Pichs.plan` call (a context manager: its processes
 end with it). Forking is Linux-only here (macOS frameworks are not fork-safe), and a daemonic
 process may not have children (a Dask worker runs its jobs in one): elsewhere the jobs of a batch
@@ -16,7 +17,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import sys
-from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 
 _PLANNER = None  # a worker process's planner (inherited through fork)
 
@@ -65,15 +66,32 @@ class RolloutPool:
             self._ex.shutdown(wait=True, cancel_futures=True)
             self._ex = None
 
-    def map(self, jobs: list[tuple]) -> list:
-        if len(jobs) <= 1 or self._workers <= 1:
-            return [self._planner.rollout_job(*j) for j in jobs]
+    def _executor(self) -> Executor:
         if self._ex is None:
             self._fork = can_fork()
             self._ex = ProcessPoolExecutor(self._workers - 1, mp_context=mp.get_context("fork"),
                                            initializer=_adopt, initargs=(self._planner,)) if self._fork else \
                 ThreadPoolExecutor(self._workers - 1)
-        run = _job if self._fork else (lambda args: self._planner.rollout_job(*args))
-        futures = [self._ex.submit(run, j) for j in jobs[1:]]
+        return self._ex
+
+    def _submit(self, job: tuple) -> Future:
+        ex = self._executor()
+        return ex.submit(_job, job) if self._fork else ex.submit(lambda: self._planner.rollout_job(*job))
+
+    def start(self, job: tuple) -> Future | None:
+        """Run `job` in a worker from now on, while the caller prepares the rest of its batch (the
+        search builds the other lanes' candidates meanwhile); give the handle to `map` as `started`
+        with the job first in the batch. None when the pool has no worker (`map` then runs it)."""
+        return self._submit(job) if self._workers > 1 else None
+
+    def map(self, jobs: list[tuple], started: Future | None = None) -> list:
+        """The results of `jobs` in order; `started`: the handle `start` gave for jobs[0]."""
+        if started is not None:  # jobs[0] runs in a worker: this process takes jobs[1]
+            futures = [self._submit(j) for j in jobs[2:]]
+            mine = [self._planner.rollout_job(*jobs[1])] if len(jobs) > 1 else []
+            return [started.result()] + mine + [f.result() for f in futures]
+        if len(jobs) <= 1 or self._workers <= 1:
+            return [self._planner.rollout_job(*j) for j in jobs]
+        futures = [self._submit(j) for j in jobs[1:]]
         first = self._planner.rollout_job(*jobs[0])
         return [first] + [f.result() for f in futures]

@@ -22,6 +22,7 @@ simulation budgets end the search with an honest status.
 """
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -382,7 +383,9 @@ class Pichs:
                 passage = self.opened_test(node.state, samples) if route is None else None
                 if passage is not None and passage(node.state):
                     continue  # the face beyond it already joins the start's at W + margin: nothing to open there
-                lanes = [self._lane(node.state, name, g, samples, self._idle(node, name)) for name in g.movable]
+                # built by roll_lanes, so that the first rollout runs while the other lanes are built
+                lanes = [functools.partial(self._lane, node.state, name, g, samples, self._idle(node, name))
+                         for name in g.movable]
                 if not expand(pool, node, g, lanes, samples, route):
                     return out_of_budget()
                 if cfg.chain_pushes and not any(ln.hit for ln in lanes):  # every push failed: clear their way

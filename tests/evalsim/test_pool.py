@@ -62,3 +62,18 @@ def test_the_search_is_the_same_with_one_process_or_two():
     assert one.status == two.status == "success"
     assert [t.predicted for t in one.plan] == [t.predicted for t in two.plan]
     assert one.trace == two.trace and one.sim_calls == two.sim_calls
+
+
+@pytest.mark.skipif(not FORK, reason="worker processes by fork on Linux only (threads elsewhere)")
+def test_a_started_job_runs_in_a_worker_and_the_caller_takes_the_next():
+    """`start` hands a batch's first job to a worker before the batch is known (the search builds
+    the other lanes meanwhile); `map(..., started)` then runs the second job here and returns the
+    results in job order."""
+    with RolloutPool(_Echo(), 2) as pool:
+        started = pool.start((0,))
+        out = pool.map([(0,), (1,), (2,)], started)
+        assert [a for _, a in out] == [(0,), (1,), (2,)]
+        assert out[0][0] != os.getpid() and out[1][0] == os.getpid()
+        alone = pool.map([(5,)], pool.start((5,)))  # a started job alone in its batch
+        assert alone[0][1] == (5,) and alone[0][0] != os.getpid()
+    assert RolloutPool(_Echo(), 1).start((0,)) is None  # no worker: map runs it
