@@ -81,8 +81,13 @@ class RolloutPool:
     def start(self, job: tuple) -> Future | None:
         """Run `job` in a worker from now on, while the caller prepares the rest of its batch (the
         search builds the other lanes' candidates meanwhile); give the handle to `map` as `started`
-        with the job first in the batch. None when the pool has no worker (`map` then runs it)."""
-        return self._submit(job) if self._workers > 1 else None
+        with the job first in the batch. None when the pool has no worker process (`map` then runs
+        it): worker threads would run the rollout beside the caller's candidate building, which
+        shares the planner's caches, and under one GIL they would gain nothing."""
+        if self._workers <= 1:
+            return None
+        self._executor()  # decides whether the workers are processes
+        return self._submit(job) if self._fork else None
 
     def map(self, jobs: list[tuple], started: Future | None = None) -> list:
         """The results of `jobs` in order; `started`: the handle `start` gave for jobs[0]."""

@@ -32,7 +32,7 @@ def test_jobs_after_the_first_run_in_another_process_and_come_back_in_order():
 
 def _in_a_daemon(conn):
     with RolloutPool(_Echo(), 2) as pool:
-        conn.send((can_fork(), os.getpid(), pool.map([(i,) for i in range(3)])))
+        conn.send((can_fork(), os.getpid(), pool.map([(i,) for i in range(3)]), pool.start((0,))))
 
 
 @pytest.mark.skipif(not FORK, reason="worker processes by fork on Linux only (threads elsewhere)")
@@ -46,9 +46,9 @@ def test_a_daemonic_process_runs_its_batches_in_threads():
     here, there = ctx.Pipe()
     proc = ctx.Process(target=_in_a_daemon, args=(there,), daemon=True)
     proc.start()
-    forks, pid, out = here.recv()
+    forks, pid, out, started = here.recv()
     proc.join(10)
-    assert can_fork() and not forks
+    assert can_fork() and not forks and started is None  # no rollout started beside the caller's work in threads
     assert [a for _, a in out] == [(0,), (1,), (2,)] and {p for p, _ in out} == {pid}
 
 
