@@ -60,9 +60,9 @@ def foreign_rooms(name: str) -> list[dict]:
     return rows
 
 
-NOM = "nominal40_pichs_6374ffe.csv"
-DENSE = "dense30_20_6374ffe.csv"
-D8 = "density8x8_10_6374ffe.csv"
+NOM = "nominal40_pichs_47b2857.csv"
+DENSE = "dense30_20_47b2857.csv"
+D8 = "density8x8_10_ba43a09.csv"
 MIS = "mismatch40_6374ffe.csv"
 HW = "hardware10_6374ffe.csv"
 ROB = "robots10_51d4084.csv"
@@ -80,6 +80,7 @@ CLAIMS = [
     ("median planning **{} s** (all 20 runs", "{:.2f}", lambda: median(DENSE, "planning_time_s", method="pichs")),
     ("at 15 obstacles **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="15")),
     ("at 30 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="30")),
+    ("(median planning {} s), at 45", "{:.2f}", lambda: median(D8, "planning_time_s", obstacles="30")),
     ("at 45 **{} of 10**", "{:d}", lambda: n_success(D8, obstacles="45")),
     ("hardware suite **{} of 10**", "{:d}", lambda: n_success(HW)),
     ("by +-20 % **{} of 40**", "{:d}", lambda: n_success(MIS, mismatch="0.2")),
