@@ -3,7 +3,7 @@ import os
 from dataclasses import replace
 
 import pytest
-from conftest import TEST_SCENES
+from conftest import SCENARIOS, TEST_SCENES
 
 from pichs_drake.evalsim.pool import FORK, RolloutPool, can_fork
 from pichs_drake.scene.format import load_scene
@@ -77,3 +77,20 @@ def test_a_started_job_runs_in_a_worker_and_the_caller_takes_the_next():
         alone = pool.map([(5,)], pool.start((5,)))  # a started job alone in its batch
         assert alone[0][1] == (5,) and alone[0][0] != os.getpid()
     assert RolloutPool(_Echo(), 1).start((0,)) is None  # no worker: map runs it
+
+
+@pytest.mark.skipif(not FORK, reason="worker processes by fork on Linux only (threads elsewhere)")
+def test_a_rollout_started_while_the_lanes_are_built_leaves_the_search_as_serial(monkeypatch):
+    """The nominal scene's first gap has two movable sides: its first rollout starts in the worker
+    while the second lane is built (`RolloutPool.start`), and the plan, the trace and the simulation
+    count are those of one process rolling everything out in order."""
+    starts = []
+    real = RolloutPool.start
+    monkeypatch.setattr(RolloutPool, "start", lambda self, job: starts.append(job[1]) or real(self, job))
+    s = load_scene(SCENARIOS / "nominal.yaml")
+    two = Pichs(s, replace(SearchConfig(), workers=2, rollouts_per_round=2)).plan()
+    assert starts  # the overlap ran
+    one = Pichs(s, replace(SearchConfig(), workers=1, rollouts_per_round=2)).plan()
+    assert one.status == two.status == "success"
+    assert [t.predicted for t in one.plan] == [t.predicted for t in two.plan]
+    assert one.trace == two.trace and one.sim_calls == two.sim_calls
