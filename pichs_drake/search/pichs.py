@@ -337,8 +337,9 @@ class Pichs:
                             h = cfg.heuristic_weight * (ranked[0][1] + ranked[0][2])
                             heapq.heappush(heap, _Node(chi + h, cid, chi, child, plan, ranked, 0, cid, sweep))
 
-        def expand(pool, node: _Node, g, lanes: list[Lane], samples, route) -> bool:
-            """Roll the lanes out (search/lanes.py) and queue the children; False: out of budget."""
+        def expand(pool, node: _Node, g, lanes: list, samples, route) -> bool:
+            """Roll the lanes out (search/lanes.py; Lanes, or functions that build them: roll_lanes builds
+            them into `lanes`) and queue the children; False: out of budget."""
             nonlocal sims
             left = budget.sim_calls - sims
             used, stopped = roll_lanes(pool, node, lanes, samples, route, trace,
