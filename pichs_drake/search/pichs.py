@@ -307,15 +307,13 @@ class Pichs:
 
         def add_children(node: _Node, g, lanes: list[Lane], samples, route) -> None:
             for ln in lanes:  # children in lane order: one validated push per obstacle and gap
-                if ln.hit is None:
-                    if cfg.widen and ln.k < len(ln.cands):  # its deferred candidates (`_lane`): once the queue runs dry
-                        heapq.heappush(reserve, (node.f, next(tie), node, g, Lane(ln.name, ln.cands, ln.k, spare=ln.spare),
-                                                 samples, route))
-                    continue
-                (it, mode, robots, other, escape), res, i_trace = ln.hit
-                if cfg.widen and ln.k < len(ln.cands):
+                if cfg.widen and ln.k < len(ln.cands):  # candidates left (after its hit, or deferred: `_lane`):
+                    # the lane goes on, all of them, once the queue runs dry
                     heapq.heappush(reserve, (node.f, next(tie), node, g, Lane(ln.name, ln.cands, ln.k, spare=ln.spare),
                                              samples, route))
+                if ln.hit is None:
+                    continue
+                (it, mode, robots, other, escape), res, i_trace = ln.hit
                 child = node.state.with_poses(res.final_poses)
                 key = state_key(child, cfg.pose_res_m, cfg.pose_res_rad)
                 if key in seen:
