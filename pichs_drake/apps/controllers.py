@@ -45,7 +45,7 @@ from pichs_drake.execution.config import ExecConfig
 from pichs_drake.files import atomic_write, parse_yaml, parse_yaml_bytes, read_input
 from pichs_drake.modes.solve import ModeConfig
 from pichs_drake.modes.transit import TransitConfig
-from pichs_drake.search.pichs import SearchConfig
+from pichs_drake.search.config import SearchConfig
 from pichs_drake.world.lcm_station import HardwareConfig
 
 # file -> {None: the dataclass of its top level, section name: the dataclass of that section}
