@@ -16,8 +16,6 @@ import argparse
 import collections
 import json
 import math
-from dataclasses import fields, replace
-
 import numpy as np
 
 import pichs_drake.search.pichs as P
@@ -37,13 +35,11 @@ def main() -> None:
     ap.add_argument("--suite", default="density8x8")
     ap.add_argument("--obstacles", type=int, default=45)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
-    ap.add_argument("--set", nargs="*", default=[], help="search.yaml overrides, key=value")
+    ap.add_argument("--set", nargs="*", default=[], help="controller settings, key=value (as pichs plan --set)")
     ap.add_argument("--jsonl", default=None, help="append every rollout here")
     a = ap.parse_args()
-    cs = ControllerSet.load()
-    types = {f.name: type(getattr(cs.search, f.name)) for f in fields(cs.search)}
-    kw = {k: (v.lower() in ("1", "true")) if types[k] is bool else types[k](v) for k, v in (x.split("=") for x in a.set)}
-    cfg = replace(cs.search, **kw)
+    cs = ControllerSet.load().with_settings(a.set)  # checked like `pichs plan --set`
+    cfg = cs.search
 
     attrs, last, rows = {}, {}, []
     key_order = P.modes_in_key_order
@@ -69,8 +65,8 @@ def main() -> None:
 
     pool_map = poolmod.RolloutPool.map
 
-    def map_(self, jobs):
-        res = pool_map(self, jobs)
+    def map_(self, jobs, started=None):
+        res = pool_map(self, jobs, started)
         for j, r in zip(jobs, res):
             rows.append({**attrs.get((id(j[0]), j[1], tuple(np.round(j[2], 9))), {}), "obstacle": j[1],
                          "success": r.success, "reason": r.reason, "simulated": r.simulated})
