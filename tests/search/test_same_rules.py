@@ -63,9 +63,9 @@ def test_baselines_roll_out_in_rounds_as_pichs_does(monkeypatch, method):
     sizes = []
     orig = RolloutPool.map
 
-    def spy(self, jobs):
+    def spy(self, jobs, started=None):
         sizes.append(len(jobs))
-        return orig(self, jobs)
+        return orig(self, jobs, started)
 
     monkeypatch.setattr(RolloutPool, "map", spy)
     s = load_scene(TEST_SCENES / "two_doors.yaml")
