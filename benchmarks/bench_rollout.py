@@ -149,6 +149,8 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="write every rollout's figures here")
     ap.add_argument("--md", default=None, help="append the table to this markdown file")
     ap.add_argument("--label", default="", help="the table's heading in --md")
+    ap.add_argument("--set", nargs="*", default=[], help="controller settings, key=value (as pichs plan --set), "
+                    "e.g. search.evalsim.sleep_m=0")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="time the parts by the wall clock or by the rollout thread's CPU time")
     a = ap.parse_args()
@@ -159,9 +161,14 @@ def main() -> None:
     instrument()
     from pichs_drake.search.pichs import Pichs
 
+    kw = {}
+    if a.set:  # (a commit before --set takes the shipped set)
+        from pichs_drake.apps.controllers import ControllerSet
+        cs = ControllerSet.load().with_settings(a.set)
+        kw = {"cfg": cs.search, "eval_cfg": cs.evalsim}
     rows = []
     for suite, scene, cands in candidates(seeds, a.dense):
-        planner = Pichs(scene)
+        planner = Pichs(scene, **kw)
 
         if cands:  # warm-up: builds the reduced diagrams, compiles kernels
             roll(planner, scene, cands[0])

@@ -1,12 +1,15 @@
 """Benchmark: the execution world's cost, wall time per simulated second.
 
-    python benchmarks/bench_world.py [SCENE ...] [--json FILE]
+    python benchmarks/bench_world.py [SCENE ...] [--generated SUITE:SEED:OBSTACLES ...] [--set key=value ...] [--json FILE]
 
-For each scene (default: models/scenarios/nominal.yaml and dense30.yaml) the plan is made first
-(not timed), then executed in the 5 ms whole-scene world (`ExecutionRunner.run`: transit, pushes,
-replans if any, parking and the vehicle's drive); the wall time of the run, less the wall time of
-its replans (planning, not the world), is divided by the simulated time. Replans are counted
-separately.
+For each scene (default: models/scenarios/nominal.yaml and dense30.yaml; generated ones by suite,
+seed and obstacle count) the plan is made first (not timed), then executed in the 5 ms
+whole-scene world (`ExecutionRunner.run`: transit, pushes, replans if any, parking and the
+vehicle's drive); the wall time of the run, less the wall time of its replans (planning, not the
+world), is divided by the simulated time. Replans are counted separately. Also the CPU time of
+the world's own advances (this thread's, inside the runner's steps: the plant, the supervisor and
+the controllers; steady when the machine is shared) and of the sleeping obstacles' bookkeeping
+(world/sleep.py) per simulated second, and how many obstacles slept on average.
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ import time
 from pathlib import Path
 
 from pichs_drake.apps.controllers import ControllerSet
+from pichs_drake.apps.generate import generate
 from pichs_drake.config import SCENARIOS_DIR
 from pichs_drake.execution.runner import ExecutionRunner
 from pichs_drake.scene.format import load_scene
@@ -24,14 +28,39 @@ from pichs_drake.search.pichs import Pichs
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("scenes", nargs="*", default=[str(SCENARIOS_DIR / "nominal.yaml"), str(SCENARIOS_DIR / "dense30.yaml")])
+    ap.add_argument("scenes", nargs="*", default=None)
+    ap.add_argument("--generated", nargs="*", default=[], metavar="SUITE:SEED:OBSTACLES",
+                    help="generated scenes, e.g. density8x8:0:45")
     ap.add_argument("--json", default=None)
     ap.add_argument("--controllers", default=None, metavar="DIR", help="controller set (default: the shipped one)")
+    ap.add_argument("--set", nargs="*", default=[], help="controller settings, key=value (as pichs plan --set), "
+                    "e.g. execution.sleep_margin_m=0")
     a = ap.parse_args()
-    cs = ControllerSet.load(a.controllers)
+    cs = ControllerSet.load(a.controllers).with_settings(a.set)
+    scenes = [load_scene(f) for f in a.scenes or ([] if a.generated else
+                                                   [SCENARIOS_DIR / "nominal.yaml", SCENARIOS_DIR / "dense30.yaml"])]
+    for g in a.generated:
+        suite, seed, n = g.split(":")
+        scenes.append(generate(suite, int(seed), obstacles=int(n)))
+    acc = {"advance": 0.0, "sleep": 0.0, "asleep": 0, "steps": 0}
+
+    def timed_advance(self, step_s):  # the world's own CPU, and the sleep's share of it
+        hook = getattr(self.backend, "before_advance", None)
+        t0 = time.thread_time()
+        if hook is not None:
+            hook(self.ctx, step_s)
+        t1 = time.thread_time()
+        self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
+        acc["advance"] += time.thread_time() - t1
+        acc["sleep"] += t1 - t0
+        z = getattr(self.backend, "sleep", None)
+        acc["asleep"] += len(z.asleep) if z is not None else 0
+        acc["steps"] += 1
+
+    ExecutionRunner._advance = timed_advance
     rows = []
-    for f in a.scenes:
-        scene = load_scene(f)
+    for scene in scenes:
+        acc.update(advance=0.0, sleep=0.0, asleep=0, steps=0)
         planner = Pichs(scene, cs.search, eval_cfg=cs.evalsim)
         res = planner.plan()
         replan_wall = [0.0]
@@ -52,10 +81,15 @@ def main() -> None:
             wall = time.perf_counter() - t0
         finally:
             type(planner).plan = plan
+        replan_wall[0] = max(replan_wall[0], ex.replan_time_s)  # the planner service's own count (its process)
         world = wall - replan_wall[0]
         row = {"scene": scene.name, "status": ex.status, "simulated_s": round(ex.execution_time_s, 2),
                "wall_s": round(wall, 2), "replan_wall_s": round(replan_wall[0], 2), "replans": ex.replans,
-               "world_ms_per_simulated_s": round(1e3 * world / ex.execution_time_s, 1)}
+               "world_ms_per_simulated_s": round(1e3 * world / ex.execution_time_s, 1),
+               "world_cpu_ms_per_simulated_s": round(1e3 * acc["advance"] / ex.execution_time_s, 1),
+               "sleep_cpu_ms_per_simulated_s": round(1e3 * acc["sleep"] / ex.execution_time_s, 1),
+               "asleep_mean": round(acc["asleep"] / max(acc["steps"], 1), 1),
+               "movable": sum(o.movable for o in scene.obstacles), "clearing_s": ex.clearing_time_s}
         rows.append(row)
         print(json.dumps(row), flush=True)
     if a.json:

@@ -2,6 +2,7 @@
 # search.yaml's vehicle_speed_mps) and, in `hardware:`, the LCM station's safety and timing limits
 # (pichs_drake.world.lcm_station.HardwareConfig).
 time_step_s: 0.005             # [s] world plant step (finer than EvalSim's 10 ms)
+sleep_margin_m: 0.05           # [m] world obstacles at rest this clear (plus what the robots close before the next check) of all that moves rest locked (0: off)
 tick_s: 0.05                   # [s] the supervisor system's update period
 push_horizon_s: 10.0           # [s] longest push
 transit_timeout_s: 60.0        # [s] a transit not arrived by then has failed

@@ -89,6 +89,7 @@ BOUNDS: dict[str, tuple[float | None, float | None, bool, bool]] = {
     "execution.adapt_stuck_fraction": _FRACTION,
     **{f"execution.{k}": (1.0, None, False, False) for k in ("adapt_mass_factor", "adapt_max_factor", "adapt_global_factor")},
     "execution.park_spots": (1, None, False, False),
+    "execution.sleep_margin_m": (0.0, 1.0, False, False),
     "execution.mismatch": (0.0, 1.0, False, True),
     "execution.seed": (0, MAX_SEED, False, False),
     **{f"execution.hardware.{k}": _POS for k in settings(HardwareConfig)},
@@ -125,7 +126,7 @@ LATER = frozenset({
     "search.escape_step_m", "search.escape_reach_m", "execution.park_spots", "execution.park_replans",
     "execution.adapt_global_factor", "search.concurrent_pushes", "search.concurrent_margin_m", "search.concurrent_joint_m",
     "search.idle_slack_m", "search.widen", "search.defer_unbalanced", "search.repair", "search.chain_pushes", "search.chain_blockers",
-    "execution.drive_reroutes", "execution.drive_stop_m", "transit.tight_margin_m",
+    "execution.drive_reroutes", "execution.drive_stop_m", "transit.tight_margin_m", "execution.sleep_margin_m",
 })
 
 

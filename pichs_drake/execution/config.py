@@ -13,6 +13,8 @@ class ExecConfig:
     """controllers/execution.yaml"""
 
     time_step_s: float = 0.005  # [s] world plant step (finer than EvalSim's 10 ms)
+    sleep_margin_m: float = 0.05  # [m] world obstacles at rest this clear (plus what the robots can close before the
+    # next check) of everything that moves are locked until something comes nearer (world/sleep.py; 0: off)
     tick_s: float = 0.05  # [s] the supervisor's update period
     push_horizon_s: float = 10.0  # [s] longest push
     transit_timeout_s: float = 60.0  # [s]

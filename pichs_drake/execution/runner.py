@@ -50,6 +50,7 @@ from pichs_drake.execution.supervisor import SupervisorSystem
 from pichs_drake.scene.model import Scene
 from pichs_drake.search.pichs import Pichs
 from pichs_drake.search.plan import PushTask, SearchResult
+from pichs_drake.world.sleep import Sleep
 from pichs_drake.world.station import StationConfig, make_station
 
 
@@ -99,7 +100,8 @@ class SimulatedWorld:
     station carries), `station` (ports robot_cmd_W in, obstacle_poses_W and robot_poses_W out,
     optionally `estop`), `controller_scene` (the bodies of `world` with the planner's physics),
     `drives_vehicle`, `realtime`, `waits_for_planner` (module docstring), and `populate(builder)`,
-    `attach(builder, supervisor)`, `initialize(diagram, ctx)`, `bring_vehicle(ctx)`,
+    `attach(builder, supervisor)`, `initialize(diagram, ctx)`, `bring_vehicle(ctx)`, optionally
+    `before_advance(ctx, horizon_s)` (told of each advance of the world),
     `finish(diagram, ctx)`."""
 
     drives_vehicle = True
@@ -108,8 +110,16 @@ class SimulatedWorld:
 
     def __init__(self, scene: Scene, cfg: ExecConfig, meshcat=None):
         self.world = with_vehicle(perturbed(scene, cfg.mismatch, cfg.seed))
-        self.station = make_station(self.world, StationConfig(time_step_s=cfg.time_step_s), meshcat=meshcat)
+        sleeps = cfg.sleep_margin_m > 0
+        self.station = make_station(self.world, StationConfig(time_step_s=cfg.time_step_s, lockable=sleeps), meshcat=meshcat)
         self.controller_scene = with_vehicle(scene)
+        self.sleep = Sleep(self.station, cfg.sleep_margin_m) if sleeps else None
+
+    def before_advance(self, ctx, horizon_s: float) -> None:
+        """The world is about to advance `horizon_s` [s]: the obstacles at rest far from all that
+        moves sleep through it, the others wake."""
+        if self.sleep is not None:
+            self.sleep.update(ctx, horizon_s)
 
     def populate(self, builder) -> None:
         """Add the world's diagram."""
@@ -204,11 +214,19 @@ class ExecutionRunner:
         now = self.station.scene_at(self.ctx).poses()
         return self.belief.with_poses({k: v for k, v in now.items() if k != VEHICLE})
 
+    def _advance(self, step_s: float) -> None:
+        """The world step_s [s] on; a back end with `before_advance(ctx, horizon_s)` is told first (the
+        state may have been set since the last advance: the vehicle brought in)."""
+        hook = getattr(self.backend, "before_advance", None)
+        if hook is not None:
+            hook(self.ctx, step_s)
+        self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
+
     def advance_until(self, cond, timeout_s: float, step_s: float = 0.1) -> bool:
         """Advance the world in steps of step_s [s] until `cond()` holds (True) or timeout_s passes (False)."""
         t_end = self.ctx.get_time() + timeout_s
         while self.ctx.get_time() < t_end - 1e-9:
-            self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
+            self._advance(step_s)
             if cond():
                 return True
         return False
@@ -236,7 +254,7 @@ class ExecutionRunner:
                     paced = not paced
                     self.sim.set_target_realtime_rate(1.0 if paced else 0.0)
                     self.sim.ResetStatistics()
-                self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
+                self._advance(step_s)
             obs = self.observed()
             self.backend.finish(self.diagram, self.ctx)
         except BaseException:  # Ctrl-C or an error: the caller stops the robots; the planner stops by itself

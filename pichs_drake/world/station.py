@@ -12,7 +12,9 @@ rather than rebuilding (docs/physics.md). Contact set-up, as measured there:
   constant. So the floor friction is that of the patch: exact for a slide and for a spin about the
   centroid (the modes' friction model), within a few per cent of mu m g otherwise. The prism's own
   collision is lifted off the floor and touches obstacles, robots and walls (point contact);
-* fixed obstacles and the room's walls are geometry on the world body (welded);
+* fixed obstacles and the room's walls are geometry on the world body (welded); with
+  `StationConfig.lockable` (the execution world, whose resting obstacles sleep: world/sleep.py) on a
+  body welded to the world, the floor a slab (`_ground`);
 * robots are holonomic disks (prismatic x, y and a yaw joint) with rigid collision cylinders, driven
   by `RobotDrive`: a velocity servo whose planar force is capped at the robot's `max_force`.
 
@@ -50,7 +52,7 @@ from pydrake.multibody.plant import (
     MultibodyPlant,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia, default_model_instance
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 
 from pichs_drake.config import MODELS_DIR
@@ -58,6 +60,7 @@ from pichs_drake.modes.mechanics import patch_quadrature_B
 from pichs_drake.scene.model import Obstacle, Physics, Scene
 from pichs_drake.world.systems import PoseOutputs, RobotDrive
 
+FLOOR_SLAB_M = 1.0  # [m] thickness of the floor's collision slab
 FLOOR_STIFFNESS_N_PER_M = 1e12  # the floor's own point stiffness: in series with a floor contact's, nothing
 MOVABLE_RGBA = (0.80, 0.62, 0.38, 1.0)
 FIXED_RGBA = (0.35, 0.35, 0.40, 1.0)
@@ -82,6 +85,9 @@ class StationConfig:
     drive_yaw_gain_Nm_per_radps: float = 20.0  # [N m/(rad/s)]
     max_yaw_torque_Nm: float = 20.0  # [N m]
     wall_thickness_m: float = 0.2  # [m] walls sit outside the room
+    lockable: bool = False  # [-] the floor (a slab), the walls and the fixed obstacles on a body welded to the
+    # world instead of the world body, so that obstacles' joints may be locked (world/sleep.py; Drake 1.51
+    # crashes on a locked joint with contacts on world-body geometry). The same physics, a slightly dearer step.
 
 
 def friction_materials(ph: Physics) -> tuple[float, float, float, float]:
@@ -331,11 +337,24 @@ def _proximity(mu: float, dissipation: float | None = None) -> ProximityProperti
     return props
 
 
-def _register_static(plant: MultibodyPlant, name: str, X_WG: RigidTransform, shape, mu: float,
+def _ground(plant: MultibodyPlant, cfg: StationConfig):
+    """The body that carries the floor, the walls and the fixed obstacles: the world body, or with
+    `cfg.lockable` a body welded to it (the same to the physics; Drake 1.51 crashes when a joint is
+    locked and a contact involves geometry on the world body, drake#24773)."""
+    if not cfg.lockable:
+        return plant.world_body()
+    if plant.HasBodyNamed("ground", default_model_instance()):
+        return plant.GetBodyByName("ground", default_model_instance())
+    ground = plant.AddRigidBody("ground", default_model_instance(), SpatialInertia.SolidBoxWithMass(1.0, 1.0, 1.0, 1.0))
+    plant.WeldFrames(plant.world_frame(), ground.body_frame())
+    return ground
+
+
+def _register_static(plant: MultibodyPlant, cfg: StationConfig, name: str, X_WG: RigidTransform, shape, mu: float,
                      rgba: tuple[float, ...]) -> None:
-    world = plant.world_body()
-    plant.RegisterCollisionGeometry(world, X_WG, shape, name, _proximity(mu))
-    plant.RegisterVisualGeometry(world, X_WG, shape, name, np.array(rgba))
+    ground = _ground(plant, cfg)
+    plant.RegisterCollisionGeometry(ground, X_WG, shape, name, _proximity(mu))
+    plant.RegisterVisualGeometry(ground, X_WG, shape, name, np.array(rgba))
 
 
 def _static_shape(o: Obstacle, h: float):
@@ -376,16 +395,21 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))
 
-    # Floor: a half-space on the world body.
+    # Floor: a half-space on the world body; with cfg.lockable a slab on the ground body, its top face
+    # at z = 0 and 1 m beyond the room on every side (a half-space on another body crashes Drake 1.51).
+    X, Y = scene.workspace.size
     floor = ProximityProperties()  # touched only by the obstacles' floor contacts: rigid against them
     AddContactMaterial(dissipation=0.0, point_stiffness=FLOOR_STIFFNESS_N_PER_M, friction=CoulombFriction(mu_floor, mu_floor),
                        properties=floor)
-    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "floor", floor)
-    X, Y = scene.workspace.size
-    plant.RegisterVisualGeometry(plant.world_body(), RigidTransform([0.5 * X, 0.5 * Y, -0.01]),
+    if cfg.lockable:
+        plant.RegisterCollisionGeometry(_ground(plant, cfg), RigidTransform([0.5 * X, 0.5 * Y, -0.5 * FLOOR_SLAB_M]),
+                                        Box(X + 2.0, Y + 2.0, FLOOR_SLAB_M), "floor", floor)
+    else:
+        plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "floor", floor)
+    plant.RegisterVisualGeometry(_ground(plant, cfg), RigidTransform([0.5 * X, 0.5 * Y, -0.01]),
                                  Box(X, Y, 0.02), "floor_visual", np.array([0.93, 0.93, 0.9, 1.0]))
 
-    # Walls outside the room, and fixed obstacles, welded to the world.
+    # Walls outside the room, and fixed obstacles, on the ground.
     h, t = cfg.obstacle_height_m, cfg.wall_thickness_m
     walls = {
         "wall_left": ([-0.5 * t, 0.5 * Y], (t, Y + 2 * t)),
@@ -394,7 +418,7 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
         "wall_top": ([0.5 * X, Y + 0.5 * t], (X + 2 * t, t)),
     }
     for name, (c, (sx, sy)) in walls.items():
-        _register_static(plant, name, RigidTransform([c[0], c[1], 0.5 * h]), Box(sx, sy, h), mu_obst, FIXED_RGBA)
+        _register_static(plant, cfg, name, RigidTransform([c[0], c[1], 0.5 * h]), Box(sx, sy, h), mu_obst, FIXED_RGBA)
 
     obstacle_models: dict[str, ModelInstanceIndex] = {}
     for o in scene.obstacles:
@@ -403,7 +427,7 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
             obstacle_models[o.name] = m
         else:
             X_WG = RigidTransform(RotationMatrix.MakeZRotation(o.pose[2]), [o.pose[0], o.pose[1], 0.5 * h])
-            _register_static(plant, o.name, X_WG, _static_shape(o, h), mu_obst, FIXED_RGBA)
+            _register_static(plant, cfg, o.name, X_WG, _static_shape(o, h), mu_obst, FIXED_RGBA)
 
     robot_models: dict[str, ModelInstanceIndex] = {}
     for r in scene.robots:
