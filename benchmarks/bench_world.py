@@ -21,7 +21,7 @@ from pathlib import Path
 from pichs_drake.apps.controllers import ControllerSet
 from pichs_drake.apps.generate import generate
 from pichs_drake.config import SCENARIOS_DIR
-from pichs_drake.execution.runner import ExecutionRunner
+from pichs_drake.execution.runner import ExecutionRunner, SimulatedWorld
 from pichs_drake.scene.format import load_scene
 from pichs_drake.search.pichs import Pichs
 
@@ -44,20 +44,23 @@ def main() -> None:
         scenes.append(generate(suite, int(seed), obstacles=int(n)))
     acc = {"advance": 0.0, "sleep": 0.0, "asleep": 0, "steps": 0}
 
-    def timed_advance(self, step_s):  # the world's own CPU, and the sleep's share of it
-        hook = getattr(self.backend, "before_advance", None)
+    advance, before = ExecutionRunner._advance, SimulatedWorld.before_advance
+
+    def timed_advance(self, step_s):  # the world's own CPU (the sleep's bookkeeping taken out below)
         t0 = time.thread_time()
-        if hook is not None:
-            hook(self.ctx, step_s)
-        t1 = time.thread_time()
-        self.sim.AdvanceTo(round(self.ctx.get_time() + step_s, 9))
-        acc["advance"] += time.thread_time() - t1
-        acc["sleep"] += t1 - t0
-        z = getattr(self.backend, "sleep", None)
-        acc["asleep"] += len(z.asleep) if z is not None else 0
+        advance(self, step_s)
+        acc["advance"] += time.thread_time() - t0
+        acc["asleep"] += len(self.backend.sleep.asleep) if getattr(self.backend, "sleep", None) else 0
         acc["steps"] += 1
 
-    ExecutionRunner._advance = timed_advance
+    def timed_before(self, ctx, horizon_s):
+        t0 = time.thread_time()
+        before(self, ctx, horizon_s)
+        dt = time.thread_time() - t0
+        acc["sleep"] += dt
+        acc["advance"] -= dt
+
+    ExecutionRunner._advance, SimulatedWorld.before_advance = timed_advance, timed_before
     rows = []
     for scene in scenes:
         acc.update(advance=0.0, sleep=0.0, asleep=0, steps=0)

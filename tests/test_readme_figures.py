@@ -60,12 +60,12 @@ def foreign_rooms(name: str) -> list[dict]:
     return rows
 
 
-NOM = "nominal40_pichs_47b2857.csv"
-DENSE = "dense30_20_47b2857.csv"
-D8 = "density8x8_10_ba43a09.csv"
-MIS = "mismatch40_a386e25.csv"
-HW = "hardware10_85fd3ed.csv"
-ROB = "robots10_43c980b.csv"
+NOM = "nominal40_pichs_d6c7331.csv"
+DENSE = "dense30_20_d6c7331.csv"
+D8 = "density8x8_10_d6c7331.csv"
+MIS = "mismatch40_d6c7331.csv"
+HW = "hardware10_d6c7331.csv"
+ROB = "robots10_d6c7331.csv"
 TAB = "nominal40_all_methods_1f44764.csv"
 ROLL = "bench_rollout_c571fb6.json"
 AGREE = "agreement_10ms_7470c16.txt"

@@ -6,7 +6,7 @@ velocities and four floor contacts: in a 45-obstacle room at rest a 10 ms step t
 with every obstacle free and 0.24 ms with every one locked (docs/benchmarks.md, Part 10). `Sleep`
 locks the planar joint of every obstacle that is at rest and clear of everything that may move
 (Drake's `Joint.Lock`: its velocities are held at zero and its contacts leave the solver), and
-unlocks it before anything can reach it: the check runs whenever the world has advanced, with a
+unlocks it before anything can reach it: the check runs before every advance of the world, with a
 margin that no body can cross before the next check at its speed limit (robots and vehicle: their drives'
 `max_speed`), so a locked obstacle is never touched and the world moves as it would with none
 locked. The station must be built `lockable` (StationConfig).
@@ -56,7 +56,7 @@ def resting(scene: Scene, awake: set[str], margin_m: float) -> set[str]:
 
 class Sleep:
     """Which movable obstacles of a lockable station's world are locked (`asleep`), kept right by
-    `update(ctx, horizon_s)` whenever the world has advanced (module docstring).
+    `update(ctx, horizon_s)` before every advance of the world (module docstring).
 
     An obstacle sleeps when it is slower than `rest_speed` (m/s and rad/s) and at least the margin
     clear of every robot and of every obstacle that does not sleep; the margin is `margin_m` plus
