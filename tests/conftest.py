@@ -34,6 +34,15 @@ def base_scene_dict() -> dict:
     }
 
 
+def wide_room_dict() -> dict:
+    """base_scene_dict in an 8 x 4 m room, the vehicle from (0.6, 3.4) to (7.4, 2.0): room for pushes along x."""
+    d = base_scene_dict()
+    d["workspace"]["size"] = [8.0, 4.0]
+    d["vehicle"]["goal"] = [7.4, 2.0]
+    d["vehicle"]["start"] = [0.6, 3.4]
+    return d
+
+
 def slot_scene_dict(mass: float, robots_xy, box_x: float = 3.0) -> dict:
     """A fixed wall across x = 3 with a 1.2 m slot, a 0.5 x 1.0 box of `mass` in it at x = box_x,
     robots of radius 0.18 at `robots_xy` on the start side (6 x 4 m room, W = 1 m)."""

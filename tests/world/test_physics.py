@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import base_scene_dict
+from conftest import wide_room_dict
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -24,10 +24,7 @@ def cross2(a, b) -> float:
 
 
 def one_box_scene(mass=10.0, theta=0.0, robot_xy=None, shape="box", mu_ground=0.4):
-    d = base_scene_dict()
-    d["workspace"]["size"] = [8.0, 4.0]
-    d["vehicle"]["goal"] = [7.4, 2.0]
-    d["vehicle"]["start"] = [0.6, 3.4]
+    d = wide_room_dict()
     d["physics"] = {"mu_ground": mu_ground}
     o = {"name": "b", "shape": shape, "pose": [2.5, 2.0, theta], "mass": mass}
     if shape == "box":
@@ -181,10 +178,7 @@ def test_light_box_moves_with_capped_force():
 
 
 def test_obstacles_pushed_together_do_not_interpenetrate():
-    d = base_scene_dict()
-    d["workspace"]["size"] = [8.0, 4.0]
-    d["vehicle"]["goal"] = [7.4, 2.0]
-    d["vehicle"]["start"] = [0.6, 3.4]
+    d = wide_room_dict()
     d["obstacles"] = [
         {"name": "a", "shape": "box", "size": [0.5, 0.5], "pose": [2.5, 2.0, 0.0], "mass": 6.0},
         {"name": "b", "shape": "cylinder", "radius": 0.25, "pose": [3.2, 2.05, 0.0], "mass": 6.0},

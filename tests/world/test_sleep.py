@@ -1,7 +1,7 @@
 """Sleeping obstacles of the execution world (world/sleep.py): locking a resting body changes nothing."""
 import numpy as np
 import pytest
-from conftest import base_scene_dict
+from conftest import wide_room_dict
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -15,10 +15,7 @@ START = (2.5 - 0.25 - 0.18 - 0.001, 2.0)  # the robot 1 mm behind a's face
 
 def chain_scene():
     """r0 pushes a (at x = 2.5) 1.2 m along x into b (0.7 m on); c rests far away."""
-    d = base_scene_dict()
-    d["workspace"]["size"] = [8.0, 4.0]
-    d["vehicle"]["goal"] = [7.4, 2.0]
-    d["vehicle"]["start"] = [0.6, 3.4]
+    d = wide_room_dict()
     d["obstacles"] = [
         {"name": "a", "shape": "box", "size": [0.5, 0.5], "pose": [2.5, 2.0, 0.0], "mass": 6.0},
         {"name": "b", "shape": "cylinder", "radius": 0.25, "pose": [3.2, 2.05, 0.0], "mass": 6.0},
@@ -74,10 +71,7 @@ def test_sleep_needs_a_lockable_station():
 
 
 def test_resting_is_the_closure_of_the_margin():
-    d = base_scene_dict()
-    d["workspace"]["size"] = [8.0, 4.0]
-    d["vehicle"]["goal"] = [7.4, 2.0]
-    d["vehicle"]["start"] = [0.6, 3.4]
+    d = wide_room_dict()
     # a chain of three 0.4 m boxes 3 cm apart from x = 2, a lone one at x = 5; the robot far from all
     d["obstacles"] = [{"name": f"k{i}", "shape": "box", "size": [0.4, 0.4], "pose": [2.0 + 0.43 * i, 2.0, 0.0], "mass": 5.0}
                       for i in range(3)]
