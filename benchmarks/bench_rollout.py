@@ -150,7 +150,7 @@ def main() -> None:
     ap.add_argument("--md", default=None, help="append the table to this markdown file")
     ap.add_argument("--label", default="", help="the table's heading in --md")
     ap.add_argument("--set", nargs="*", default=[], help="controller settings, key=value (as pichs plan --set), "
-                    "e.g. search.evalsim.sleep_m=0")
+                    "e.g. search.evalsim.time_step_s=0.0125")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="time the parts by the wall clock or by the rollout thread's CPU time")
     a = ap.parse_args()
