@@ -84,3 +84,17 @@ def test_resting_is_the_closure_of_the_margin():
     assert resting(scene, {"k0"}, 0.02) == {"k1", "k2", "lone"}  # 3 cm is clear of a 2 cm margin
     near = parse_scene({**d, "robots": [{"name": "r0", "radius": 0.18, "pose": [5.0, 2.0 - 0.2 - 0.18 - 0.04, 0.0]}]})
     assert resting(near, set(), 0.05) == {"k0", "k1", "k2"}  # a robot 4 cm from `lone` keeps it awake
+
+
+def test_each_body_reaches_as_far_as_it_can_move():
+    d = wide_room_dict()
+    # a robot at x = 1; box f 8 cm beyond its rim, box g 12 cm beyond f's right face
+    d["obstacles"] = [{"name": "f", "shape": "box", "size": [0.4, 0.4], "pose": [1.0 + 0.18 + 0.08 + 0.2, 2.0, 0.0], "mass": 5.0},
+                      {"name": "g", "shape": "box", "size": [0.4, 0.4], "pose": [1.46 + 0.2 + 0.12 + 0.2, 2.0, 0.0], "mass": 5.0}]
+    d["robots"] = [{"name": "r0", "radius": 0.18, "pose": [1.0, 2.0, 0.0]}]
+    scene = parse_scene(d)
+    # the robot can move 5 cm before the next check: f (8 cm) is within 5 + 5 cm, g is not reached through
+    # f if f can move only 5 cm (12 > 10), but is if f may be pushed 10 cm (12 < 15)
+    assert resting(scene, set(), 0.05, {"r0": 0.05, "f": 0.05, "g": 0.05}) == {"g"}
+    assert resting(scene, set(), 0.05, {"r0": 0.05, "f": 0.10, "g": 0.10}) == set()
+    assert resting(scene, set(), 0.05, {"r0": 0.02}) == {"f", "g"}  # 8 cm is beyond 5 + 2 cm
