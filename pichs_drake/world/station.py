@@ -339,20 +339,17 @@ def _proximity(mu: float, dissipation: float | None = None) -> ProximityProperti
 
 def _ground(plant: MultibodyPlant, cfg: StationConfig):
     """The body that carries the floor, the walls and the fixed obstacles: the world body, or with
-    `cfg.lockable` a body welded to it (the same to the physics; Drake 1.51 crashes when a joint is
-    locked and a contact involves geometry on the world body, drake#24773)."""
+    `cfg.lockable` a new body welded to it (the same to the physics; Drake 1.51 crashes when a joint
+    is locked and a contact involves geometry on the world body, drake#24773)."""
     if not cfg.lockable:
         return plant.world_body()
-    if plant.HasBodyNamed("ground", default_model_instance()):
-        return plant.GetBodyByName("ground", default_model_instance())
     ground = plant.AddRigidBody("ground", default_model_instance(), SpatialInertia.SolidBoxWithMass(1.0, 1.0, 1.0, 1.0))
     plant.WeldFrames(plant.world_frame(), ground.body_frame())
     return ground
 
 
-def _register_static(plant: MultibodyPlant, cfg: StationConfig, name: str, X_WG: RigidTransform, shape, mu: float,
+def _register_static(plant: MultibodyPlant, ground, name: str, X_WG: RigidTransform, shape, mu: float,
                      rgba: tuple[float, ...]) -> None:
-    ground = _ground(plant, cfg)
     plant.RegisterCollisionGeometry(ground, X_WG, shape, name, _proximity(mu))
     plant.RegisterVisualGeometry(ground, X_WG, shape, name, np.array(rgba))
 
@@ -398,15 +395,16 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
     # Floor: a half-space on the world body; with cfg.lockable a slab on the ground body, its top face
     # at z = 0 and 1 m beyond the room on every side (a half-space on another body crashes Drake 1.51).
     X, Y = scene.workspace.size
+    ground = _ground(plant, cfg)
     floor = ProximityProperties()  # touched only by the obstacles' floor contacts: rigid against them
     AddContactMaterial(dissipation=0.0, point_stiffness=FLOOR_STIFFNESS_N_PER_M, friction=CoulombFriction(mu_floor, mu_floor),
                        properties=floor)
     if cfg.lockable:
-        plant.RegisterCollisionGeometry(_ground(plant, cfg), RigidTransform([0.5 * X, 0.5 * Y, -0.5 * FLOOR_SLAB_M]),
+        plant.RegisterCollisionGeometry(ground, RigidTransform([0.5 * X, 0.5 * Y, -0.5 * FLOOR_SLAB_M]),
                                         Box(X + 2.0, Y + 2.0, FLOOR_SLAB_M), "floor", floor)
     else:
-        plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "floor", floor)
-    plant.RegisterVisualGeometry(_ground(plant, cfg), RigidTransform([0.5 * X, 0.5 * Y, -0.01]),
+        plant.RegisterCollisionGeometry(ground, RigidTransform(), HalfSpace(), "floor", floor)
+    plant.RegisterVisualGeometry(ground, RigidTransform([0.5 * X, 0.5 * Y, -0.01]),
                                  Box(X, Y, 0.02), "floor_visual", np.array([0.93, 0.93, 0.9, 1.0]))
 
     # Walls outside the room, and fixed obstacles, on the ground.
@@ -418,7 +416,7 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
         "wall_top": ([0.5 * X, Y + 0.5 * t], (X + 2 * t, t)),
     }
     for name, (c, (sx, sy)) in walls.items():
-        _register_static(plant, cfg, name, RigidTransform([c[0], c[1], 0.5 * h]), Box(sx, sy, h), mu_obst, FIXED_RGBA)
+        _register_static(plant, ground, name, RigidTransform([c[0], c[1], 0.5 * h]), Box(sx, sy, h), mu_obst, FIXED_RGBA)
 
     obstacle_models: dict[str, ModelInstanceIndex] = {}
     for o in scene.obstacles:
@@ -427,7 +425,7 @@ def make_station(scene: Scene, config: StationConfig | None = None, meshcat=None
             obstacle_models[o.name] = m
         else:
             X_WG = RigidTransform(RotationMatrix.MakeZRotation(o.pose[2]), [o.pose[0], o.pose[1], 0.5 * h])
-            _register_static(plant, cfg, o.name, X_WG, _static_shape(o, h), mu_obst, FIXED_RGBA)
+            _register_static(plant, ground, o.name, X_WG, _static_shape(o, h), mu_obst, FIXED_RGBA)
 
     robot_models: dict[str, ModelInstanceIndex] = {}
     for r in scene.robots:
