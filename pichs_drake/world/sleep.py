@@ -26,20 +26,19 @@ from pichs_drake.scene import kernels as kn
 from pichs_drake.scene.model import Obstacle, Scene
 
 
-def resting(scene: Scene, awake: set[str], margin_m, reach_m: dict[str, float] | None = None) -> set[str]:
-    """The obstacles of `scene` that may sleep: not in `awake` and clear of every awake obstacle and
-    every robot by at least `margin_m` plus that body's `reach_m` (name -> how far it can move
-    before the next check [m]; 0 if not given). The closure: an obstacle that an awake body can
-    reach is awake itself, and may be pushed on as far as its own reach."""
-    obs = list(scene.obstacles)
-    bodies = obs + [Obstacle(r.name, "cylinder", r.pose, radius=r.radius) for r in scene.robots]
-    n, n_obs = len(bodies), len(obs)
-    up = np.array([o.name in awake for o in obs] + [True] * (n - n_obs), dtype=bool)
+def _bodies(scene: Scene) -> list[Obstacle]:
+    """The obstacles of `scene`, then its robots as disks: the order of `_asleep`'s arrays."""
+    return list(scene.obstacles) + [Obstacle(r.name, "cylinder", r.pose, radius=r.radius) for r in scene.robots]
+
+
+def _asleep(sa: gb.ShapeArrays, n_obs: int, up: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Which of the first `n_obs` bodies of the posed arrays `sa` may sleep: those no awake body
+    (`up`, robots last and always awake) comes within its margin `m` [m] of, the closure taken (a
+    body woken so is awake itself)."""
+    up = up.copy()
     if up[:n_obs].all():
-        return set()
-    reach = reach_m or {}
-    m = np.array([margin_m + reach.get(b.name, 0.0) for b in bodies])  # [m] how near each body may come
-    sa = gb.ShapeArrays.from_obstacles(bodies)
+        return ~up[:n_obs]
+    n = len(up)
     cen, bound = np.zeros((n, 2)), np.zeros(n)
     kn.centres(sa.V, sa.k, sa.rho, np.arange(n), cen, bound)
     I, J = np.triu_indices(n, 1)
@@ -55,7 +54,21 @@ def resting(scene: Scene, awake: set[str], margin_m, reach_m: dict[str, float] |
         if not woken.any():
             break
         up |= woken
-    return {o.name for o, u in zip(obs, up[:n_obs]) if not u}
+    return ~up[:n_obs]
+
+
+def resting(scene: Scene, awake: set[str], margin_m, reach_m: dict[str, float] | None = None) -> set[str]:
+    """The obstacles of `scene` that may sleep: not in `awake` and clear of every awake obstacle and
+    every robot by at least `margin_m` plus that body's `reach_m` (name -> how far it can move
+    before the next check [m]; 0 if not given). The closure: an obstacle that an awake body can
+    reach is awake itself, and may be pushed on as far as its own reach."""
+    bodies = _bodies(scene)
+    n_obs = len(scene.obstacles)
+    up = np.array([o.name in awake for o in scene.obstacles] + [True] * (len(bodies) - n_obs), dtype=bool)
+    reach = reach_m or {}
+    m = np.array([margin_m + reach.get(b.name, 0.0) for b in bodies])
+    sleeps = _asleep(gb.ShapeArrays.from_obstacles(bodies), n_obs, up, m)
+    return {o.name for o, z in zip(scene.obstacles, sleeps) if z}
 
 
 class Sleep:
@@ -66,43 +79,59 @@ class Sleep:
     clear of every robot and of every obstacle that does not sleep; the margin is `margin_m` plus
     how far that body can move before the next update (`horizon_s` from now): a robot at its
     drive's `max_speed`, an obstacle at the fastest robot's (the vehicle's, 1 m/s). A sleeping body
-    does not move, so only the other's motion closes the gap."""
+    does not move, so only the other's motion closes the gap. The bodies' shapes, joints and
+    state indices are gathered once; an update re-poses them."""
 
     def __init__(self, station, margin_m: float = 0.05, rest_speed: float = 0.002):
         if not station.config.lockable:
             raise ValueError("Sleep needs a station built with StationConfig(lockable=True)")
         self.st = station
         plant = station.plant
-        self._joints = {}
-        for name, m in station.obstacle_models.items():
-            (self._joints[name],) = [j for j in map(plant.get_joint, plant.GetJointIndices(m)) if j.num_velocities() == 3]
-        self._models = dict(station.obstacle_models)
-        self._v_robot = {r.name: float(r.max_speed) for r in station.scene.robots}  # [m/s] the drives' limits
-        self._v_obstacle = max(list(self._v_robot.values()) + [0.0])  # [m/s] an obstacle moves no faster than what pushes it
+        sc = station.scene
+        movable = replace(sc, obstacles=tuple(o for o in sc.obstacles if o.name in station.obstacle_models))
+        self._names = [o.name for o in movable.obstacles]  # fixed obstacles never move: they neither sleep nor wake anything
+        self._robots = [r.name for r in sc.robots]
+        self._sa = gb.ShapeArrays.from_obstacles(_bodies(movable))
+        self._joints, v_idx = [], []
+        for name in self._names:
+            (j,) = [j for j in map(plant.get_joint, plant.GetJointIndices(station.obstacle_models[name]))
+                    if j.num_velocities() == 3]
+            self._joints.append(j)
+            v_idx.append(range(j.velocity_start(), j.velocity_start() + 3))
+        self._v_idx = np.array(v_idx, dtype=int).reshape(-1, 3)
+        v_robot = [float(r.max_speed) for r in sc.robots]  # [m/s] the drives' limits
+        v_obstacle = max(v_robot + [0.0])  # [m/s] an obstacle moves no faster than what pushes it
+        self._v_cap = np.array([v_obstacle] * len(self._names) + v_robot)
         self.margin_m = margin_m
         self.rest_speed = rest_speed
-        self.asleep: set[str] = set()
+        self._locked = np.zeros(len(self._names), dtype=bool)
         self.locks = 0  # [-] obstacles put to sleep, in all
         self.wakes = 0  # [-] obstacles woken, in all
+
+    @property
+    def asleep(self) -> set[str]:
+        """The obstacles locked now."""
+        return {n for n, z in zip(self._names, self._locked) if z}
 
     def update(self, ctx, horizon_s: float) -> set[str]:
         """Lock the obstacles that may sleep until the next update (at most `horizon_s` [s] of
         simulated time from now), unlock those that may not; returns `asleep`."""
-        st, plant = self.st, self.st.plant
+        st = self.st
         pc = st.plant_context(ctx)
-        moving = {n for n, m in self._models.items()
-                  if n not in self.asleep and float(np.abs(plant.GetVelocities(pc, m)).max()) >= self.rest_speed}
-        now = st.scene_at(ctx)  # fixed obstacles never move: they neither sleep nor wake anything
-        reach = {n: self._v_obstacle * horizon_s for n in self._models}
-        reach.update({n: v * horizon_s for n, v in self._v_robot.items()})
-        sleepers = resting(replace(now, obstacles=tuple(o for o in now.obstacles if o.name in self._models)),
-                           moving, self.margin_m, reach)
-        for n in self.asleep - sleepers:
-            self._joints[n].Unlock(pc)
+        v = np.abs(st.plant.GetVelocities(pc))[self._v_idx].max(axis=1, initial=0.0)
+        moving = ~self._locked & (v >= self.rest_speed)
+        poses = st.obstacle_poses(ctx)
+        poses.update(st.robot_poses(ctx))
+        n = len(self._names)
+        self._sa.set_poses(np.arange(n + len(self._robots)),
+                           np.array([poses[k] for k in self._names + self._robots], dtype=float).reshape(-1, 3))
+        up = np.concatenate([moving, np.ones(len(self._robots), dtype=bool)])
+        sleeps = _asleep(self._sa, n, up, self.margin_m + self._v_cap * horizon_s)
+        for i in np.flatnonzero(self._locked & ~sleeps):
+            self._joints[i].Unlock(pc)
             self.wakes += 1
-        for n in sleepers - self.asleep:
-            self._joints[n].Lock(pc)
+        for i in np.flatnonzero(sleeps & ~self._locked):
+            self._joints[i].Lock(pc)
             self.locks += 1
-        self.asleep = sleepers
-        return sleepers
-
+        self._locked = sleeps
+        return self.asleep
