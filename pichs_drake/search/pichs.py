@@ -72,7 +72,6 @@ from pichs_drake.search.repair import repair
 from pichs_drake.wccg.graph import WCCG, FrontierGap
 
 
-
 @dataclass(order=True)
 class _Node:
     f: float
