@@ -24,6 +24,7 @@ from pichs_drake.apps.console import (
     one_line,
     route_library_output,
 )
+from pichs_drake.apps.controller_args import controllers
 from pichs_drake.apps.generate import generate
 from pichs_drake.apps.import_map import MapOptions, import_map
 from pichs_drake.apps.import_svg import SvgOptions, import_svg
@@ -35,7 +36,6 @@ from pichs_drake.apps.options import (
     MAX_TWIST,
     NOISE_M,
     blackout,
-    controllers,
     lcm_url,
     number,
 )

@@ -5,7 +5,7 @@ dispatches to them."""
 from __future__ import annotations
 
 from pichs_drake.apps.console import print_json
-from pichs_drake.apps.options import controllers
+from pichs_drake.apps.controller_args import controllers
 from pichs_drake.errors import InputError, NoFrontierGapError, UnknownObstacleError
 from pichs_drake.files import check_outputs, parse_yaml
 from pichs_drake.scene.format import load_scene

@@ -4,8 +4,7 @@ Every numeric option is parsed by `number(...)` (an argparse `type`), which refu
 finite number (or integer) inside the option's range, so `--time-limit nan`, `--latency inf` and
 `--seed -1` are the same one-line error, exit 2, in every command, before any work. `in_range` is
 the rule itself, also used by library code that takes the same values from Python (the stand-in's
-Faults). LCM URLs and `--blackout T:D` are checked here too, and `--controllers DIR` is loaded
-once per command (`controllers`).
+Faults). LCM URLs and `--blackout T:D` are checked here too.
 """
 from __future__ import annotations
 
@@ -124,13 +123,3 @@ def lcm_url(text: str) -> str:
         if not (value.isdigit() and len(value) <= 10 and lo <= int(value) <= hi):
             raise argparse.ArgumentTypeError(f"{key} must be an integer in [{lo}, {hi}], got {value[:MAX_TEXT]!r}")
     return text
-
-
-def controllers(args):
-    """The controller set of a command: `--controllers DIR` (default: the shipped set), loaded and
-    checked once (a bad set: InputFileError naming the file and the key, exit 2)."""
-    if getattr(args, "controller_set", None) is None:
-        from pichs_drake.apps.controllers import ControllerSet
-
-        args.controller_set = ControllerSet.load(getattr(args, "controllers", None))
-    return args.controller_set
